@@ -1,0 +1,24 @@
+#![doc = include_str!("../README.md")]
+#![cfg_attr(not(any(test, feature = "std")), no_std)]
+#![forbid(unsafe_code)]
+#![warn(missing_docs)]
+
+mod datum;
+mod ecef;
+mod ellipsoid;
+mod enu;
+mod error;
+mod geodetic;
+mod isometric;
+mod lambert;
+mod projection;
+
+pub use datum::{Datum, HelmertShift};
+pub use ecef::Ecef;
+pub use ellipsoid::Ellipsoid;
+pub use enu::{Enu, LocalFrame};
+pub use error::Error;
+pub use geodetic::Geodetic;
+pub use isometric::{isometric_latitude, latitude_from_isometric};
+pub use lambert::{LambertConic, Projected};
+pub use projection::{AreaOfUse, LambertProjection};
