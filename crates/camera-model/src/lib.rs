@@ -1,0 +1,18 @@
+#![doc = include_str!("../README.md")]
+#![cfg_attr(not(any(test, feature = "std")), no_std)]
+#![forbid(unsafe_code)]
+#![warn(missing_docs)]
+
+mod camera;
+mod decompose;
+mod distortion;
+mod dlt;
+mod error;
+mod intrinsics;
+
+pub use camera::Camera;
+pub use decompose::{decompose_projection, Decomposition};
+pub use distortion::Distortion;
+pub use dlt::{calibrate_dlt, Calibration, MIN_CALIBRATION_POINTS};
+pub use error::{CalibrationError, CameraError, ProjectError, UnprojectError};
+pub use intrinsics::Intrinsics;
