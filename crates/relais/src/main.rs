@@ -1,0 +1,27 @@
+//! `relais`: the command-line tool of the relais workspace.
+
+mod geo;
+
+use clap::{Parser, Subcommand};
+use std::process::ExitCode;
+
+/// relais: camera pose from natural features, with GPS and IMU taking over when vision fails.
+#[derive(Debug, Parser)]
+#[command(name = "relais", version)]
+struct Cli {
+    #[command(subcommand)]
+    command: Command,
+}
+
+#[derive(Debug, Subcommand)]
+enum Command {
+    /// Convert WGS84 coordinates to Lambert-93, Lambert II étendu, ECEF or local ENU (and back).
+    Geo(geo::GeoArgs),
+}
+
+fn main() -> ExitCode {
+    let cli = Cli::parse();
+    match cli.command {
+        Command::Geo(args) => geo::run(&args),
+    }
+}
