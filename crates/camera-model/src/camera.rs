@@ -132,14 +132,7 @@ impl Camera {
         let k = &self.intrinsics;
         let j_k = Matrix2::new(k.fx, k.skew, 0.0, k.fy);
         let inv_z = 1.0 / p_c.z;
-        let j_norm = Matrix2x3::new(
-            inv_z,
-            0.0,
-            -n.x * inv_z,
-            0.0,
-            inv_z,
-            -n.y * inv_z,
-        );
+        let j_norm = Matrix2x3::new(inv_z, 0.0, -n.x * inv_z, 0.0, inv_z, -n.y * inv_z);
         Ok((k.to_pixel(&d), j_k * j_dist * j_norm))
     }
 

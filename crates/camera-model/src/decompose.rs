@@ -38,10 +38,7 @@ pub fn decompose_projection(p: &Matrix3x4<f64>) -> Result<Decomposition, Calibra
     p4 *= s;
     let (k, r) = rq(&m).ok_or(CalibrationError::Degenerate)?;
     let k = k / k[(2, 2)];
-    let t = k
-        .try_inverse()
-        .ok_or(CalibrationError::Degenerate)?
-        * p4;
+    let t = k.try_inverse().ok_or(CalibrationError::Degenerate)? * p4;
     let intrinsics = Intrinsics::new(k[(0, 0)], k[(1, 1)], k[(0, 2)], k[(1, 2)], k[(0, 1)])
         .map_err(|_| CalibrationError::Degenerate)?;
     Ok(Decomposition {

@@ -60,7 +60,10 @@ fn normalisation<const D: usize>(
     points: impl Iterator<Item = SVector<f64, D>> + Clone,
 ) -> (SVector<f64, D>, f64) {
     let n = points.clone().count() as f64;
-    let centroid = points.clone().fold(SVector::<f64, D>::zeros(), |a, p| a + p) / n;
+    let centroid = points
+        .clone()
+        .fold(SVector::<f64, D>::zeros(), |a, p| a + p)
+        / n;
     let mean_distance = points.map(|p| (p - centroid).norm()).sum::<f64>() / n;
     let scale = if mean_distance > 0.0 {
         libm::sqrt(D as f64) / mean_distance
@@ -144,10 +147,7 @@ pub fn calibrate_dlt(
     let v_t = svd.v_t.ok_or(CalibrationError::Degenerate)?;
     let mut order: [usize; 12] = core::array::from_fn(|i| i);
     order.sort_unstable_by(|&a, &b| svd.singular_values[a].total_cmp(&svd.singular_values[b]));
-    let (smallest, second) = (
-        svd.singular_values[order[0]],
-        svd.singular_values[order[1]],
-    );
+    let (smallest, second) = (svd.singular_values[order[0]], svd.singular_values[order[1]]);
     // A second (near-)null direction means the solution is not unique.
     if !(second > 1e-10 * svd.singular_values[order[11]]) || !smallest.is_finite() {
         return Err(CalibrationError::Degenerate);

@@ -3,7 +3,7 @@
 use nalgebra::{Rotation3, Vector2, Vector3};
 use proptest::prelude::*;
 use relais_camera_model::{
-    calibrate_dlt, Camera, CalibrationError, Distortion, Intrinsics, ProjectError, UnprojectError,
+    calibrate_dlt, CalibrationError, Camera, Distortion, Intrinsics, ProjectError, UnprojectError,
 };
 
 #[test]
@@ -40,8 +40,20 @@ fn check_jacobian(cam: &Camera, p: Vector3<f64>) {
 
 fn arb_camera() -> impl Strategy<Value = Camera> {
     (
-        (300.0f64..2000.0, 0.9f64..1.1, 300.0f64..500.0, 200.0f64..350.0, -2.0f64..2.0),
-        (-0.4f64..0.2, -0.2f64..0.4, -0.002f64..0.002, -0.002f64..0.002, -0.05f64..0.05),
+        (
+            300.0f64..2000.0,
+            0.9f64..1.1,
+            300.0f64..500.0,
+            200.0f64..350.0,
+            -2.0f64..2.0,
+        ),
+        (
+            -0.4f64..0.2,
+            -0.2f64..0.4,
+            -0.002f64..0.002,
+            -0.002f64..0.002,
+            -0.05f64..0.05,
+        ),
     )
         .prop_map(|((f, aspect, cx, cy, skew), (k1, k2, p1, p2, k3))| {
             Camera::new(
@@ -115,26 +127,46 @@ fn jacobian_of_preset() {
 #[test]
 fn bad_inputs_are_typed_errors() {
     let cam = Camera::ueye_ui_2220re();
-    assert_eq!(cam.project(&Vector3::new(0.0, 0.0, -1.0)), Err(ProjectError::BehindCamera));
-    assert_eq!(cam.project(&Vector3::new(0.0, 0.0, 0.0)), Err(ProjectError::BehindCamera));
-    assert_eq!(cam.project(&Vector3::new(f64::NAN, 0.0, 1.0)), Err(ProjectError::NonFinite));
-    assert_eq!(cam.undistort(&Vector2::new(f64::INFINITY, 0.0)), Err(UnprojectError::NonFinite));
+    assert_eq!(
+        cam.project(&Vector3::new(0.0, 0.0, -1.0)),
+        Err(ProjectError::BehindCamera)
+    );
+    assert_eq!(
+        cam.project(&Vector3::new(0.0, 0.0, 0.0)),
+        Err(ProjectError::BehindCamera)
+    );
+    assert_eq!(
+        cam.project(&Vector3::new(f64::NAN, 0.0, 1.0)),
+        Err(ProjectError::NonFinite)
+    );
+    assert_eq!(
+        cam.undistort(&Vector2::new(f64::INFINITY, 0.0)),
+        Err(UnprojectError::NonFinite)
+    );
     assert!(Intrinsics::new(-1.0, 1.0, 0.0, 0.0, 0.0).is_err());
     assert!(Camera::new(*cam.intrinsics(), *cam.distortion(), 0, 576).is_err());
 
     // Barrel distortion folds: beyond the fold radius there is no pixel.
     let barrel = Distortion::new(-0.5, 0.0, 0.0, 0.0, 0.0).unwrap();
     let r_max = barrel.max_radius();
-    assert!((r_max - (1.0f64 / 1.5).sqrt()).abs() < 1e-9, "fold at {r_max}");
+    assert!(
+        (r_max - (1.0f64 / 1.5).sqrt()).abs() < 1e-9,
+        "fold at {r_max}"
+    );
     let wide = Camera::new(*cam.intrinsics(), barrel, 768, 576).unwrap();
     assert_eq!(
         wide.project(&Vector3::new(1.0, 0.0, 1.0)),
         Err(ProjectError::OutsideDistortionDomain)
     );
 
-    let world: Vec<_> = (0..8).map(|i| Vector3::new(f64::from(i), 2.0 * f64::from(i), 0.0)).collect();
+    let world: Vec<_> = (0..8)
+        .map(|i| Vector3::new(f64::from(i), 2.0 * f64::from(i), 0.0))
+        .collect();
     let pixels: Vec<_> = (0..8).map(|i| Vector2::new(f64::from(i), 0.0)).collect();
-    assert_eq!(calibrate_dlt(&world, &pixels), Err(CalibrationError::Coplanar));
+    assert_eq!(
+        calibrate_dlt(&world, &pixels),
+        Err(CalibrationError::Coplanar)
+    );
     assert_eq!(
         calibrate_dlt(&world[..5], &pixels[..5]),
         Err(CalibrationError::TooFewPoints { got: 5 })

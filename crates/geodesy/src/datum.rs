@@ -65,8 +65,7 @@ impl Datum {
     };
 
     fn is_wgs84_geometry(&self) -> bool {
-        self.to_wgs84 == HelmertShift::NONE
-            && self.ellipsoid.a() == Ellipsoid::WGS84.a()
+        self.to_wgs84 == HelmertShift::NONE && self.ellipsoid.a() == Ellipsoid::WGS84.a()
     }
 
     /// Converts WGS84 geodetic coordinates to this datum; the longitude returned is

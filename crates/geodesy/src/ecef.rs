@@ -71,8 +71,7 @@ impl Ecef {
                 let (s, c) = libm::sincos(latitude);
                 let n = a / libm::sqrt(1.0 - e2 * s * s);
                 let height = p * c + z * s - a * a / n;
-                return Geodetic::new(latitude, longitude, height)
-                    .map_err(|_| Error::NotConverged);
+                return Geodetic::new(latitude, longitude, height).map_err(|_| Error::NotConverged);
             }
         }
         Err(Error::NotConverged)

@@ -20,7 +20,11 @@ impl Ellipsoid {
         Ellipsoid::from_constants(6_378_249.2, 1.0 - 6_356_515.0 / 6_378_249.2);
 
     const fn from_constants(a: f64, f: f64) -> Self {
-        Ellipsoid { a, f, e2: f * (2.0 - f) }
+        Ellipsoid {
+            a,
+            f,
+            e2: f * (2.0 - f),
+        }
     }
 
     /// An ellipsoid from its semi-major axis (m) and flattening.

@@ -53,11 +53,17 @@ impl fmt::Display for Error {
                 "point ({latitude_deg}°, {longitude_deg}°) is outside the projection's area of use"
             ),
             Error::OutsideProjectionDomain => {
-                write!(f, "point is outside the mathematical domain of the projection")
+                write!(
+                    f,
+                    "point is outside the mathematical domain of the projection"
+                )
             }
             Error::NotConverged => write!(f, "iterative solution did not converge"),
             Error::NearEarthCentre => {
-                write!(f, "point too close to the Earth's centre for geodetic coordinates")
+                write!(
+                    f,
+                    "point too close to the Earth's centre for geodetic coordinates"
+                )
             }
             Error::InvalidEllipsoid => write!(f, "invalid ellipsoid parameters"),
             Error::InvalidProjection => write!(f, "invalid projection parameters"),

@@ -42,10 +42,9 @@ impl Geodetic {
         if latitude_deg.is_finite() && latitude_deg.abs() > 90.0 {
             return Err(Error::LatitudeOutOfRange { latitude_deg });
         }
-        let latitude = latitude_deg.to_radians().clamp(
-            -core::f64::consts::FRAC_PI_2,
-            core::f64::consts::FRAC_PI_2,
-        );
+        let latitude = latitude_deg
+            .to_radians()
+            .clamp(-core::f64::consts::FRAC_PI_2, core::f64::consts::FRAC_PI_2);
         Geodetic::new(latitude, longitude_deg.to_radians(), height)
     }
 

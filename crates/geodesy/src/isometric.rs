@@ -52,7 +52,8 @@ pub fn latitude_from_isometric(isometric: f64, e: f64, tolerance: f64) -> Result
     let mut phi = 2.0 * libm::atan(exp_l) - FRAC_PI_2;
     for _ in 0..MAX_ITERATIONS {
         let es = e * libm::sin(phi);
-        let next = 2.0 * libm::atan(libm::pow((1.0 + es) / (1.0 - es), e / 2.0) * exp_l) - FRAC_PI_2;
+        let next =
+            2.0 * libm::atan(libm::pow((1.0 + es) / (1.0 - es), e / 2.0) * exp_l) - FRAC_PI_2;
         if !next.is_finite() {
             return Err(Error::NotConverged);
         }

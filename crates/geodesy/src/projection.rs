@@ -134,7 +134,9 @@ impl LambertProjection {
             return Err(Error::NonFinite);
         }
         let (latitude, longitude) = self.conic.inverse(p)?;
-        let w = self.datum.to_wgs84(&Geodetic::new(latitude, longitude, height)?)?;
+        let w = self
+            .datum
+            .to_wgs84(&Geodetic::new(latitude, longitude, height)?)?;
         if !self.area.contains(&w) {
             return Err(Error::OutsideArea {
                 latitude_deg: w.latitude_deg(),

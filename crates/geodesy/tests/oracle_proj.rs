@@ -4,7 +4,10 @@ use relais_geodesy::{Ecef, Ellipsoid, Geodetic, LambertProjection, LocalFrame, P
 use serde_json::Value;
 
 fn vectors() -> Value {
-    let path = concat!(env!("CARGO_MANIFEST_DIR"), "/../../fixtures/geodesy/proj_vectors.json");
+    let path = concat!(
+        env!("CARGO_MANIFEST_DIR"),
+        "/../../fixtures/geodesy/proj_vectors.json"
+    );
     serde_json::from_str(&std::fs::read_to_string(path).unwrap()).unwrap()
 }
 
@@ -29,7 +32,10 @@ fn check_lambert(projection: LambertProjection, key: &str) {
         let (p, height) = projection
             .from_wgs84(&Geodetic::from_degrees(lat, lon, h).unwrap())
             .unwrap();
-        worst = worst.max((p.x - x).abs()).max((p.y - y).abs()).max((height - z).abs());
+        worst = worst
+            .max((p.x - x).abs())
+            .max((p.y - y).abs())
+            .max((height - z).abs());
         // And PROJ's map coordinates back to WGS84.
         let g = projection.to_wgs84(&Projected { x, y }, z).unwrap();
         let back_m = (g.latitude_deg() - lat).abs() * 111_000.0
@@ -37,7 +43,10 @@ fn check_lambert(projection: LambertProjection, key: &str) {
             + (g.height - h).abs();
         worst = worst.max(back_m);
     }
-    assert!(worst < 1e-3, "{key}: worst disagreement with PROJ {worst} m");
+    assert!(
+        worst < 1e-3,
+        "{key}: worst disagreement with PROJ {worst} m"
+    );
 }
 
 #[test]
@@ -62,9 +71,17 @@ fn enu_agrees_with_proj_topocentric_below_a_micrometre() {
     .unwrap();
     let frame = LocalFrame::new(Ellipsoid::WGS84, origin).unwrap();
     for [lat, lon, h, e, n, u] in rows(&v, "enu") {
-        let enu = frame.to_enu(&Geodetic::from_degrees(lat, lon, h).unwrap()).unwrap();
-        let err = (enu.east - e).abs().max((enu.north - n).abs()).max((enu.up - u).abs());
-        assert!(err < 1e-6, "ENU differs from PROJ by {err} m at ({lat}, {lon}, {h})");
+        let enu = frame
+            .to_enu(&Geodetic::from_degrees(lat, lon, h).unwrap())
+            .unwrap();
+        let err = (enu.east - e)
+            .abs()
+            .max((enu.north - n).abs())
+            .max((enu.up - u).abs());
+        assert!(
+            err < 1e-6,
+            "ENU differs from PROJ by {err} m at ({lat}, {lon}, {h})"
+        );
     }
 }
 

@@ -7,8 +7,16 @@ fn lambert_round_trip(projection: LambertProjection, lat: f64, lon: f64, h: f64,
     let g = Geodetic::from_degrees(lat, lon, h).unwrap();
     let (p, height) = projection.from_wgs84(&g).unwrap();
     let back = projection.to_wgs84(&p, height).unwrap();
-    assert!((back.latitude_deg() - lat).abs() < tol_deg, "lat {lat} -> {}", back.latitude_deg());
-    assert!((back.longitude_deg() - lon).abs() < tol_deg, "lon {lon} -> {}", back.longitude_deg());
+    assert!(
+        (back.latitude_deg() - lat).abs() < tol_deg,
+        "lat {lat} -> {}",
+        back.latitude_deg()
+    );
+    assert!(
+        (back.longitude_deg() - lon).abs() < tol_deg,
+        "lon {lon} -> {}",
+        back.longitude_deg()
+    );
     assert!((back.height - h).abs() < 1e-6);
 }
 
@@ -76,13 +84,21 @@ proptest! {
 
 #[test]
 fn invalid_inputs_are_typed_errors() {
-    assert_eq!(Geodetic::from_degrees(f64::NAN, 0.0, 0.0), Err(Error::NonFinite));
+    assert_eq!(
+        Geodetic::from_degrees(f64::NAN, 0.0, 0.0),
+        Err(Error::NonFinite)
+    );
     assert!(matches!(
         Geodetic::from_degrees(91.0, 0.0, 0.0),
         Err(Error::LatitudeOutOfRange { .. })
     ));
     assert_eq!(
-        Ecef { x: 0.1, y: 0.0, z: 0.0 }.to_geodetic(&Ellipsoid::WGS84),
+        Ecef {
+            x: 0.1,
+            y: 0.0,
+            z: 0.0
+        }
+        .to_geodetic(&Ellipsoid::WGS84),
         Err(Error::NearEarthCentre)
     );
     let far = relais_geodesy::Projected { x: 1e12, y: -1e12 };

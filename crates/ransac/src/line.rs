@@ -61,7 +61,13 @@ impl Estimator for LineEstimator<'_> {
     }
 
     fn refit(&self, _model: &Line2, inliers: &[bool]) -> Option<Line2> {
-        let selected = || self.points.iter().zip(inliers).filter(|(_, &m)| m).map(|(p, _)| p);
+        let selected = || {
+            self.points
+                .iter()
+                .zip(inliers)
+                .filter(|(_, &m)| m)
+                .map(|(p, _)| p)
+        };
         let n = selected().count();
         if n < 2 {
             return None;

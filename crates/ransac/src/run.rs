@@ -156,7 +156,11 @@ pub fn ransac<E: Estimator, R: RngCore>(
     let mut iterations = 0;
     let mut degenerate_samples = 0;
     let mut required = config.max_iterations;
-    while iterations < config.max_iterations.min(required.max(config.min_iterations)) {
+    while iterations
+        < config
+            .max_iterations
+            .min(required.max(config.min_iterations))
+    {
         iterations += 1;
         let len = draw(rng, n, k, &mut sample);
         let sample = &sample[..len];

@@ -4,8 +4,8 @@
 use proptest::prelude::*;
 use rand_core::RngCore;
 use relais_ransac::{
-    ransac, required_iterations, Config, Error, Estimator, LineEstimator, PlaneEstimator,
-    Scoring, SplitMix64, StopReason,
+    ransac, required_iterations, Config, Error, Estimator, LineEstimator, PlaneEstimator, Scoring,
+    SplitMix64, StopReason,
 };
 
 fn uniform(rng: &mut SplitMix64, lo: f64, hi: f64) -> f64 {
@@ -22,7 +22,10 @@ fn line_data(seed: u64, n: usize, outlier_ratio: f64, noise: f64) -> (Vec<[f64; 
     let mut truth = Vec::new();
     for i in 0..n {
         if i < n_out {
-            pts.push([uniform(&mut rng, -20.0, 20.0), uniform(&mut rng, -60.0, 60.0)]);
+            pts.push([
+                uniform(&mut rng, -20.0, 20.0),
+                uniform(&mut rng, -60.0, 60.0),
+            ]);
             truth.push(false);
         } else {
             let x = uniform(&mut rng, -20.0, 20.0);
@@ -43,9 +46,14 @@ fn line_with_0_to_70_percent_outliers() {
             let (pts, truth) = line_data(seed * 31 + case as u64, 200, ratio, 0.05);
             let mut mask = vec![false; pts.len()];
             let config = Config::new(0.1).with_max_iterations(5000);
-            let est = ransac(&LineEstimator::new(&pts), &config, &mut SplitMix64::new(seed), &mut mask)
-                .unwrap()
-                .unwrap();
+            let est = ransac(
+                &LineEstimator::new(&pts),
+                &config,
+                &mut SplitMix64::new(seed),
+                &mut mask,
+            )
+            .unwrap()
+            .unwrap();
             // Every true inlier is within the threshold of the true line; random outliers
             // may fall near it too, so count misses and false alarms separately.
             let missed = truth.iter().zip(&mask).filter(|(t, m)| **t && !**m).count();
@@ -55,7 +63,11 @@ fn line_with_0_to_70_percent_outliers() {
                 "ratio {ratio} seed {seed}: missed {missed} of {true_inliers}"
             );
             assert_eq!(est.inlier_count, mask.iter().filter(|m| **m).count());
-            assert_eq!(est.stop, StopReason::Confidence, "ratio {ratio} seed {seed}");
+            assert_eq!(
+                est.stop,
+                StopReason::Confidence,
+                "ratio {ratio} seed {seed}"
+            );
         }
     }
 }
@@ -66,8 +78,12 @@ fn plane_with_0_to_70_percent_outliers() {
         for seed in 0..20u64 {
             let mut rng = SplitMix64::new(1000 + seed);
             // A façade-like plane: normal roughly horizontal.
-            let normal = nalgebra::Vector3::new(uniform(&mut rng, -1.0, 1.0), uniform(&mut rng, -1.0, 1.0), 0.2)
-                .normalize();
+            let normal = nalgebra::Vector3::new(
+                uniform(&mut rng, -1.0, 1.0),
+                uniform(&mut rng, -1.0, 1.0),
+                0.2,
+            )
+            .normalize();
             let d = uniform(&mut rng, -30.0, 30.0);
             let (u, v) = {
                 let a = normal.cross(&nalgebra::Vector3::z()).normalize();
@@ -77,7 +93,11 @@ fn plane_with_0_to_70_percent_outliers() {
             let pts: Vec<[f64; 3]> = (0..300)
                 .map(|i| {
                     if i < n_out {
-                        [uniform(&mut rng, -40.0, 40.0), uniform(&mut rng, -40.0, 40.0), uniform(&mut rng, -40.0, 40.0)]
+                        [
+                            uniform(&mut rng, -40.0, 40.0),
+                            uniform(&mut rng, -40.0, 40.0),
+                            uniform(&mut rng, -40.0, 40.0),
+                        ]
                     } else {
                         let p = -normal * d
                             + u * uniform(&mut rng, -15.0, 15.0)
@@ -88,11 +108,26 @@ fn plane_with_0_to_70_percent_outliers() {
                 })
                 .collect();
             let mut mask = vec![false; pts.len()];
-            let est = ransac(&PlaneEstimator::new(&pts), &Config::new(0.05), &mut SplitMix64::new(seed), &mut mask)
-                .unwrap()
-                .unwrap();
-            let angle = est.model.normal.dot(&normal).abs().min(1.0).acos().to_degrees();
-            assert!(angle < 0.5, "ratio {ratio} seed {seed}: normal off by {angle}°");
+            let est = ransac(
+                &PlaneEstimator::new(&pts),
+                &Config::new(0.05),
+                &mut SplitMix64::new(seed),
+                &mut mask,
+            )
+            .unwrap()
+            .unwrap();
+            let angle = est
+                .model
+                .normal
+                .dot(&normal)
+                .abs()
+                .min(1.0)
+                .acos()
+                .to_degrees();
+            assert!(
+                angle < 0.5,
+                "ratio {ratio} seed {seed}: normal off by {angle}°"
+            );
             assert!((est.model.d.abs() - d.abs()).abs() < 0.05);
             assert!(est.inlier_count >= 300 - n_out - 3);
         }
@@ -105,9 +140,14 @@ fn same_seed_same_result_other_seed_other_samples() {
     let run = |seed| {
         let mut mask = vec![false; pts.len()];
         let config = Config::new(0.1).with_local_optimisation(false);
-        let e = ransac(&LineEstimator::new(&pts), &config, &mut SplitMix64::new(seed), &mut mask)
-            .unwrap()
-            .unwrap();
+        let e = ransac(
+            &LineEstimator::new(&pts),
+            &config,
+            &mut SplitMix64::new(seed),
+            &mut mask,
+        )
+        .unwrap()
+        .unwrap();
         (e, mask)
     };
     assert_eq!(run(42), run(42));
@@ -136,9 +176,14 @@ fn stops_at_the_cap_when_the_consensus_is_too_small() {
     let (pts, _) = line_data(9, 100, 0.9, 0.05);
     let mut mask = vec![false; pts.len()];
     let config = Config::new(0.1).with_max_iterations(30);
-    let est = ransac(&LineEstimator::new(&pts), &config, &mut SplitMix64::new(1), &mut mask)
-        .unwrap()
-        .unwrap();
+    let est = ransac(
+        &LineEstimator::new(&pts),
+        &config,
+        &mut SplitMix64::new(1),
+        &mut mask,
+    )
+    .unwrap()
+    .unwrap();
     assert_eq!(est.iterations, 30);
     assert_eq!(est.stop, StopReason::MaxIterations);
 }
@@ -146,10 +191,18 @@ fn stops_at_the_cap_when_the_consensus_is_too_small() {
 #[test]
 fn degenerate_samples_are_rejected_not_fitted() {
     // All points on one line: every plane sample is collinear.
-    let pts: Vec<[f64; 3]> = (0..20).map(|i| [f64::from(i), 2.0 * f64::from(i), 0.5]).collect();
+    let pts: Vec<[f64; 3]> = (0..20)
+        .map(|i| [f64::from(i), 2.0 * f64::from(i), 0.5])
+        .collect();
     let mut mask = vec![true; pts.len()];
     let config = Config::new(0.1).with_max_iterations(50);
-    let out = ransac(&PlaneEstimator::new(&pts), &config, &mut SplitMix64::new(3), &mut mask).unwrap();
+    let out = ransac(
+        &PlaneEstimator::new(&pts),
+        &config,
+        &mut SplitMix64::new(3),
+        &mut mask,
+    )
+    .unwrap();
     assert!(out.is_none());
     assert!(mask.iter().all(|m| !m));
 }
@@ -160,12 +213,22 @@ fn bad_inputs_are_errors() {
     let mut mask = [false; 1];
     let mut rng = SplitMix64::new(0);
     assert_eq!(
-        ransac(&LineEstimator::new(&pts), &Config::new(1.0), &mut rng, &mut mask),
+        ransac(
+            &LineEstimator::new(&pts),
+            &Config::new(1.0),
+            &mut rng,
+            &mut mask
+        ),
         Err(Error::TooFewData { needed: 2, got: 1 })
     );
     let pts = [[0.0, 0.0], [1.0, 1.0], [2.0, 2.0]];
     assert_eq!(
-        ransac(&LineEstimator::new(&pts), &Config::new(1.0), &mut rng, &mut mask),
+        ransac(
+            &LineEstimator::new(&pts),
+            &Config::new(1.0),
+            &mut rng,
+            &mut mask
+        ),
         Err(Error::MaskTooShort { needed: 3, got: 1 })
     );
     let mut mask = [false; 3];
@@ -174,7 +237,9 @@ fn bad_inputs_are_errors() {
         Config::new(f64::NAN),
         Config::new(1.0).with_confidence(1.0),
         Config::new(1.0).with_max_iterations(0),
-        Config::new(1.0).with_min_iterations(5).with_max_iterations(4),
+        Config::new(1.0)
+            .with_min_iterations(5)
+            .with_max_iterations(4),
     ] {
         assert_eq!(
             ransac(&LineEstimator::new(&pts), &bad, &mut rng, &mut mask),
@@ -189,11 +254,22 @@ fn ransac_and_msac_scoring_both_find_the_line() {
     for scoring in [Scoring::Ransac, Scoring::Msac] {
         for lo in [false, true] {
             let mut mask = vec![false; pts.len()];
-            let config = Config::new(0.05).with_scoring(scoring).with_local_optimisation(lo);
-            let est = ransac(&LineEstimator::new(&pts), &config, &mut SplitMix64::new(2), &mut mask)
-                .unwrap()
-                .unwrap();
-            assert!(est.inlier_count >= 70, "{scoring:?} lo={lo}: {}", est.inlier_count);
+            let config = Config::new(0.05)
+                .with_scoring(scoring)
+                .with_local_optimisation(lo);
+            let est = ransac(
+                &LineEstimator::new(&pts),
+                &config,
+                &mut SplitMix64::new(2),
+                &mut mask,
+            )
+            .unwrap()
+            .unwrap();
+            assert!(
+                est.inlier_count >= 70,
+                "{scoring:?} lo={lo}: {}",
+                est.inlier_count
+            );
         }
     }
 }

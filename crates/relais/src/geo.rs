@@ -122,9 +122,13 @@ impl Converter {
                 .map_err(|e| e.to_string())?,
             Converter::Ecef => {
                 let z = third.ok_or("ECEF needs X Y Z")?;
-                Ecef { x: v[0], y: v[1], z }
-                    .to_geodetic(&Ellipsoid::WGS84)
-                    .map_err(|e| e.to_string())?
+                Ecef {
+                    x: v[0],
+                    y: v[1],
+                    z,
+                }
+                .to_geodetic(&Ellipsoid::WGS84)
+                .map_err(|e| e.to_string())?
             }
             Converter::Enu(frame) => frame
                 .to_geodetic(&Enu {

@@ -12,12 +12,19 @@ fn geo(args: &[&str], input: &str) -> Output {
         .stderr(Stdio::piped())
         .spawn()
         .unwrap();
-    child.stdin.take().unwrap().write_all(input.as_bytes()).unwrap();
+    child
+        .stdin
+        .take()
+        .unwrap()
+        .write_all(input.as_bytes())
+        .unwrap();
     child.wait_with_output().unwrap()
 }
 
 fn numbers(line: &str) -> Vec<f64> {
-    line.split_whitespace().map(|s| s.parse().unwrap()).collect()
+    line.split_whitespace()
+        .map(|s| s.parse().unwrap())
+        .collect()
 }
 
 #[test]
@@ -27,7 +34,10 @@ fn lambert93_matches_proj_with_four_decimals() {
     assert!(out.status.success());
     let v = numbers(std::str::from_utf8(&out.stdout).unwrap().trim());
     assert_eq!(v.len(), 2);
-    assert!((v[0] - 658_553.0014).abs() < 1.5e-4 && (v[1] - 6_860_450.6838).abs() < 1.5e-4, "{v:?}");
+    assert!(
+        (v[0] - 658_553.001_4).abs() < 1.5e-4 && (v[1] - 6_860_450.683_8).abs() < 1.5e-4,
+        "{v:?}"
+    );
 }
 
 #[test]
@@ -36,10 +46,16 @@ fn comments_blank_lines_and_bad_lines() {
     let out = geo(&["--to", "lambert93"], input);
     assert_eq!(out.status.code(), Some(1));
     let stdout = String::from_utf8(out.stdout).unwrap();
-    assert_eq!(stdout, "700000.0000 6600000.0000 100.0000\n700000.0000 6600000.0000\n");
+    assert_eq!(
+        stdout,
+        "700000.0000 6600000.0000 100.0000\n700000.0000 6600000.0000\n"
+    );
     let stderr = String::from_utf8(out.stderr).unwrap();
     assert!(stderr.contains("line 4:"), "{stderr}");
-    assert!(stderr.contains("line 5:") && stderr.contains("outside"), "{stderr}");
+    assert!(
+        stderr.contains("line 5:") && stderr.contains("outside"),
+        "{stderr}"
+    );
 }
 
 #[test]
@@ -56,10 +72,17 @@ fn every_target_round_trips_through_inverse() {
         let mut inv = args.clone();
         inv.push("--inverse");
         let back = geo(&inv, std::str::from_utf8(&forward.stdout).unwrap());
-        assert!(back.status.success(), "{args:?}: {}", String::from_utf8_lossy(&back.stderr));
+        assert!(
+            back.status.success(),
+            "{args:?}: {}",
+            String::from_utf8_lossy(&back.stderr)
+        );
         let v = numbers(std::str::from_utf8(&back.stdout).unwrap().trim());
         // 4 decimals of metres ≈ 1e-9 degrees.
-        assert!((v[0] - 48.6244).abs() < 2e-9 && (v[1] - 2.4444).abs() < 2e-9, "{args:?}: {v:?}");
+        assert!(
+            (v[0] - 48.6244).abs() < 2e-9 && (v[1] - 2.4444).abs() < 2e-9,
+            "{args:?}: {v:?}"
+        );
         assert!((v[2] - 80.0).abs() < 2e-4, "{args:?}: {v:?}");
     }
 }

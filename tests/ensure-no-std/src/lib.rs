@@ -1,0 +1,49 @@
+//! Calls one entry point of every no_std crate so that each is linked into a `#![no_std]`
+//! staticlib. No `extern crate alloc` anywhere: the alloc-free crates must not need it.
+#![no_std]
+
+use core::panic::PanicInfo;
+use nalgebra::{Vector2, Vector3};
+
+#[panic_handler]
+fn panic(_info: &PanicInfo) -> ! {
+    loop {}
+}
+
+/// Lambert-93 easting of a point, or NaN on error (the C caller checks).
+#[no_mangle]
+pub extern "C" fn relais_lambert93_x(lat_deg: f64, lon_deg: f64) -> f64 {
+    relais_geodesy::Geodetic::from_degrees(lat_deg, lon_deg, 0.0)
+        .and_then(|g| relais_geodesy::LambertProjection::lambert93().from_wgs84(&g))
+        .map_or(f64::NAN, |(p, _)| p.x)
+}
+
+/// u pixel of a camera-frame point through the uEye preset.
+#[no_mangle]
+pub extern "C" fn relais_project_u(x: f64, y: f64, z: f64) -> f64 {
+    let cam = relais_camera_model::Camera::ueye_ui_2220re();
+    let u = cam.project(&Vector3::new(x, y, z)).map_or(f64::NAN, |p| p.x);
+    let back = cam.undistort(&Vector2::new(u, 100.0)).map_or(f64::NAN, |n| n.x);
+    u + 0.0 * back
+}
+
+/// Calibrates from 8 points passed as 24 + 16 doubles.
+#[no_mangle]
+pub extern "C" fn relais_calibrate_fx(world: &[f64; 24], pixels: &[f64; 16]) -> f64 {
+    let w: [Vector3<f64>; 8] = core::array::from_fn(|i| Vector3::new(world[3 * i], world[3 * i + 1], world[3 * i + 2]));
+    let p: [Vector2<f64>; 8] = core::array::from_fn(|i| Vector2::new(pixels[2 * i], pixels[2 * i + 1]));
+    relais_camera_model::calibrate_dlt(&w, &p).map_or(f64::NAN, |c| c.decomposition.intrinsics.fx)
+}
+
+/// Number of inliers of a robust line fit over 32 points.
+#[no_mangle]
+pub extern "C" fn relais_line_inliers(points: &[[f64; 2]; 32], seed: u64) -> usize {
+    let mut mask = [false; 32];
+    let estimator = relais_ransac::LineEstimator::new(points);
+    let config = relais_ransac::Config::new(0.1);
+    let mut rng = relais_ransac::SplitMix64::new(seed);
+    match relais_ransac::ransac(&estimator, &config, &mut rng, &mut mask) {
+        Ok(Some(e)) => e.inlier_count,
+        _ => 0,
+    }
+}
