@@ -113,7 +113,12 @@ impl Camera {
         if !self.distortion.in_domain(&n) {
             return Err(ProjectError::OutsideDistortionDomain);
         }
-        Ok(self.intrinsics.to_pixel(&self.distortion.apply(&n)))
+        let pixel = self.intrinsics.to_pixel(&self.distortion.apply(&n));
+        if pixel.iter().all(|v| v.is_finite()) {
+            Ok(pixel)
+        } else {
+            Err(ProjectError::OutsideDistortionDomain)
+        }
     }
 
     /// Pixel of `p_c` and the 2×3 Jacobian ∂(u, v)/∂(X, Y, Z), pixels per unit of `p_c`.
@@ -133,7 +138,12 @@ impl Camera {
         let j_k = Matrix2::new(k.fx, k.skew, 0.0, k.fy);
         let inv_z = 1.0 / p_c.z;
         let j_norm = Matrix2x3::new(inv_z, 0.0, -n.x * inv_z, 0.0, inv_z, -n.y * inv_z);
-        Ok((k.to_pixel(&d), j_k * j_dist * j_norm))
+        let (pixel, jacobian) = (k.to_pixel(&d), j_k * j_dist * j_norm);
+        if pixel.iter().chain(jacobian.iter()).all(|v| v.is_finite()) {
+            Ok((pixel, jacobian))
+        } else {
+            Err(ProjectError::OutsideDistortionDomain)
+        }
     }
 
     /// Undistorted normalised image point `(x, y)` of a pixel: the ray is `(x, y, 1)` in the

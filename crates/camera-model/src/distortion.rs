@@ -21,7 +21,8 @@ pub struct Distortion {
     max_r2: f64,
 }
 
-/// Squared radius past which no fold is searched for (a 89° half field of view).
+/// Squared radius past which no fold is searched for (an 89° half field of view): a
+/// distorted camera's domain ends there even if its polynomial never folds.
 const SEARCH_R2: f64 = 3.3e3;
 
 impl Distortion {
@@ -65,7 +66,8 @@ impl Distortion {
     }
 
     /// Radius (normalised units) up to which `r ρ(r)` increases, so the model is
-    /// invertible; infinite when it never folds.
+    /// invertible: the first fold of the radial polynomial, at most √3300 (89° off-axis),
+    /// infinite without radial distortion.
     pub fn max_radius(&self) -> f64 {
         libm::sqrt(self.max_r2)
     }
@@ -108,9 +110,13 @@ impl Distortion {
     }
 }
 
-/// Smallest r² > 0 where d(r ρ(r))/dr = 1 + 3 k1 r² + 5 k2 r⁴ + 7 k3 r⁶ reaches zero, or
-/// infinity. Scans s = r² geometrically, then bisects the bracket.
+/// Smallest r² > 0 where d(r ρ(r))/dr = 1 + 3 k1 r² + 5 k2 r⁴ + 7 k3 r⁶ reaches zero,
+/// [`SEARCH_R2`] if there is none below it, infinity without radial distortion. Scans
+/// s = r² geometrically, then bisects the bracket.
 fn fold_radius2(k1: f64, k2: f64, k3: f64) -> f64 {
+    if k1 == 0.0 && k2 == 0.0 && k3 == 0.0 {
+        return f64::INFINITY;
+    }
     let g = |s: f64| 1.0 + s * (3.0 * k1 + s * (5.0 * k2 + s * 7.0 * k3));
     let mut lo = 0.0;
     let mut s = 1e-4;
@@ -130,5 +136,5 @@ fn fold_radius2(k1: f64, k2: f64, k3: f64) -> f64 {
         lo = s;
         s *= 1.05;
     }
-    f64::INFINITY
+    SEARCH_R2
 }
