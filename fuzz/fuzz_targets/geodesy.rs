@@ -14,7 +14,10 @@ use relais_geodesy::{
 fuzz_target!(|data: &[u8]| {
     let v = floats::<12>(data);
     if let Ok(g) = Geodetic::from_degrees(v[0], v[1], v[2]) {
-        for p in [LambertProjection::lambert93(), LambertProjection::lambert2_etendu()] {
+        for p in [
+            LambertProjection::lambert93(),
+            LambertProjection::lambert2_etendu(),
+        ] {
             if let Ok((xy, h)) = p.from_wgs84(&g) {
                 assert!(all_finite(&[xy.x, xy.y, h]));
             }
@@ -23,17 +26,30 @@ fuzz_target!(|data: &[u8]| {
             assert!(all_finite(&[c.x, c.y, c.z]));
         }
         if let Ok(frame) = LocalFrame::new(Ellipsoid::WGS84, g) {
-            if let Ok(e) = frame.to_geodetic(&Enu { east: v[3], north: v[4], up: v[5] }) {
+            if let Ok(e) = frame.to_geodetic(&Enu {
+                east: v[3],
+                north: v[4],
+                up: v[5],
+            }) {
                 assert!(all_finite(&[e.latitude, e.longitude, e.height]));
             }
         }
     }
-    for p in [LambertProjection::lambert93(), LambertProjection::lambert2_etendu()] {
+    for p in [
+        LambertProjection::lambert93(),
+        LambertProjection::lambert2_etendu(),
+    ] {
         if let Ok(g) = p.to_wgs84(&Projected { x: v[3], y: v[4] }, v[5]) {
             assert!(all_finite(&[g.latitude, g.longitude, g.height]));
         }
     }
-    if let Ok(g) = (Ecef { x: v[6], y: v[7], z: v[8] }).to_geodetic(&Ellipsoid::WGS84) {
+    if let Ok(g) = (Ecef {
+        x: v[6],
+        y: v[7],
+        z: v[8],
+    })
+    .to_geodetic(&Ellipsoid::WGS84)
+    {
         assert!(all_finite(&[g.latitude, g.longitude, g.height]));
     }
     let _ = isometric_latitude(v[9], v[10].abs().min(0.99));

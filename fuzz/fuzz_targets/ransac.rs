@@ -19,7 +19,11 @@ fuzz_target!(|data: &[u8]| {
         .with_max_iterations(usize::from(head[1]) * 4)
         .with_min_iterations(usize::from(head[2] % 8))
         .with_confidence(f64::from(head[3]) / 256.0)
-        .with_scoring(if head[4] & 1 == 0 { Scoring::Msac } else { Scoring::Ransac })
+        .with_scoring(if head[4] & 1 == 0 {
+            Scoring::Msac
+        } else {
+            Scoring::Ransac
+        })
         .with_local_optimisation(head[4] & 2 == 0);
     let seed = u64::from_le_bytes([head[5], head[6], head[7], head[8], head[9], 0, 0, 0]);
 
@@ -29,7 +33,12 @@ fuzz_target!(|data: &[u8]| {
         [f[0], f[1]]
     });
     let mut mask = [false; 64];
-    if let Ok(Some(e)) = ransac(&LineEstimator::new(&line[..n2]), &config, &mut SplitMix64::new(seed), &mut mask) {
+    if let Ok(Some(e)) = ransac(
+        &LineEstimator::new(&line[..n2]),
+        &config,
+        &mut SplitMix64::new(seed),
+        &mut mask,
+    ) {
         assert_eq!(e.inlier_count, mask[..n2].iter().filter(|m| **m).count());
         assert!(all_finite(&e.model.normal));
     }
@@ -39,7 +48,12 @@ fuzz_target!(|data: &[u8]| {
         let f = floats::<3>(body.get(24 * i..).unwrap_or(&[]));
         [f[0], f[1], f[2]]
     });
-    if let Ok(Some(e)) = ransac(&PlaneEstimator::new(&plane[..n3]), &config, &mut SplitMix64::new(seed), &mut mask) {
+    if let Ok(Some(e)) = ransac(
+        &PlaneEstimator::new(&plane[..n3]),
+        &config,
+        &mut SplitMix64::new(seed),
+        &mut mask,
+    ) {
         assert_eq!(e.inlier_count, mask[..n3].iter().filter(|m| **m).count());
         assert!(all_finite(e.model.normal.as_slice()));
     }

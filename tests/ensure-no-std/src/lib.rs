@@ -22,16 +22,22 @@ pub extern "C" fn relais_lambert93_x(lat_deg: f64, lon_deg: f64) -> f64 {
 #[no_mangle]
 pub extern "C" fn relais_project_u(x: f64, y: f64, z: f64) -> f64 {
     let cam = relais_camera_model::Camera::ueye_ui_2220re();
-    let u = cam.project(&Vector3::new(x, y, z)).map_or(f64::NAN, |p| p.x);
-    let back = cam.undistort(&Vector2::new(u, 100.0)).map_or(f64::NAN, |n| n.x);
+    let u = cam
+        .project(&Vector3::new(x, y, z))
+        .map_or(f64::NAN, |p| p.x);
+    let back = cam
+        .undistort(&Vector2::new(u, 100.0))
+        .map_or(f64::NAN, |n| n.x);
     u + 0.0 * back
 }
 
 /// Calibrates from 8 points passed as 24 + 16 doubles.
 #[no_mangle]
 pub extern "C" fn relais_calibrate_fx(world: &[f64; 24], pixels: &[f64; 16]) -> f64 {
-    let w: [Vector3<f64>; 8] = core::array::from_fn(|i| Vector3::new(world[3 * i], world[3 * i + 1], world[3 * i + 2]));
-    let p: [Vector2<f64>; 8] = core::array::from_fn(|i| Vector2::new(pixels[2 * i], pixels[2 * i + 1]));
+    let w: [Vector3<f64>; 8] =
+        core::array::from_fn(|i| Vector3::new(world[3 * i], world[3 * i + 1], world[3 * i + 2]));
+    let p: [Vector2<f64>; 8] =
+        core::array::from_fn(|i| Vector2::new(pixels[2 * i], pixels[2 * i + 1]));
     relais_camera_model::calibrate_dlt(&w, &p).map_or(f64::NAN, |c| c.decomposition.intrinsics.fx)
 }
 
