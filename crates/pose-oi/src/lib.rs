@@ -1,0 +1,26 @@
+#![doc = include_str!("../README.md")]
+#![cfg_attr(not(any(test, feature = "std")), no_std)]
+#![forbid(unsafe_code)]
+#![warn(missing_docs)]
+#![cfg_attr(
+    not(test),
+    warn(clippy::unwrap_used, clippy::expect_used, clippy::panic)
+)]
+
+mod absolute_orientation;
+mod compare;
+mod error;
+mod homography_init;
+mod oi;
+mod p3p;
+mod polynomial;
+mod pose;
+mod precompute;
+mod robust;
+
+pub use compare::{pose_trace, poses_agree, reprojection_stats, rotation_angle, ReprojectionStats};
+pub use error::PoseError;
+pub use oi::{solve_oi, Init, OiConfig, OiSolution};
+pub use p3p::{p3p, p3p_disambiguated, P3pSolutions};
+pub use pose::Pose;
+pub use robust::{solve_robust, RobustConfig, RobustSolution};

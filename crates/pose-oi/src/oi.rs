@@ -1,0 +1,349 @@
+//! Orthogonal Iteration (Lu, Hager & Mjolsness, "Fast and globally convergent pose
+//! estimation from video images", IEEE PAMI 22(6), 2000; SPEC §3, thesis eq. A.27–A.29).
+
+use crate::absolute_orientation::rotation_from_covariance;
+use crate::homography_init::{planar_rotation, plane_basis};
+use crate::precompute::{centroid, select, Pairs, Precomputed, Vec9};
+use crate::{Pose, PoseError};
+use nalgebra::{Matrix3, Rotation3, Vector2, Vector3};
+
+/// Where the iteration starts.
+#[derive(Debug, Clone, Copy, PartialEq)]
+#[non_exhaustive]
+pub enum Init {
+    /// From a known rotation (tracking: the last frame's pose; its translation is not
+    /// needed, OI computes the optimal one).
+    Pose(Pose),
+    /// The paper's weak-perspective start: absolute orientation between the world points
+    /// and the image points placed at unit depth.
+    WeakPerspective,
+    /// The homography between the best-fit plane of the points and the image (façades).
+    Planar,
+    /// Weak perspective, and also the planar start when the points are nearly coplanar;
+    /// the solution with the lower object-space error and all points in front wins.
+    Auto,
+}
+
+/// Stopping rules of the iteration.
+#[derive(Debug, Clone, Copy, PartialEq)]
+#[non_exhaustive]
+pub struct OiConfig {
+    /// Stop when the object-space error decreases by less than this fraction (default 1e-10).
+    pub relative_tolerance: f64,
+    /// Stop when the object-space error, relative to the points' spread, is below this
+    /// (noise-free data; default 1e-24).
+    pub absolute_tolerance: f64,
+    /// Iteration cap per start (default 200).
+    pub max_iterations: usize,
+    /// Thickness ratio (smallest / largest scatter eigenvalue) under which [`Init::Auto`]
+    /// also tries the planar start (default 1e-2).
+    pub planar_ratio: f64,
+}
+
+impl Default for OiConfig {
+    fn default() -> Self {
+        OiConfig {
+            relative_tolerance: 1e-10,
+            absolute_tolerance: 1e-24,
+            max_iterations: 200,
+            planar_ratio: 1e-2,
+        }
+    }
+}
+
+impl OiConfig {
+    /// Sets the relative tolerance.
+    #[must_use]
+    pub fn with_relative_tolerance(mut self, tolerance: f64) -> Self {
+        self.relative_tolerance = tolerance;
+        self
+    }
+
+    /// Sets the iteration cap.
+    #[must_use]
+    pub fn with_max_iterations(mut self, iterations: usize) -> Self {
+        self.max_iterations = iterations;
+        self
+    }
+
+    fn validate(&self) -> Result<(), PoseError> {
+        let ok = self.relative_tolerance.is_finite()
+            && self.relative_tolerance >= 0.0
+            && self.absolute_tolerance.is_finite()
+            && self.absolute_tolerance >= 0.0
+            && self.max_iterations > 0
+            && self.planar_ratio.is_finite();
+        ok.then_some(()).ok_or(PoseError::InvalidConfig)
+    }
+}
+
+/// Result of [`solve_oi`].
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct OiSolution {
+    /// The pose, X_c = R_CW X_w + t_CW, all points in front of the camera.
+    pub pose: Pose,
+    /// Iterations run (summed over starts for [`Init::Auto`]).
+    pub iterations: usize,
+    /// Final object-space error Σ ‖(I − V̂_i)(R p_i + t)‖², world units squared.
+    pub object_space_error: f64,
+    /// Whether a tolerance was reached before the iteration cap.
+    pub converged: bool,
+}
+
+fn vec9(r: &Matrix3<f64>) -> Vec9 {
+    Vec9::from_column_slice(r.as_slice())
+}
+
+/// Validates a correspondence set shared by the solvers.
+pub(crate) fn validate(
+    points_w: &[Vector3<f64>],
+    image: &[Vector2<f64>],
+    needed: usize,
+) -> Result<(), PoseError> {
+    if points_w.len() != image.len() {
+        return Err(PoseError::LengthMismatch);
+    }
+    if points_w.len() < needed {
+        return Err(PoseError::TooFewPoints {
+            needed,
+            got: points_w.len(),
+        });
+    }
+    let finite = points_w.iter().all(|p| p.iter().all(|v| v.is_finite()))
+        && image.iter().all(|p| p.iter().all(|v| v.is_finite()));
+    if !finite {
+        return Err(PoseError::NonFinite);
+    }
+    Ok(())
+}
+
+/// Whether the points span at least a plane (second scatter eigenvalue not negligible).
+fn check_not_collinear(pairs: impl Pairs, c: &Vector3<f64>) -> Result<(), PoseError> {
+    let scatter = pairs.fold(Matrix3::zeros(), |a, (p, _)| {
+        let d = p - c;
+        a + d * d.transpose()
+    });
+    let mut e = scatter.symmetric_eigenvalues();
+    e.as_mut_slice().sort_unstable_by(|a, b| b.total_cmp(a));
+    if e[0] > 0.0 && e[1] > 1e-12 * e[0] && e[0].is_finite() {
+        Ok(())
+    } else {
+        Err(PoseError::Collinear)
+    }
+}
+
+struct Run {
+    r: Rotation3<f64>,
+    error: f64,
+    iterations: usize,
+    converged: bool,
+}
+
+/// OI steps stop once the error decreases by less than this fraction per step; the
+/// remaining (linear, sometimes slow) convergence is done by Gauss–Newton on the same
+/// object-space error, which converges quadratically near the minimum.
+const OI_SWITCH: f64 = 1e-3;
+/// Gauss–Newton steps allowed after the OI phase.
+const MAX_GAUSS_NEWTON: usize = 10;
+
+/// One Orthogonal Iteration step: absolute orientation of the points onto their
+/// projections on the lines of sight.
+fn oi_step(pre: &Precomputed, rv: &Vec9) -> Option<Rotation3<f64>> {
+    let s = pre.g * rv;
+    rotation_from_covariance(&Matrix3::from_column_slice(s.as_slice()))
+}
+
+/// One Gauss–Newton step on E(exp([ω]×) R) = vec(·)ᵀ Q vec(·), linearised in ω.
+fn gauss_newton_step(
+    pre: &Precomputed,
+    r: &Rotation3<f64>,
+    rv: &Vec9,
+) -> Option<(Rotation3<f64>, f64)> {
+    // ∂ vec([ω]× R) / ∂ω: block j (rows 3j..3j+3) is −[R_j]×, R_j the j-th column.
+    let mut j = nalgebra::SMatrix::<f64, 9, 3>::zeros();
+    for c in 0..3 {
+        let col = r.matrix().column(c);
+        j.fixed_view_mut::<3, 3>(3 * c, 0)
+            .copy_from(&(-col.cross_matrix()));
+    }
+    let qj = pre.q * j;
+    let h = j.transpose() * qj;
+    let g = qj.transpose() * rv;
+    let omega = h.try_inverse()? * g;
+    omega
+        .iter()
+        .all(|v| v.is_finite())
+        .then(|| (Rotation3::new(-omega) * r, omega.norm()))
+}
+
+fn iterate(pre: &Precomputed, start: Rotation3<f64>, config: &OiConfig) -> Run {
+    let mut r = start;
+    let mut rv = vec9(r.matrix());
+    let mut error = pre.error(&rv);
+    let floor = config.absolute_tolerance * pre.spread;
+    let mut iterations = 0;
+    let mut converged = false;
+    // Phase 1: Orthogonal Iteration, globally convergent.
+    while iterations < config.max_iterations && error > floor {
+        let Some(next) = oi_step(pre, &rv) else { break };
+        iterations += 1;
+        let next_v = vec9(next.matrix());
+        let next_error = pre.error(&next_v);
+        let decrease = error - next_error;
+        (r, rv) = (next, next_v);
+        let previous = error;
+        error = next_error;
+        if decrease <= config.relative_tolerance * previous {
+            converged = true;
+            break;
+        }
+        if decrease <= OI_SWITCH * previous {
+            break;
+        }
+    }
+    // Phase 2: Gauss–Newton polish of the same error. E = rᵀ Q r is evaluated with an
+    // absolute error of about ε‖Q‖, so near the minimum steps are judged by their size
+    // (the gradient Jᵀ Q r is accurate), and a step is kept unless it clearly increases E.
+    let noise = 1e-13 * pre.q.norm();
+    for _ in 0..MAX_GAUSS_NEWTON {
+        let Some((next, step)) = gauss_newton_step(pre, &r, &rv) else {
+            break;
+        };
+        let next_v = vec9(next.matrix());
+        let next_error = pre.error(&next_v);
+        if next_error > error + noise {
+            break;
+        }
+        iterations += 1;
+        (r, rv, error) = (next, next_v, next_error);
+        if step < 1e-13 {
+            converged = true;
+            break;
+        }
+    }
+    Run {
+        r,
+        error,
+        iterations,
+        converged: converged || error <= floor,
+    }
+}
+
+fn pose_of(pre: &Precomputed, r: &Rotation3<f64>) -> Pose {
+    let t_centred = pre.t * vec9(r.matrix());
+    Pose::new(*r, t_centred - r * pre.centroid)
+}
+
+fn in_front(pose: &Pose, mut pairs: impl Pairs) -> bool {
+    pairs.all(|(p, _)| pose.transform(&p).z > 0.0)
+}
+
+/// Camera pose from n ≥ 4 world points and their **normalised, undistorted** image points
+/// (x, y) — the rays (x, y, 1) — by Orthogonal Iteration. Planar and non-planar point sets.
+/// Each iteration costs O(1) after an O(n) precomputation (see the crate docs).
+///
+/// ```
+/// use nalgebra::{Rotation3, Vector2, Vector3};
+/// use relais_pose_oi::{solve_oi, Init, OiConfig, Pose};
+/// let truth = Pose::new(Rotation3::from_euler_angles(0.1, -0.3, 0.05), Vector3::new(0.5, -0.2, 30.0));
+/// let world: Vec<Vector3<f64>> = (0..8)
+///     .map(|i| Vector3::new((i % 4) as f64 * 3.0, (i / 4) as f64 * 4.0, (i % 3) as f64))
+///     .collect();
+/// let image: Vec<Vector2<f64>> = world
+///     .iter()
+///     .map(|p| { let c = truth.transform(p); Vector2::new(c.x / c.z, c.y / c.z) })
+///     .collect();
+/// let sol = solve_oi(&world, &image, Init::Auto, &OiConfig::default())?;
+/// assert!((sol.pose.t_cw - truth.t_cw).norm() < 1e-8);
+/// # Ok::<(), relais_pose_oi::PoseError>(())
+/// ```
+///
+/// # Errors
+/// [`PoseError`]: fewer than 4 points (use [`crate::p3p`] for 3), mismatched lengths, NaN,
+/// collinear points, an invalid configuration, or [`PoseError::BehindCamera`] when no start
+/// converges to a pose with every point in front of the camera.
+pub fn solve_oi(
+    points_w: &[Vector3<f64>],
+    image: &[Vector2<f64>],
+    init: Init,
+    config: &OiConfig,
+) -> Result<OiSolution, PoseError> {
+    config.validate()?;
+    validate(points_w, image, 4)?;
+    solve_selected(select(points_w, image, None), init, config)
+}
+
+/// [`solve_oi`] on the correspondences of a mask (the inliers of a robust fit), after
+/// validation by the caller.
+pub(crate) fn solve_selected(
+    pairs: impl Pairs,
+    init: Init,
+    config: &OiConfig,
+) -> Result<OiSolution, PoseError> {
+    let count = pairs.clone().count();
+    if count < 4 {
+        return Err(PoseError::TooFewPoints {
+            needed: 4,
+            got: count,
+        });
+    }
+    let c = centroid(pairs.clone());
+    check_not_collinear(pairs.clone(), &c)?;
+    let pre = Precomputed::new(pairs.clone()).ok_or(PoseError::Collinear)?;
+
+    let weak = || {
+        let v_sum = pairs.clone().fold(Vector2::zeros(), |a, (_, x)| a + x);
+        let v_mean = v_sum / count as f64;
+        let s = pairs.clone().fold(Matrix3::zeros(), |a, (p, x)| {
+            let v = Vector3::new(x.x - v_mean.x, x.y - v_mean.y, 0.0);
+            a + v * (p - c).transpose()
+        });
+        // Degenerate image spread: start from the identity.
+        rotation_from_covariance(&s).unwrap_or_else(Rotation3::identity)
+    };
+    let planar = |basis: &Matrix3<f64>| planar_rotation(pairs.clone(), &c, basis);
+
+    let mut starts: [Option<Rotation3<f64>>; 2] = [None, None];
+    match init {
+        Init::Pose(p) => {
+            if !p.is_finite() {
+                return Err(PoseError::NonFinite);
+            }
+            starts[0] = Some(p.r_cw);
+        }
+        Init::WeakPerspective => starts[0] = Some(weak()),
+        Init::Planar => {
+            let (basis, _) = plane_basis(pairs.clone(), &c);
+            starts[0] = Some(planar(&basis).unwrap_or_else(weak));
+        }
+        Init::Auto => {
+            starts[0] = Some(weak());
+            let (basis, ratio) = plane_basis(pairs.clone(), &c);
+            if ratio < config.planar_ratio {
+                starts[1] = planar(&basis);
+            }
+        }
+    }
+
+    let mut best: Option<OiSolution> = None;
+    let mut iterations = 0;
+    for start in starts.into_iter().flatten() {
+        let run = iterate(&pre, start, config);
+        iterations += run.iterations;
+        let pose = pose_of(&pre, &run.r);
+        if !pose.is_finite() || !in_front(&pose, pairs.clone()) {
+            continue;
+        }
+        if best.is_none_or(|b| run.error < b.object_space_error) {
+            best = Some(OiSolution {
+                pose,
+                iterations: 0,
+                object_space_error: run.error,
+                converged: run.converged,
+            });
+        }
+    }
+    let mut best = best.ok_or(PoseError::BehindCamera)?;
+    best.iterations = iterations;
+    Ok(best)
+}
