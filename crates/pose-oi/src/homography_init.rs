@@ -15,8 +15,18 @@ pub(crate) fn plane_basis(pairs: impl Pairs, centroid: &Vector3<f64>) -> (Matrix
         a + d * d.transpose()
     });
     let eigen = scatter.symmetric_eigen();
+    let ev = &eigen.eigenvalues;
     let mut order = [0usize, 1, 2];
-    order.sort_unstable_by(|&a, &b| eigen.eigenvalues[b].total_cmp(&eigen.eigenvalues[a]));
+    // Three elements: a sorting network.
+    if ev[order[0]] < ev[order[1]] {
+        order.swap(0, 1);
+    }
+    if ev[order[1]] < ev[order[2]] {
+        order.swap(1, 2);
+    }
+    if ev[order[0]] < ev[order[1]] {
+        order.swap(0, 1);
+    }
     let e1 = eigen.eigenvectors.column(order[0]).into_owned();
     let e2 = eigen.eigenvectors.column(order[1]).into_owned();
     let e3 = e1.cross(&e2);
@@ -59,28 +69,25 @@ pub(crate) fn planar_rotation(
     };
     let (cp, sp) = normalisation(pairs.clone().map(|(p, _)| plane(&p)));
     let (ci, si) = normalisation(pairs.clone().map(|(_, x)| x));
-    // Normal equations of the 2n × 9 DLT system (normalised, so well conditioned).
-    let mut ata = SMatrix::<f64, 9, 9>::zeros();
+    // The DLT with h₉ = 1 (the plane's centroid, the origin of the normalised plane
+    // coordinates, is in view, so h₉ ≠ 0): 8×8 normal equations solved by Cholesky.
+    let mut ata = SMatrix::<f64, 8, 8>::zeros();
+    let mut atb = SMatrix::<f64, 8, 1>::zeros();
     for (p, x) in pairs {
         let u = (plane(&p) - cp) * sp;
         let m = (x - ci) * si;
         let rows = [
-            [-u.x, -u.y, -1.0, 0.0, 0.0, 0.0, m.x * u.x, m.x * u.y, m.x],
-            [0.0, 0.0, 0.0, -u.x, -u.y, -1.0, m.y * u.x, m.y * u.y, m.y],
+            ([u.x, u.y, 1.0, 0.0, 0.0, 0.0, -m.x * u.x, -m.x * u.y], m.x),
+            ([0.0, 0.0, 0.0, u.x, u.y, 1.0, -m.y * u.x, -m.y * u.y], m.y),
         ];
-        for row in rows {
-            let r = SMatrix::<f64, 9, 1>::from_row_slice(&row);
+        for (row, rhs) in rows {
+            let r = SMatrix::<f64, 8, 1>::from_row_slice(&row);
             ata += r * r.transpose();
+            atb += r * rhs;
         }
     }
-    let eigen = ata.symmetric_eigen();
-    let (imin, _) = eigen
-        .eigenvalues
-        .iter()
-        .enumerate()
-        .min_by(|a, b| a.1.total_cmp(b.1))?;
-    let h = eigen.eigenvectors.column(imin);
-    let hn = Matrix3::new(h[0], h[1], h[2], h[3], h[4], h[5], h[6], h[7], h[8]);
+    let h = ata.cholesky()?.solve(&atb);
+    let hn = Matrix3::new(h[0], h[1], h[2], h[3], h[4], h[5], h[6], h[7], 1.0);
     // Undo the normalisations: H = Ti⁻¹ Hn Tp.
     let ti_inv = Matrix3::new(1.0 / si, 0.0, ci.x, 0.0, 1.0 / si, ci.y, 0.0, 0.0, 1.0);
     let tp = Matrix3::new(sp, 0.0, -sp * cp.x, 0.0, sp, -sp * cp.y, 0.0, 0.0, 1.0);

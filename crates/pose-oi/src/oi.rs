@@ -123,9 +123,10 @@ fn check_not_collinear(pairs: impl Pairs, c: &Vector3<f64>) -> Result<(), PoseEr
         let d = p - c;
         a + d * d.transpose()
     });
-    let mut e = scatter.symmetric_eigenvalues();
-    e.as_mut_slice().sort_unstable_by(|a, b| b.total_cmp(a));
-    if e[0] > 0.0 && e[1] > 1e-12 * e[0] && e[0].is_finite() {
+    let e = scatter.symmetric_eigenvalues();
+    let (largest, smallest) = (e.max(), e.min());
+    let middle = e.sum() - largest - smallest;
+    if largest > 0.0 && middle > 1e-12 * largest && largest.is_finite() {
         Ok(())
     } else {
         Err(PoseError::Collinear)
@@ -139,12 +140,15 @@ struct Run {
     converged: bool,
 }
 
-/// OI steps stop once the error decreases by less than this fraction per step; the
-/// remaining (linear, sometimes slow) convergence is done by Gauss–Newton on the same
-/// object-space error, which converges quadratically near the minimum.
-const OI_SWITCH: f64 = 1e-3;
-/// Gauss–Newton steps allowed after the OI phase.
-const MAX_GAUSS_NEWTON: usize = 10;
+/// OI hands over to Gauss–Newton once a step decreases the error by less than this
+/// fraction: OI converges globally but linearly (slowly on narrow fields of view), GN on
+/// the same object-space error quadratically near the minimum. If GN cannot make progress
+/// OI resumes, with a ten times stricter hand-over.
+const OI_SWITCH: f64 = 0.05;
+/// Gauss–Newton steps allowed per hand-over.
+const MAX_GAUSS_NEWTON: usize = 8;
+/// A Gauss–Newton step smaller than this (radians) ends the solve.
+const GN_STEP_TOLERANCE: f64 = 1e-13;
 
 /// One Orthogonal Iteration step: absolute orientation of the points onto their
 /// projections on the lines of sight.
@@ -153,12 +157,12 @@ fn oi_step(pre: &Precomputed, rv: &Vec9) -> Option<Rotation3<f64>> {
     rotation_from_covariance(&Matrix3::from_column_slice(s.as_slice()))
 }
 
-/// One Gauss–Newton step on E(exp([ω]×) R) = vec(·)ᵀ Q vec(·), linearised in ω.
-fn gauss_newton_step(
+/// The Gauss–Newton step ω on E(exp([ω]×) R) = vec(·)ᵀ Q vec(·), linearised in ω.
+fn gauss_newton_direction(
     pre: &Precomputed,
     r: &Rotation3<f64>,
     rv: &Vec9,
-) -> Option<(Rotation3<f64>, f64)> {
+) -> Option<Vector3<f64>> {
     // ∂ vec([ω]× R) / ∂ω: block j (rows 3j..3j+3) is −[R_j]×, R_j the j-th column.
     let mut j = nalgebra::SMatrix::<f64, 9, 3>::zeros();
     for c in 0..3 {
@@ -169,63 +173,95 @@ fn gauss_newton_step(
     let qj = pre.q * j;
     let h = j.transpose() * qj;
     let g = qj.transpose() * rv;
-    let omega = h.try_inverse()? * g;
-    omega
-        .iter()
-        .all(|v| v.is_finite())
-        .then(|| (Rotation3::new(-omega) * r, omega.norm()))
+    let omega = -(h.cholesky()?.solve(&g));
+    omega.iter().all(|v| v.is_finite()).then_some(omega)
+}
+
+enum Polish {
+    /// The step became negligible: converged.
+    Converged,
+    /// No step decreased the error: back to OI.
+    Stalled,
+}
+
+/// Gauss–Newton with step halving. E = rᵀ Q r is evaluated with an absolute error of
+/// about ε‖Q‖, so near the minimum steps are judged by their size (the gradient is
+/// accurate where E is not), and a step is kept unless it clearly increases E.
+fn polish(
+    pre: &Precomputed,
+    state: &mut (Rotation3<f64>, Vec9, f64),
+    iterations: &mut usize,
+) -> Polish {
+    let noise = 1e-13 * pre.q.norm();
+    for step in 0..MAX_GAUSS_NEWTON {
+        let (r, rv, error) = *state;
+        let Some(omega) = gauss_newton_direction(pre, &r, &rv) else {
+            return Polish::Stalled;
+        };
+        let mut accepted = false;
+        let mut scale = 1.0;
+        for _ in 0..3 {
+            let next = Rotation3::new(omega * scale) * r;
+            let next_v = vec9(next.matrix());
+            let next_error = pre.error(&next_v);
+            if next_error <= error + noise {
+                *state = (next, next_v, next_error);
+                accepted = true;
+                break;
+            }
+            scale *= 0.5;
+        }
+        *iterations += 1;
+        if !accepted {
+            return if step == 0 {
+                Polish::Stalled
+            } else {
+                Polish::Converged
+            };
+        }
+        if omega.norm() * scale < GN_STEP_TOLERANCE {
+            return Polish::Converged;
+        }
+    }
+    Polish::Converged
 }
 
 fn iterate(pre: &Precomputed, start: Rotation3<f64>, config: &OiConfig) -> Run {
-    let mut r = start;
-    let mut rv = vec9(r.matrix());
-    let mut error = pre.error(&rv);
+    let rv = vec9(start.matrix());
+    let mut state = (start, rv, pre.error(&rv));
     let floor = config.absolute_tolerance * pre.spread;
     let mut iterations = 0;
+    let mut switch = OI_SWITCH;
     let mut converged = false;
-    // Phase 1: Orthogonal Iteration, globally convergent.
-    while iterations < config.max_iterations && error > floor {
-        let Some(next) = oi_step(pre, &rv) else { break };
-        iterations += 1;
-        let next_v = vec9(next.matrix());
-        let next_error = pre.error(&next_v);
-        let decrease = error - next_error;
-        (r, rv) = (next, next_v);
-        let previous = error;
-        error = next_error;
-        if decrease <= config.relative_tolerance * previous {
-            converged = true;
-            break;
-        }
-        if decrease <= OI_SWITCH * previous {
-            break;
-        }
-    }
-    // Phase 2: Gauss–Newton polish of the same error. E = rᵀ Q r is evaluated with an
-    // absolute error of about ε‖Q‖, so near the minimum steps are judged by their size
-    // (the gradient Jᵀ Q r is accurate), and a step is kept unless it clearly increases E.
-    let noise = 1e-13 * pre.q.norm();
-    for _ in 0..MAX_GAUSS_NEWTON {
-        let Some((next, step)) = gauss_newton_step(pre, &r, &rv) else {
+    // E is computed with an absolute error of about ε‖Q‖, so a tiny E does not end the
+    // solve by itself: the Gauss–Newton polish (judged by step size) always runs last.
+    while iterations < config.max_iterations {
+        let Some(next) = oi_step(pre, &state.1) else {
             break;
         };
+        iterations += 1;
         let next_v = vec9(next.matrix());
         let next_error = pre.error(&next_v);
-        if next_error > error + noise {
-            break;
-        }
-        iterations += 1;
-        (r, rv, error) = (next, next_v, next_error);
-        if step < 1e-13 {
-            converged = true;
-            break;
+        let decrease = state.2 - next_error;
+        let previous = state.2;
+        state = (next, next_v, next_error);
+        let small =
+            decrease <= switch * previous || decrease <= config.relative_tolerance * previous;
+        if small || state.2 <= floor {
+            match polish(pre, &mut state, &mut iterations) {
+                Polish::Converged => {
+                    converged = true;
+                    break;
+                }
+                Polish::Stalled => switch *= 0.1,
+            }
         }
     }
     Run {
-        r,
-        error,
+        r: state.0,
+        error: state.2,
         iterations,
-        converged: converged || error <= floor,
+        converged: converged || state.2 <= floor,
     }
 }
 
