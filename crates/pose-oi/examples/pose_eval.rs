@@ -8,9 +8,9 @@
 
 use nalgebra::Vector2;
 use relais_camera_model::Camera;
-use relais_pose_oi::{solve_oi, solve_robust, Init, OiConfig, RobustConfig};
+use relais_pose_oi::{solve_pose, solve_robust, Init, OiConfig, RobustConfig};
 use relais_ransac::SplitMix64;
-use relais_test_support::{facade_scene, normalised, pose_errors, Rng, Scene};
+use relais_test_support::{facade_scene, pose_errors, Rng, Scene};
 use serde_json::json;
 use std::time::Instant;
 
@@ -97,14 +97,21 @@ fn main() {
             .collect();
         if row.outliers == 0.0 {
             let (mut rot, mut pos, mut times, mut fail) = (Vec::new(), Vec::new(), Vec::new(), 0);
+            let mut scratch = vec![Vector2::zeros(); row.n];
             for s in &scenes {
                 let start = Instant::now();
-                // Pixels to rays is part of the job, as in OpenCV's solvePnP.
-                let image = normalised(&camera, &s.pixels);
-                let sol = solve_oi(&s.points_w, &image, Init::Auto, &OiConfig::default());
+                // Pixels in, pose out, as OpenCV's solvePnP: undistortion, OI, refinement.
+                let sol = solve_pose(
+                    &camera,
+                    &s.points_w,
+                    &s.pixels,
+                    Init::Auto,
+                    &OiConfig::default(),
+                    &mut scratch,
+                );
                 times.push(start.elapsed().as_secs_f64() * 1e6);
                 match sol {
-                    Ok(sol) => {
+                    Ok((sol, _)) => {
                         let (r, p) = pose_errors(&sol.pose, &s.truth);
                         fail += usize::from(r > FAILURE_DEG);
                         rot.push(r);

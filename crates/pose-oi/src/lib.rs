@@ -16,11 +16,12 @@ mod p3p;
 mod polynomial;
 mod pose;
 mod precompute;
+mod refine;
 mod robust;
 
 pub use compare::{pose_trace, poses_agree, reprojection_stats, rotation_angle, ReprojectionStats};
 pub use error::PoseError;
-pub use oi::{solve_oi, Init, OiConfig, OiSolution};
+pub use oi::{solve_oi, solve_pose, Init, OiConfig, OiSolution, MAX_STARTS};
 pub use p3p::{p3p, p3p_disambiguated, P3pSolutions};
 pub use pose::Pose;
 pub use robust::{solve_robust, RobustConfig, RobustSolution};

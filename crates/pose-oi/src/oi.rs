@@ -4,8 +4,11 @@
 use crate::absolute_orientation::rotation_from_covariance;
 use crate::homography_init::{planar_rotation, plane_basis};
 use crate::precompute::{centroid, select, Pairs, Precomputed, Vec9};
+use crate::refine::refine_pixels;
+use crate::{reprojection_stats, ReprojectionStats};
 use crate::{Pose, PoseError};
 use nalgebra::{Matrix3, Rotation3, Vector2, Vector3};
+use relais_camera_model::Camera;
 
 /// Where the iteration starts.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -19,8 +22,10 @@ pub enum Init {
     WeakPerspective,
     /// The homography between the best-fit plane of the points and the image (façades).
     Planar,
-    /// Weak perspective, and also the planar start when the points are nearly coplanar;
-    /// the solution with the lower object-space error and all points in front wins.
+    /// Weak perspective, the planar start when the points are nearly coplanar, and for
+    /// small sets (n ≤ 16, where OI's error can have several minima) the P3P solutions of
+    /// three well-spread points; the solution with the lowest object-space error and all
+    /// points in front wins.
     Auto,
 }
 
@@ -38,6 +43,10 @@ pub struct OiConfig {
     /// Thickness ratio (smallest / largest scatter eigenvalue) under which [`Init::Auto`]
     /// also tries the planar start (default 1e-2).
     pub planar_ratio: f64,
+    /// Gauss–Newton steps on the pixel reprojection error (thesis eq. 2.4) after OI, in
+    /// [`solve_pose`] and [`crate::solve_robust`]; 0 keeps the object-space optimum
+    /// (default 3). [`solve_oi`], which has no camera, never refines.
+    pub image_refinement_iterations: usize,
 }
 
 impl Default for OiConfig {
@@ -47,6 +56,7 @@ impl Default for OiConfig {
             absolute_tolerance: 1e-24,
             max_iterations: 200,
             planar_ratio: 1e-2,
+            image_refinement_iterations: 3,
         }
     }
 }
@@ -66,6 +76,13 @@ impl OiConfig {
         self
     }
 
+    /// Sets the number of pixel-space Gauss–Newton steps after OI (0: none).
+    #[must_use]
+    pub fn with_image_refinement(mut self, iterations: usize) -> Self {
+        self.image_refinement_iterations = iterations;
+        self
+    }
+
     fn validate(&self) -> Result<(), PoseError> {
         let ok = self.relative_tolerance.is_finite()
             && self.relative_tolerance >= 0.0
@@ -82,12 +99,15 @@ impl OiConfig {
 pub struct OiSolution {
     /// The pose, X_c = R_CW X_w + t_CW, all points in front of the camera.
     pub pose: Pose,
-    /// Iterations run (summed over starts for [`Init::Auto`]).
+    /// Iterations run (OI and Gauss–Newton steps, summed over starts for [`Init::Auto`]; at
+    /// most [`MAX_STARTS`] × [`OiConfig::max_iterations`]).
     pub iterations: usize,
     /// Final object-space error Σ ‖(I − V̂_i)(R p_i + t)‖², world units squared.
     pub object_space_error: f64,
     /// Whether a tolerance was reached before the iteration cap.
     pub converged: bool,
+    /// Pixel-space Gauss–Newton steps applied after OI (0 from [`solve_oi`]).
+    pub refinement_steps: usize,
 }
 
 fn vec9(r: &Matrix3<f64>) -> Vec9 {
@@ -135,7 +155,6 @@ fn check_not_collinear(pairs: impl Pairs, c: &Vector3<f64>) -> Result<(), PoseEr
 
 struct Run {
     r: Rotation3<f64>,
-    error: f64,
     iterations: usize,
     converged: bool,
 }
@@ -144,7 +163,7 @@ struct Run {
 /// fraction: OI converges globally but linearly (slowly on narrow fields of view), GN on
 /// the same object-space error quadratically near the minimum. If GN cannot make progress
 /// OI resumes, with a ten times stricter hand-over.
-const OI_SWITCH: f64 = 0.05;
+const OI_SWITCH: f64 = 0.3;
 /// Gauss–Newton steps allowed per hand-over.
 const MAX_GAUSS_NEWTON: usize = 8;
 /// A Gauss–Newton step smaller than this (radians) ends the solve.
@@ -182,6 +201,8 @@ enum Polish {
     Converged,
     /// No step decreased the error: back to OI.
     Stalled,
+    /// The iteration cap was reached.
+    Budget,
 }
 
 /// Gauss–Newton with step halving. E = rᵀ Q r is evaluated with an absolute error of
@@ -191,9 +212,13 @@ fn polish(
     pre: &Precomputed,
     state: &mut (Rotation3<f64>, Vec9, f64),
     iterations: &mut usize,
+    max_iterations: usize,
 ) -> Polish {
     let noise = 1e-13 * pre.q.norm();
     for step in 0..MAX_GAUSS_NEWTON {
+        if *iterations >= max_iterations {
+            return Polish::Budget;
+        }
         let (r, rv, error) = *state;
         let Some(omega) = gauss_newton_direction(pre, &r, &rv) else {
             return Polish::Stalled;
@@ -248,26 +273,69 @@ fn iterate(pre: &Precomputed, start: Rotation3<f64>, config: &OiConfig) -> Run {
         let small =
             decrease <= switch * previous || decrease <= config.relative_tolerance * previous;
         if small || state.2 <= floor {
-            match polish(pre, &mut state, &mut iterations) {
+            match polish(pre, &mut state, &mut iterations, config.max_iterations) {
                 Polish::Converged => {
                     converged = true;
                     break;
                 }
                 Polish::Stalled => switch *= 0.1,
+                Polish::Budget => break,
             }
         }
     }
     Run {
         r: state.0,
-        error: state.2,
         iterations,
         converged: converged || state.2 <= floor,
     }
 }
 
+/// Most starts [`Init::Auto`] tries (weak perspective, planar, four P3P solutions):
+/// [`OiSolution::iterations`] ≤ `MAX_STARTS × OiConfig::max_iterations`.
+pub const MAX_STARTS: usize = 6;
+
+/// Point sets up to this size also start from P3P solutions under [`Init::Auto`].
+const AUTO_P3P_MAX_POINTS: usize = 16;
+
+/// P3P solutions of three well-spread correspondences: the first, the one farthest from
+/// it, and the one making the largest triangle with both.
+fn p3p_starts(pairs: impl Pairs) -> crate::P3pSolutions {
+    let Some((p0, x0)) = pairs.clone().next() else {
+        return crate::P3pSolutions::new();
+    };
+    let far = pairs.clone().max_by(|a, b| {
+        (a.0 - p0)
+            .norm_squared()
+            .total_cmp(&(b.0 - p0).norm_squared())
+    });
+    let Some((p1, x1)) = far else {
+        return crate::P3pSolutions::new();
+    };
+    let wide = pairs.max_by(|a, b| {
+        let area = |p: &Vector3<f64>| (p1 - p0).cross(&(p - p0)).norm_squared();
+        area(&a.0).total_cmp(&area(&b.0))
+    });
+    let Some((p2, x2)) = wide else {
+        return crate::P3pSolutions::new();
+    };
+    let ray = |x: Vector2<f64>| Vector3::new(x.x, x.y, 1.0);
+    crate::p3p(&[p0, p1, p2], &[ray(x0), ray(x1), ray(x2)]).unwrap_or_default()
+}
+
 fn pose_of(pre: &Precomputed, r: &Rotation3<f64>) -> Pose {
     let t_centred = pre.t * vec9(r.matrix());
     Pose::new(*r, t_centred - r * pre.centroid)
+}
+
+/// Σ ‖(I − V̂_i)(R p_i + t)‖², summed point by point (no cancellation).
+fn object_space_error(pairs: impl Pairs, pose: &Pose) -> f64 {
+    pairs
+        .map(|(p, x)| {
+            let c = pose.transform(&p);
+            let v = Vector3::new(x.x, x.y, 1.0);
+            (c - v * (v.dot(&c) / v.norm_squared())).norm_squared()
+        })
+        .sum()
 }
 
 fn in_front(pose: &Pose, mut pairs: impl Pairs) -> bool {
@@ -339,7 +407,7 @@ pub(crate) fn solve_selected(
     };
     let planar = |basis: &Matrix3<f64>| planar_rotation(pairs.clone(), &c, basis);
 
-    let mut starts: [Option<Rotation3<f64>>; 2] = [None, None];
+    let mut starts: [Option<Rotation3<f64>>; MAX_STARTS] = [None; MAX_STARTS];
     match init {
         Init::Pose(p) => {
             if !p.is_finite() {
@@ -358,6 +426,11 @@ pub(crate) fn solve_selected(
             if ratio < config.planar_ratio {
                 starts[1] = planar(&basis);
             }
+            if count <= AUTO_P3P_MAX_POINTS {
+                for (slot, pose) in starts[2..].iter_mut().zip(p3p_starts(pairs.clone())) {
+                    *slot = Some(pose.r_cw);
+                }
+            }
         }
     }
 
@@ -370,16 +443,77 @@ pub(crate) fn solve_selected(
         if !pose.is_finite() || !in_front(&pose, pairs.clone()) {
             continue;
         }
-        if best.is_none_or(|b| run.error < b.object_space_error) {
+        // rᵀ Q r loses its digits near zero; starts are compared on the error summed
+        // point by point.
+        let error = object_space_error(pairs.clone(), &pose);
+        if best.is_none_or(|b| error < b.object_space_error) {
             best = Some(OiSolution {
                 pose,
                 iterations: 0,
-                object_space_error: run.error,
+                object_space_error: error,
                 converged: run.converged,
+                refinement_steps: 0,
             });
         }
     }
     let mut best = best.ok_or(PoseError::BehindCamera)?;
     best.iterations = iterations;
     Ok(best)
+}
+
+/// Camera pose from pixels: undistorts `pixels` through `camera` into `scratch`
+/// (caller-owned, at least as long as the data), runs [`solve_oi`], then refines the pose
+/// by Gauss–Newton on the pixel reprojection error with the distortion model
+/// ([`OiConfig::image_refinement_iterations`] steps). Returns the solution and its
+/// reprojection statistics. No allocation.
+///
+/// # Errors
+/// As [`solve_oi`]; [`PoseError::LengthMismatch`] for a short scratch buffer;
+/// [`PoseError::NonFinite`] for a pixel outside the distortion model's domain.
+pub fn solve_pose(
+    camera: &Camera,
+    points_w: &[Vector3<f64>],
+    pixels: &[Vector2<f64>],
+    init: Init,
+    config: &OiConfig,
+    scratch: &mut [Vector2<f64>],
+) -> Result<(OiSolution, ReprojectionStats), PoseError> {
+    config.validate()?;
+    validate(points_w, pixels, 4)?;
+    let n = points_w.len();
+    let image = scratch.get_mut(..n).ok_or(PoseError::LengthMismatch)?;
+    for (x, px) in image.iter_mut().zip(pixels) {
+        *x = camera.undistort(px).map_err(|_| PoseError::NonFinite)?;
+    }
+    let mut solution = solve_selected(select(points_w, image, None), init, config)?;
+    if config.image_refinement_iterations > 0 {
+        let (pose, steps) = refine_pixels(
+            camera,
+            select(points_w, pixels, None),
+            solution.pose,
+            config.image_refinement_iterations,
+        );
+        solution.pose = pose;
+        solution.refinement_steps = steps;
+    }
+    let stats = reprojection_stats(camera, &solution.pose, points_w, pixels, None)?;
+    Ok((solution, stats))
+}
+
+/// [`solve_pose`]'s refinement for the robust solver: pixels of the inliers of `mask`.
+pub(crate) fn refine_masked(
+    camera: &Camera,
+    points_w: &[Vector3<f64>],
+    pixels: &[Vector2<f64>],
+    mask: &[bool],
+    pose: Pose,
+    iterations: usize,
+) -> Pose {
+    refine_pixels(
+        camera,
+        select(points_w, pixels, Some(mask)),
+        pose,
+        iterations,
+    )
+    .0
 }

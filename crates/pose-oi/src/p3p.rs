@@ -3,10 +3,23 @@
 //! positive solution gives a pose by absolute orientation of the three points.
 
 use crate::absolute_orientation::rotation_from_covariance;
-use crate::polynomial::real_roots;
+use crate::polynomial::candidate_roots;
+use crate::precompute::select;
+use crate::refine::refine_pixels;
 use crate::{Pose, PoseError};
 use heapless::Vec;
-use nalgebra::{Matrix3, Vector3};
+use nalgebra::{Matrix3, Vector2, Vector3};
+use relais_camera_model::{Camera, CameraError, Distortion, Intrinsics};
+
+/// The camera whose pixels are normalised image points.
+fn unit_camera() -> Result<Camera, CameraError> {
+    Camera::new(
+        Intrinsics::new(1.0, 1.0, 0.0, 0.0, 0.0)?,
+        Distortion::NONE,
+        1,
+        1,
+    )
+}
 
 /// Up to four P3P solutions.
 pub type P3pSolutions = Vec<Pose, 4>;
@@ -46,11 +59,28 @@ fn validate3(points_w: &[Vector3<f64>; 3], rays: &[Vector3<f64>; 3]) -> Result<(
     Ok(())
 }
 
+/// Whether distances satisfy the three law-of-cosines equations to 1e-9 (relative).
+fn consistent(s: &Vector3<f64>, cos: &[f64; 3], d2: &[f64; 3]) -> bool {
+    [(1usize, 2usize), (0, 2), (0, 1)]
+        .iter()
+        .enumerate()
+        .all(|(k, &(a, b))| {
+            let r = s[a] * s[a] + s[b] * s[b] - 2.0 * s[a] * s[b] * cos[k] - d2[k];
+            r.abs() <= 1e-9 * (s[a] * s[a] + s[b] * s[b])
+        })
+}
+
+/// Newton steps allowed when refining the ray distances.
+const MAX_NEWTON: usize = 20;
+
 /// Refines the ray distances s by Gauss–Newton on the three law-of-cosines equations.
 fn refine(s: &mut Vector3<f64>, cos: &[f64; 3], d2: &[f64; 3]) {
     // Equations: (i, j, cos θ_ij, d_ij²) for the pairs (2,3), (1,3), (1,2).
     let pairs = [(1, 2), (0, 2), (0, 1)];
-    for _ in 0..3 {
+    // Newton on a square system: quadratic near a simple root, linear near a double one
+    // (two close solutions); the quartic's root can be off
+    // by 1e-4 for nearly parallel rays (distant points), so allow a few more steps.
+    for _ in 0..MAX_NEWTON {
         let mut r = Vector3::zeros();
         let mut j = Matrix3::zeros();
         for (k, &(a, b)) in pairs.iter().enumerate() {
@@ -65,6 +95,9 @@ fn refine(s: &mut Vector3<f64>, cos: &[f64; 3], d2: &[f64; 3]) {
                     return;
                 }
                 *s -= step;
+                if step.norm() <= 1e-15 * s.norm() {
+                    return;
+                }
             }
             None => return,
         }
@@ -120,7 +153,7 @@ pub fn p3p(
     let d2 = [a2, b2, c2];
     let world_centroid = (p1 + p2 + p3) / 3.0;
     let mut solutions = P3pSolutions::new();
-    for v in real_roots(&quartic) {
+    for v in candidate_roots(&quartic, 1e-7) {
         let d = d_poly[0] + d_poly[1] * v;
         let n = n_poly[0] + n_poly[1] * v + n_poly[2] * v * v;
         let denominator = m[0] + m[1] * v + m[2] * v * v;
@@ -134,7 +167,7 @@ pub fn p3p(
             continue;
         }
         refine(&mut s, &cos, &d2);
-        if !s.iter().all(|x| *x > 0.0 && x.is_finite()) {
+        if !s.iter().all(|x| *x > 0.0 && x.is_finite()) || !consistent(&s, &cos, &d2) {
             continue;
         }
         let cam = [y[0] * s[0], y[1] * s[1], y[2] * s[2]];
@@ -146,7 +179,11 @@ pub fn p3p(
             continue;
         };
         let pose = Pose::new(r, cam_centroid - r * world_centroid);
-        if pose.is_finite() && points_w.iter().all(|p| pose.transform(p).z > 0.0) {
+        let duplicate = solutions.iter().any(|q| {
+            (q.t_cw - pose.t_cw).norm() <= 1e-9 * (1.0 + pose.t_cw.norm())
+                && (q.r_cw.matrix() - pose.r_cw.matrix()).norm() <= 1e-9
+        });
+        if !duplicate && pose.is_finite() && points_w.iter().all(|p| pose.transform(p).z > 0.0) {
             let _ = solutions.push(pose);
         }
     }
@@ -183,5 +220,16 @@ pub fn p3p_disambiguated(
             best = Some((cos, pose));
         }
     }
-    Ok(best.map(|(_, p)| p))
+    let Some((_, pose)) = best else {
+        return Ok(None);
+    };
+    // Near-twin solutions (a near-double root) are polished on all four rays.
+    if rays.iter().all(|r| r.z > 0.0) {
+        if let Ok(camera) = unit_camera() {
+            let image = rays.map(|r| Vector2::new(r.x / r.z, r.y / r.z));
+            let (refined, _) = refine_pixels(&camera, select(points_w, &image, None), pose, 3);
+            return Ok(Some(refined));
+        }
+    }
+    Ok(Some(pose))
 }

@@ -109,3 +109,33 @@ pub(crate) fn real_roots(c: &[f64]) -> Roots {
     }
     out
 }
+
+/// [`real_roots`] of a quartic plus, at each critical point x where |p| is within
+/// `relative` × (largest coefficient) of zero, the pair x ± √|2 p(x) / p''(x)|: a
+/// near-double root, which rounding of the coefficients may have merged or pushed off the
+/// axis. Callers polish and verify every candidate.
+pub(crate) fn candidate_roots(c: &[f64; 5], relative: f64) -> Vec<f64, 12> {
+    let mut out: Vec<f64, 12> = real_roots(c).into_iter().collect();
+    let scale = c.iter().fold(0.0f64, |m, v| m.max(v.abs()));
+    let d = [c[1], 2.0 * c[2], 3.0 * c[3], 4.0 * c[4]];
+    let dd = [d[1], 2.0 * d[2], 3.0 * d[3]];
+    for x in real_roots(&d) {
+        let magnitude = scale * (1.0 + x.abs()).powi(4);
+        let px = eval(c, x);
+        if px.abs() > relative * magnitude {
+            continue;
+        }
+        let curvature = eval(&dd, x);
+        let half_gap = if curvature != 0.0 {
+            libm::sqrt((2.0 * px / curvature).abs())
+        } else {
+            0.0
+        };
+        for candidate in [x - half_gap, x, x + half_gap] {
+            if candidate.is_finite() && !out.iter().any(|r| *r == candidate) {
+                let _ = out.push(candidate);
+            }
+        }
+    }
+    out
+}

@@ -1,7 +1,7 @@
 //! Robust pose (SPEC §3, thesis App. A.4): MSAC over P3P samples from the `ransac` crate,
 //! with Orthogonal Iteration as the local optimisation and the final refit on the inliers.
 
-use crate::oi::{solve_selected, validate};
+use crate::oi::{refine_masked, solve_selected, validate};
 use crate::precompute::select;
 use crate::{
     p3p, reprojection_stats, Init, OiConfig, P3pSolutions, Pose, PoseError, ReprojectionStats,
@@ -185,6 +185,20 @@ pub fn solve_robust<R: RngCore>(
             Ok(s) => pose = s.pose,
             Err(_) => break,
         }
+        for (i, m) in mask.iter_mut().enumerate() {
+            let r = estimator.residual(&pose, i);
+            *m = r.is_finite() && r <= config.threshold_px;
+        }
+    }
+    if config.oi.image_refinement_iterations > 0 {
+        pose = refine_masked(
+            camera,
+            points_w,
+            pixels,
+            mask,
+            pose,
+            config.oi.image_refinement_iterations,
+        );
         for (i, m) in mask.iter_mut().enumerate() {
             let r = estimator.residual(&pose, i);
             *m = r.is_finite() && r <= config.threshold_px;

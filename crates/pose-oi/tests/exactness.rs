@@ -3,7 +3,9 @@
 use nalgebra::{Rotation3, Vector2, Vector3};
 use proptest::prelude::*;
 use relais_camera_model::Camera;
-use relais_pose_oi::{p3p, p3p_disambiguated, solve_oi, Init, OiConfig, Pose, PoseError};
+use relais_pose_oi::{
+    p3p, p3p_disambiguated, solve_oi, Init, OiConfig, Pose, PoseError, MAX_STARTS,
+};
 use relais_test_support::{facade_scene, normalised, pose_errors, Rng};
 
 fn project_all(pose: &Pose, points: &[Vector3<f64>]) -> Vec<Vector2<f64>> {
@@ -39,7 +41,7 @@ fn assert_pose_close(found: &Pose, truth: &Pose, tol: f64) {
 }
 
 proptest! {
-    #![proptest_config(ProptestConfig::with_cases(200))]
+    #![proptest_config(ProptestConfig::with_cases(1000))]
 
     #[test]
     fn oi_is_exact_on_noise_free_data(seed in any::<u64>(), n in 4usize..60, planar in any::<bool>()) {
@@ -51,7 +53,7 @@ proptest! {
         let image = project_all(&truth, &points);
         let sol = solve_oi(&points, &image, Init::Auto, &OiConfig::default()).unwrap();
         assert_pose_close(&sol.pose, &truth, 1e-9);
-        prop_assert!(sol.iterations <= 2 * OiConfig::default().max_iterations);
+        prop_assert!(sol.iterations <= MAX_STARTS * OiConfig::default().max_iterations);
         for p in &points {
             prop_assert!(sol.pose.transform(p).z > 0.0);
         }
@@ -63,6 +65,23 @@ proptest! {
         let truth = random_pose(&mut rng);
         let world: [Vector3<f64>; 4] = core::array::from_fn(|_| Vector3::new(rng.uniform(-3.0, 3.0), rng.uniform(-3.0, 3.0), rng.uniform(-2.0, 2.0)));
         let rays = world.map(|p| truth.transform(&p));
+        // Near the "danger cylinder" (the camera centre on the circumscribed cylinder of
+        // the three points) P3P is ill-conditioned for every method: the Jacobian of the
+        // three law-of-cosines equations in the ray distances becomes singular. Such
+        // configurations are skipped; the conditioning bound keeps 1e-9 meaningful.
+        let s: [f64; 3] = core::array::from_fn(|i| rays[i].norm());
+        let y: [Vector3<f64>; 3] = core::array::from_fn(|i| rays[i] / s[i]);
+        let mut jac = nalgebra::Matrix3::zeros();
+        for (k, (a, b)) in [(1usize, 2usize), (0, 2), (0, 1)].into_iter().enumerate() {
+            let c = y[a].dot(&y[b]);
+            jac[(k, a)] = 2.0 * s[a] - 2.0 * s[b] * c;
+            jac[(k, b)] = 2.0 * s[b] - 2.0 * s[a] * c;
+        }
+        let sv = jac.singular_values();
+        prop_assume!(sv.min() > 1e-3 * sv.max());
+        // A nearly collinear triplet leaves the rotation about its line ill-determined.
+        let (u, v) = (world[1] - world[0], world[2] - world[0]);
+        prop_assume!(u.cross(&v).norm() > 0.05 * u.norm() * v.norm());
         let sols = p3p(&[world[0], world[1], world[2]], &[rays[0], rays[1], rays[2]]).unwrap();
         prop_assert!(!sols.is_empty());
         let best = sols
