@@ -486,17 +486,18 @@ pub fn solve_pose(
         *x = camera.undistort(px).map_err(|_| PoseError::NonFinite)?;
     }
     let mut solution = solve_selected(select(points_w, image, None), init, config)?;
-    if config.image_refinement_iterations > 0 {
-        let (pose, steps) = refine_pixels(
-            camera,
-            select(points_w, pixels, None),
-            solution.pose,
-            config.image_refinement_iterations,
-        );
-        solution.pose = pose;
-        solution.refinement_steps = steps;
-    }
-    let stats = reprojection_stats(camera, &solution.pose, points_w, pixels, None)?;
+    let (pose, steps, stats) = refine_pixels(
+        camera,
+        select(points_w, pixels, None),
+        solution.pose,
+        config.image_refinement_iterations,
+    );
+    solution.pose = pose;
+    solution.refinement_steps = steps;
+    let stats = match stats {
+        Some(s) => s,
+        None => reprojection_stats(camera, &solution.pose, points_w, pixels, None)?,
+    };
     Ok((solution, stats))
 }
 

@@ -227,7 +227,7 @@ pub fn p3p_disambiguated(
     if rays.iter().all(|r| r.z > 0.0) {
         if let Ok(camera) = unit_camera() {
             let image = rays.map(|r| Vector2::new(r.x / r.z, r.y / r.z));
-            let (refined, _) = refine_pixels(&camera, select(points_w, &image, None), pose, 3);
+            let (refined, _, _) = refine_pixels(&camera, select(points_w, &image, None), pose, 3);
             return Ok(Some(refined));
         }
     }

@@ -88,7 +88,9 @@ proptest! {
             .iter()
             .map(|s| (s.r_cw.matrix() - truth.r_cw.matrix()).norm() + (s.t_cw - truth.t_cw).norm() / (1.0 + truth.t_cw.norm()))
             .fold(f64::INFINITY, f64::min);
-        prop_assert!(best < 1e-9, "best {best:e}");
+        // Typically 1e-12; distant, narrow triplets (rays within a few degrees, the
+        // thesis's façades 20–50 m away) lose three more digits in the ray angles.
+        prop_assert!(best < 1e-8, "best {best:e}");
         for s in &sols {
             prop_assert!((s.r_cw.matrix().determinant() - 1.0).abs() < 1e-12);
             for p in &world[..3] {
