@@ -32,26 +32,38 @@ fn median(v: &mut [f64]) -> f64 {
     }
 }
 
-fn summary(
-    name: &str,
-    row: &Row,
-    rot: &mut Vec<f64>,
-    pos: &mut Vec<f64>,
-    times: &mut Vec<f64>,
+/// Errors and times of one method on one row.
+#[derive(Default)]
+struct Tally {
+    rot: Vec<f64>,
+    pos: Vec<f64>,
+    times: Vec<f64>,
     failures: usize,
-    total: usize,
-) {
-    println!(
-        "{:>4} {:>4.1} {:>4.0}% {:<22} {:>9.4}° {:>9.4} m {:>6.2}% {:>9.2} µs",
-        row.n,
-        row.noise,
-        row.outliers * 100.0,
-        name,
-        median(rot),
-        median(pos),
-        100.0 * failures as f64 / total as f64,
-        median(times),
-    );
+}
+
+impl Tally {
+    fn push(&mut self, errors: Option<(f64, f64)>, micros: f64) {
+        let (r, p) = errors.unwrap_or((180.0, 1e3));
+        self.failures += usize::from(r > FAILURE_DEG);
+        self.rot.push(r);
+        self.pos.push(p);
+        self.times.push(micros);
+    }
+
+    fn print(mut self, name: &str, row: &Row) {
+        let total = self.rot.len();
+        println!(
+            "{:>4} {:>4.1} {:>4.0}% {:<22} {:>9.4}° {:>9.4} m {:>6.2}% {:>9.2} µs",
+            row.n,
+            row.noise,
+            row.outliers * 100.0,
+            name,
+            median(&mut self.rot),
+            median(&mut self.pos),
+            100.0 * self.failures as f64 / total as f64,
+            median(&mut self.times),
+        );
+    }
 }
 
 fn scene_json(s: &Scene) -> serde_json::Value {
@@ -96,7 +108,7 @@ fn main() {
             .map(|_| facade_scene(&mut rng, &camera, row.n, row.noise, row.outliers))
             .collect();
         if row.outliers == 0.0 {
-            let (mut rot, mut pos, mut times, mut fail) = (Vec::new(), Vec::new(), Vec::new(), 0);
+            let mut tally = Tally::default();
             let mut scratch = vec![Vector2::zeros(); row.n];
             for s in &scenes {
                 let start = Instant::now();
@@ -109,33 +121,16 @@ fn main() {
                     &OiConfig::default(),
                     &mut scratch,
                 );
-                times.push(start.elapsed().as_secs_f64() * 1e6);
-                match sol {
-                    Ok((sol, _)) => {
-                        let (r, p) = pose_errors(&sol.pose, &s.truth);
-                        fail += usize::from(r > FAILURE_DEG);
-                        rot.push(r);
-                        pos.push(p);
-                    }
-                    Err(_) => {
-                        fail += 1;
-                        rot.push(180.0);
-                        pos.push(1e3);
-                    }
-                }
+                let micros = start.elapsed().as_secs_f64() * 1e6;
+                tally.push(
+                    sol.ok().map(|(sol, _)| pose_errors(&sol.pose, &s.truth)),
+                    micros,
+                );
             }
-            summary(
-                "relais OI",
-                row,
-                &mut rot,
-                &mut pos,
-                &mut times,
-                fail,
-                scenes.len(),
-            );
+            tally.print("relais OI", row);
         }
         if row.n >= 42 {
-            let (mut rot, mut pos, mut times, mut fail) = (Vec::new(), Vec::new(), Vec::new(), 0);
+            let mut tally = Tally::default();
             let mut scratch = vec![Vector2::zeros(); row.n];
             let mut mask = vec![false; row.n];
             let config = RobustConfig::default().with_threshold_px(3.0 * row.noise.max(1.0));
@@ -151,30 +146,15 @@ fn main() {
                     &mut scratch,
                     &mut mask,
                 );
-                times.push(start.elapsed().as_secs_f64() * 1e6);
-                match sol {
-                    Ok(Some(sol)) => {
-                        let (r, p) = pose_errors(&sol.pose, &s.truth);
-                        fail += usize::from(r > FAILURE_DEG);
-                        rot.push(r);
-                        pos.push(p);
-                    }
-                    _ => {
-                        fail += 1;
-                        rot.push(180.0);
-                        pos.push(1e3);
-                    }
-                }
+                let micros = start.elapsed().as_secs_f64() * 1e6;
+                tally.push(
+                    sol.ok()
+                        .flatten()
+                        .map(|sol| pose_errors(&sol.pose, &s.truth)),
+                    micros,
+                );
             }
-            summary(
-                "relais P3P-MSAC + OI",
-                row,
-                &mut rot,
-                &mut pos,
-                &mut times,
-                fail,
-                scenes.len(),
-            );
+            tally.print("relais P3P-MSAC + OI", row);
         }
         all.push(json!({
             "n": row.n, "noise_px": row.noise, "outliers": row.outliers,

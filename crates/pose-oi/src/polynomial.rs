@@ -120,7 +120,8 @@ pub(crate) fn candidate_roots(c: &[f64; 5], relative: f64) -> Vec<f64, 12> {
     let d = [c[1], 2.0 * c[2], 3.0 * c[3], 4.0 * c[4]];
     let dd = [d[1], 2.0 * d[2], 3.0 * d[3]];
     for x in real_roots(&d) {
-        let magnitude = scale * (1.0 + x.abs()).powi(4);
+        let spread = (1.0 + x.abs()) * (1.0 + x.abs());
+        let magnitude = scale * spread * spread;
         let px = eval(c, x);
         if px.abs() > relative * magnitude {
             continue;
@@ -132,7 +133,7 @@ pub(crate) fn candidate_roots(c: &[f64; 5], relative: f64) -> Vec<f64, 12> {
             0.0
         };
         for candidate in [x - half_gap, x, x + half_gap] {
-            if candidate.is_finite() && !out.iter().any(|r| *r == candidate) {
+            if candidate.is_finite() && !out.contains(&candidate) {
                 let _ = out.push(candidate);
             }
         }

@@ -88,7 +88,9 @@ pub(crate) fn refine_pixels(
     let mut current = pose;
     let mut kept = 0;
     for iteration in 0..=max_iterations {
-        let Some(lin) = linearise(camera, pairs.clone(), &current) else { break };
+        let Some(lin) = linearise(camera, pairs.clone(), &current) else {
+            break;
+        };
         if let Some((previous, previous_cost, stats)) = accepted {
             if lin.cost > previous_cost {
                 return (previous, kept, Some(stats));

@@ -1,6 +1,7 @@
 //! `relais`: the command-line tool of the relais workspace.
 
 mod geo;
+mod pose;
 
 use clap::{Parser, Subcommand};
 use std::process::ExitCode;
@@ -17,11 +18,15 @@ struct Cli {
 enum Command {
     /// Convert WGS84 coordinates to Lambert-93, Lambert II étendu, ECEF or local ENU (and back).
     Geo(geo::GeoArgs),
+    /// Camera pose from 2D/3D matches (Orthogonal Iteration, P3P + MSAC with outliers).
+    #[command(subcommand)]
+    Pose(pose::PoseCommand),
 }
 
 fn main() -> ExitCode {
     let cli = Cli::parse();
     match cli.command {
         Command::Geo(args) => geo::run(&args),
+        Command::Pose(command) => pose::run(&command),
     }
 }

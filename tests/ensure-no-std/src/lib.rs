@@ -53,3 +53,15 @@ pub extern "C" fn relais_line_inliers(points: &[[f64; 2]; 32], seed: u64) -> usi
         _ => 0,
     }
 }
+
+/// Camera-centre height of an OI pose from 6 correspondences (NaN on error).
+#[no_mangle]
+pub extern "C" fn relais_oi_centre_z(world: &[f64; 18], image: &[f64; 12]) -> f64 {
+    let w: [Vector3<f64>; 6] =
+        core::array::from_fn(|i| Vector3::new(world[3 * i], world[3 * i + 1], world[3 * i + 2]));
+    let x: [Vector2<f64>; 6] =
+        core::array::from_fn(|i| Vector2::new(image[2 * i], image[2 * i + 1]));
+    let config = relais_pose_oi::OiConfig::default();
+    relais_pose_oi::solve_oi(&w, &x, relais_pose_oi::Init::Auto, &config)
+        .map_or(f64::NAN, |s| s.pose.camera_centre().z)
+}
