@@ -11,8 +11,10 @@ use std::process::ExitCode;
 
 /// `relais pose` subcommands.
 #[derive(Debug, Subcommand)]
-#[command(after_help = "Poses map world to camera, X_c = R X_w + t (metres, pixels); R is written as \
-nested 3×3 arrays of rows. `relais pose solve --help` gives the JSON input and output.")]
+#[command(
+    after_help = "Poses map world to camera, X_c = R X_w + t (metres, pixels); R is written as \
+nested 3×3 arrays of rows. `relais pose solve --help` gives the JSON input and output."
+)]
 pub(crate) enum PoseCommand {
     /// Solve one pose from a JSON file (`-` for standard input).
     Solve(SolveArgs),
