@@ -1,0 +1,194 @@
+use crate::ImageError;
+
+/// Elements a `width × height` image with `stride` needs: (height − 1) · stride + width.
+fn required(width: usize, height: usize, stride: usize) -> Result<usize, ImageError> {
+    if width == 0 || height == 0 {
+        return Err(ImageError::Empty);
+    }
+    if stride < width {
+        return Err(ImageError::StrideTooSmall { stride, width });
+    }
+    (height - 1)
+        .checked_mul(stride)
+        .and_then(|v| v.checked_add(width))
+        .ok_or(ImageError::TooLarge)
+}
+
+/// A borrowed, row-major image: pixel (x, y) is `data[y * stride + x]`, x to the right,
+/// y down, (0, 0) the top-left pixel whose centre is at (0, 0).
+#[derive(Debug, Clone, Copy)]
+pub struct ImageView<'a, T> {
+    data: &'a [T],
+    width: usize,
+    height: usize,
+    stride: usize,
+}
+
+impl<'a, T: Copy> ImageView<'a, T> {
+    /// A view over `data`.
+    ///
+    /// # Errors
+    /// [`ImageError::Empty`], [`ImageError::StrideTooSmall`], [`ImageError::BufferTooSmall`].
+    pub fn new(data: &'a [T], width: usize, height: usize, stride: usize) -> Result<Self, ImageError> {
+        let needed = required(width, height, stride)?;
+        if data.len() < needed {
+            return Err(ImageError::BufferTooSmall {
+                needed,
+                got: data.len(),
+            });
+        }
+        Ok(ImageView {
+            data,
+            width,
+            height,
+            stride,
+        })
+    }
+
+    /// Width, pixels.
+    pub fn width(&self) -> usize {
+        self.width
+    }
+
+    /// Height, pixels.
+    pub fn height(&self) -> usize {
+        self.height
+    }
+
+    /// Elements between the starts of two rows.
+    pub fn stride(&self) -> usize {
+        self.stride
+    }
+
+    /// Pixel (x, y), `None` outside the image.
+    pub fn get(&self, x: usize, y: usize) -> Option<T> {
+        if x < self.width && y < self.height {
+            self.data.get(y * self.stride + x).copied()
+        } else {
+            None
+        }
+    }
+
+    /// Pixel (x, y) clamped to the image (replicated border).
+    pub fn get_clamped(&self, x: isize, y: isize) -> T {
+        let x = x.clamp(0, self.width as isize - 1) as usize;
+        let y = y.clamp(0, self.height as isize - 1) as usize;
+        self.data[y * self.stride + x]
+    }
+
+    /// Row `y` (`width` elements); `None` outside.
+    pub fn row(&self, y: usize) -> Option<&'a [T]> {
+        if y < self.height {
+            self.data.get(y * self.stride..y * self.stride + self.width)
+        } else {
+            None
+        }
+    }
+
+    /// The `w × h` window with top-left pixel (x, y), sharing the buffer.
+    ///
+    /// # Errors
+    /// [`ImageError::OutsideImage`] unless the window is non-empty and inside the image.
+    pub fn sub_view(&self, x: usize, y: usize, w: usize, h: usize) -> Result<ImageView<'a, T>, ImageError> {
+        let inside = w > 0
+            && h > 0
+            && x.checked_add(w).is_some_and(|e| e <= self.width)
+            && y.checked_add(h).is_some_and(|e| e <= self.height);
+        if !inside {
+            return Err(ImageError::OutsideImage);
+        }
+        ImageView::new(&self.data[y * self.stride + x..], w, h, self.stride)
+    }
+}
+
+impl<T: Copy + Into<f32>> ImageView<'_, T> {
+    /// Bilinear interpolation at (x, y) (pixel centres at integers); `None` unless the
+    /// four neighbours are inside the image and (x, y) is finite.
+    pub fn bilinear(&self, x: f32, y: f32) -> Option<f32> {
+        if !(x >= 0.0 && y >= 0.0) {
+            return None;
+        }
+        let (x0, y0) = (x as usize, y as usize);
+        let (fx, fy) = (x - x0 as f32, y - y0 as f32);
+        // On the last row / column the right or lower neighbour has zero weight.
+        let x1 = if fx > 0.0 { x0 + 1 } else { x0 };
+        let y1 = if fy > 0.0 { y0 + 1 } else { y0 };
+        let p00: f32 = self.get(x0, y0)?.into();
+        let p10: f32 = self.get(x1, y0)?.into();
+        let p01: f32 = self.get(x0, y1)?.into();
+        let p11: f32 = self.get(x1, y1)?.into();
+        let top = p00 + fx * (p10 - p00);
+        let bottom = p01 + fx * (p11 - p01);
+        Some(top + fy * (bottom - top))
+    }
+}
+
+/// A mutable borrowed image, laid out as [`ImageView`].
+#[derive(Debug)]
+pub struct ImageViewMut<'a, T> {
+    data: &'a mut [T],
+    width: usize,
+    height: usize,
+    stride: usize,
+}
+
+impl<'a, T: Copy> ImageViewMut<'a, T> {
+    /// A mutable view over `data`.
+    ///
+    /// # Errors
+    /// As [`ImageView::new`].
+    pub fn new(data: &'a mut [T], width: usize, height: usize, stride: usize) -> Result<Self, ImageError> {
+        let needed = required(width, height, stride)?;
+        if data.len() < needed {
+            return Err(ImageError::BufferTooSmall {
+                needed,
+                got: data.len(),
+            });
+        }
+        Ok(ImageViewMut {
+            data,
+            width,
+            height,
+            stride,
+        })
+    }
+
+    /// Width, pixels.
+    pub fn width(&self) -> usize {
+        self.width
+    }
+
+    /// Height, pixels.
+    pub fn height(&self) -> usize {
+        self.height
+    }
+
+    /// Sets pixel (x, y); returns false outside the image.
+    pub fn set(&mut self, x: usize, y: usize, value: T) -> bool {
+        if x < self.width && y < self.height {
+            self.data[y * self.stride + x] = value;
+            true
+        } else {
+            false
+        }
+    }
+
+    /// Mutable row `y`.
+    pub fn row_mut(&mut self, y: usize) -> Option<&mut [T]> {
+        if y < self.height {
+            self.data.get_mut(y * self.stride..y * self.stride + self.width)
+        } else {
+            None
+        }
+    }
+
+    /// A read-only view of the same pixels.
+    pub fn as_view(&self) -> ImageView<'_, T> {
+        ImageView {
+            data: self.data,
+            width: self.width,
+            height: self.height,
+            stride: self.stride,
+        }
+    }
+}

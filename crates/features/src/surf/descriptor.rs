@@ -1,0 +1,67 @@
+//! The SURF descriptor (Bay et al. §4.2): a 20s square oriented along the keypoint,
+//! 4 × 4 sub-regions of 5 × 5 samples, Haar responses of side 2s rotated into the
+//! keypoint's frame and Gaussian-weighted (σ = 3.3s); per sub-region Σdx, Σ|dx|, Σdy,
+//! Σ|dy|; normalised to unit length (invariance to contrast).
+
+use super::hessian::haar;
+use super::Keypoint;
+use crate::IntegralImage;
+
+/// Length of a SURF descriptor.
+pub const DESCRIPTOR_LEN: usize = 64;
+
+/// A 64-D SURF descriptor, unit length (all zeros on a uniform patch).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Descriptor(pub [f32; DESCRIPTOR_LEN]);
+
+impl Descriptor {
+    /// Squared Euclidean distance.
+    pub fn distance2(&self, other: &Descriptor) -> f32 {
+        self.0.iter().zip(&other.0).map(|(a, b)| (a - b) * (a - b)).sum()
+    }
+}
+
+/// Describes `keypoint` at its position, scale and angle (set `angle` to 0 for U-SURF).
+/// Also used to describe Harris corners at a chosen scale (SPEC §3 initialisation).
+/// Samples outside the image read as zero.
+pub fn describe(ii: &IntegralImage<'_>, keypoint: &Keypoint) -> Descriptor {
+    let s = if keypoint.scale.is_finite() && keypoint.scale > 0.0 {
+        keypoint.scale
+    } else {
+        1.2
+    };
+    let (sin, cos) = libm::sincosf(if keypoint.angle.is_finite() { keypoint.angle } else { 0.0 });
+    let size = (2.0 * libm::roundf(s)).max(2.0) as isize;
+    let mut d = [0.0f32; DESCRIPTOR_LEN];
+    let inv_2sigma2 = 1.0 / (2.0 * 3.3 * 3.3);
+    for j in 0..20 {
+        for i in 0..20 {
+            let u = i as f32 - 9.5;
+            let v = j as f32 - 9.5;
+            let px = keypoint.x + s * (u * cos - v * sin);
+            let py = keypoint.y + s * (u * sin + v * cos);
+            if !(px.is_finite() && py.is_finite()) {
+                continue;
+            }
+            let (hx, hy) = haar(ii, libm::roundf(px) as isize, libm::roundf(py) as isize, size);
+            let w = libm::expf(-(u * u + v * v) * inv_2sigma2);
+            // Into the keypoint's frame.
+            let rx = w * (hx * cos + hy * sin);
+            let ry = w * (-hx * sin + hy * cos);
+            let cell = 4 * ((j / 5) * 4 + i / 5);
+            d[cell] += rx;
+            d[cell + 1] += rx.abs();
+            d[cell + 2] += ry;
+            d[cell + 3] += ry.abs();
+        }
+    }
+    let norm = libm::sqrtf(d.iter().map(|v| v * v).sum());
+    if norm > 0.0 && norm.is_finite() {
+        for v in d.iter_mut() {
+            *v /= norm;
+        }
+    } else {
+        d = [0.0; DESCRIPTOR_LEN];
+    }
+    Descriptor(d)
+}

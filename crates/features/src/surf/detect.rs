@@ -1,0 +1,191 @@
+//! The Fast-Hessian detector (Bay et al. §3.2–3.3): determinant-of-Hessian responses on
+//! a scale space of box filters, 3×3×3 non-maximum suppression, threshold and quadratic
+//! interpolation of position and scale.
+
+use super::hessian::{determinant, responses};
+use super::{filter_size, orientation, Keypoint, SurfConfig, INTERVALS};
+use crate::zone::Rect;
+use crate::{ImageError, IntegralImage, Zone};
+use heapless::Vec;
+use nalgebra::{Matrix3, Vector3};
+
+/// Keeps the `N` strongest keypoints (descending response).
+fn insert<const N: usize>(best: &mut Vec<Keypoint, N>, k: Keypoint) {
+    if best.is_full() {
+        match best.last() {
+            Some(last) if last.response < k.response => {
+                best.pop();
+            }
+            _ => return,
+        }
+    }
+    let at = best.iter().position(|b| b.response < k.response).unwrap_or(best.len());
+    let _ = best.insert(at, k);
+}
+
+/// Detects keypoints over the whole image: at most `N`, the strongest kept. `buffer` needs
+/// [`SurfConfig::buffer_len`] elements. Orientations are computed unless `upright`.
+///
+/// # Errors
+/// [`ImageError::InvalidParameter`], [`ImageError::BufferTooSmall`].
+pub fn detect<const N: usize>(
+    ii: &IntegralImage<'_>,
+    config: &SurfConfig,
+    buffer: &mut [f32],
+) -> Result<Vec<Keypoint, N>, ImageError> {
+    config.validate()?;
+    let mut out = Vec::new();
+    detect_rect(ii, config, Rect::full(ii.width(), ii.height()), buffer, &mut out)?;
+    Ok(out)
+}
+
+/// Detects keypoints only in `zones` (re-initialisation, SPEC §5: zones predicted from
+/// the assistance pose); a keypoint in several zones is reported once.
+///
+/// # Errors
+/// As [`detect`], and [`ImageError::OutsideImage`] for a zone outside the image.
+pub fn detect_in_zones<const N: usize>(
+    ii: &IntegralImage<'_>,
+    config: &SurfConfig,
+    zones: &[Zone],
+    buffer: &mut [f32],
+) -> Result<Vec<Keypoint, N>, ImageError> {
+    config.validate()?;
+    let mut out: Vec<Keypoint, N> = Vec::new();
+    for zone in zones {
+        let rect = zone.rect(ii.width(), ii.height(), 0)?;
+        let mut found: Vec<Keypoint, N> = Vec::new();
+        detect_rect(ii, config, rect, buffer, &mut found)?;
+        for k in found {
+            let dup = out.iter().any(|o| (o.x - k.x).abs() < 0.5 && (o.y - k.y).abs() < 0.5 && (o.scale - k.scale).abs() < 0.1 * k.scale);
+            if !dup && zone.contains(k.x, k.y) {
+                insert(&mut out, k);
+            }
+        }
+    }
+    Ok(out)
+}
+
+fn detect_rect<const N: usize>(
+    ii: &IntegralImage<'_>,
+    config: &SurfConfig,
+    rect: Rect,
+    buffer: &mut [f32],
+    out: &mut Vec<Keypoint, N>,
+) -> Result<(), ImageError> {
+    let (w, h) = (ii.width() as isize, ii.height() as isize);
+    for octave in 0..config.octaves {
+        let step = config.initial_step << octave;
+        let sizes: [usize; INTERVALS] = core::array::from_fn(|i| filter_size(octave, i));
+        let largest_half = (sizes[INTERVALS - 1] as isize - 1) / 2;
+        if 2 * largest_half + 1 > w.min(h) {
+            break;
+        }
+        // Sample grid covering the rect, one sample of margin for the neighbourhoods.
+        let k0x = (rect.x0 / step).saturating_sub(1);
+        let k0y = (rect.y0 / step).saturating_sub(1);
+        let k1x = (rect.x1.div_ceil(step) + 1).min(ii.width().div_ceil(step));
+        let k1y = (rect.y1.div_ceil(step) + 1).min(ii.height().div_ceil(step));
+        if k1x <= k0x + 2 || k1y <= k0y + 2 {
+            continue;
+        }
+        let (nx, ny) = (k1x - k0x, k1y - k0y);
+        let plane = nx * ny;
+        if buffer.len() < INTERVALS * plane {
+            return Err(ImageError::BufferTooSmall {
+                needed: INTERVALS * plane,
+                got: buffer.len(),
+            });
+        }
+        for (i, &size) in sizes.iter().enumerate() {
+            let half = (size as isize - 1) / 2;
+            let layer = &mut buffer[i * plane..(i + 1) * plane];
+            for ky in 0..ny {
+                let y = ((k0y + ky) * step) as isize;
+                let row = &mut layer[ky * nx..(ky + 1) * nx];
+                if y < half || y + half >= h {
+                    row.fill(0.0);
+                    continue;
+                }
+                for (kx, v) in row.iter_mut().enumerate() {
+                    let x = ((k0x + kx) * step) as isize;
+                    *v = if x < half || x + half >= w {
+                        0.0
+                    } else {
+                        let (dxx, dyy, dxy) = responses(ii, x, y, size);
+                        determinant(dxx, dyy, dxy)
+                    };
+                }
+            }
+        }
+        let at = |i: usize, kx: usize, ky: usize| buffer[i * plane + ky * nx + kx];
+        for i in 1..INTERVALS - 1 {
+            for ky in 1..ny - 1 {
+                for kx in 1..nx - 1 {
+                    let v = at(i, kx, ky);
+                    if !(v > config.threshold) {
+                        continue;
+                    }
+                    let mut is_max = true;
+                    'n: for di in 0..3 {
+                        for dy in 0..3 {
+                            for dx in 0..3 {
+                                if (di, dy, dx) != (1, 1, 1) && !(at(i + di - 1, kx + dx - 1, ky + dy - 1) < v) {
+                                    is_max = false;
+                                    break 'n;
+                                }
+                            }
+                        }
+                    }
+                    if !is_max {
+                        continue;
+                    }
+                    // Quadratic interpolation in (x, y, interval).
+                    let d = |di: isize, dx: isize, dy: isize| {
+                        at((i as isize + di) as usize, (kx as isize + dx) as usize, (ky as isize + dy) as usize)
+                    };
+                    let g = Vector3::new(
+                        (d(0, 1, 0) - d(0, -1, 0)) / 2.0,
+                        (d(0, 0, 1) - d(0, 0, -1)) / 2.0,
+                        (d(1, 0, 0) - d(-1, 0, 0)) / 2.0,
+                    );
+                    let hxx = d(0, 1, 0) - 2.0 * v + d(0, -1, 0);
+                    let hyy = d(0, 0, 1) - 2.0 * v + d(0, 0, -1);
+                    let hss = d(1, 0, 0) - 2.0 * v + d(-1, 0, 0);
+                    let hxy = (d(0, 1, 1) - d(0, -1, 1) - d(0, 1, -1) + d(0, -1, -1)) / 4.0;
+                    let hxs = (d(1, 1, 0) - d(1, -1, 0) - d(-1, 1, 0) + d(-1, -1, 0)) / 4.0;
+                    let hys = (d(1, 0, 1) - d(1, 0, -1) - d(-1, 0, 1) + d(-1, 0, -1)) / 4.0;
+                    let hm = Matrix3::new(hxx, hxy, hxs, hxy, hyy, hys, hxs, hys, hss);
+                    let Some(inv) = hm.try_inverse() else { continue };
+                    let o = -(inv * g);
+                    if !(o.iter().all(|c| c.abs() <= 1.0)) {
+                        continue;
+                    }
+                    let x = ((k0x + kx) as f32 + o.x) * step as f32;
+                    let y = ((k0y + ky) as f32 + o.y) * step as f32;
+                    let (xs, ys) = (x as usize, y as usize);
+                    let inside = x >= rect.x0 as f32 && y >= rect.y0 as f32 && xs < rect.x1 && ys < rect.y1;
+                    if !inside {
+                        continue;
+                    }
+                    let size = sizes[i] as f32 + o.z * (sizes[i + 1] - sizes[i]) as f32;
+                    let scale = 1.2 * size / 9.0;
+                    let (dxx, dyy, _) = responses(ii, ((k0x + kx) * step) as isize, ((k0y + ky) * step) as isize, sizes[i]);
+                    let mut k = Keypoint {
+                        x,
+                        y,
+                        scale,
+                        angle: 0.0,
+                        response: v,
+                        dark_blob: dxx + dyy > 0.0,
+                    };
+                    if !config.upright {
+                        k.angle = orientation(ii, k.x, k.y, k.scale);
+                    }
+                    insert(out, k);
+                }
+            }
+        }
+    }
+    Ok(())
+}
