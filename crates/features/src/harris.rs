@@ -240,7 +240,10 @@ fn insert<const N: usize>(best: &mut Vec<Corner, N>, c: Corner) {
             _ => return,
         }
     }
-    let at = best.iter().position(|b| b.response < c.response).unwrap_or(best.len());
+    let at = best
+        .iter()
+        .position(|b| b.response < c.response)
+        .unwrap_or(best.len());
     let _ = best.insert(at, c);
 }
 
@@ -265,14 +268,20 @@ pub fn best_corners<const N: usize>(
     let mut best = Vec::new();
     for y in rect.y0.max(1)..rect.y1.min(h.saturating_sub(1)) {
         for x in rect.x0.max(1)..rect.x1.min(w.saturating_sub(1)) {
-            let Some(v) = response.get(x, y) else { continue };
+            let Some(v) = response.get(x, y) else {
+                continue;
+            };
             if !(v > min_response) {
                 continue;
             }
             let mut is_max = true;
             'n: for dy in 0..3 {
                 for dx in 0..3 {
-                    if (dx, dy) != (1, 1) && response.get(x + dx - 1, y + dy - 1).is_some_and(|n| !(n < v)) {
+                    if (dx, dy) != (1, 1)
+                        && response
+                            .get(x + dx - 1, y + dy - 1)
+                            .is_some_and(|n| !(n < v))
+                    {
                         is_max = false;
                         break 'n;
                     }

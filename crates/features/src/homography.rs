@@ -55,7 +55,10 @@ impl fmt::Display for HomographyError {
             HomographyError::TooFewMatches { got } => write!(f, "{got} matches given, 4 needed"),
             HomographyError::LengthMismatch => write!(f, "point lists differ in length"),
             HomographyError::NonFinite => write!(f, "coordinate is NaN or infinite"),
-            HomographyError::Degenerate => write!(f, "degenerate configuration (collinear points or singular H)"),
+            HomographyError::Degenerate => write!(
+                f,
+                "degenerate configuration (collinear points or singular H)"
+            ),
             HomographyError::InvalidConfig => write!(f, "invalid configuration"),
         }
     }
@@ -78,12 +81,20 @@ fn similarity(points: impl Iterator<Item = Vector2<f64>> + Clone) -> Matrix3<f64
     let n = points.clone().count() as f64;
     let c = points.clone().fold(Vector2::zeros(), |a, p| a + p) / n;
     let d = points.map(|p| (p - c).norm()).sum::<f64>() / n;
-    let s = if d > 0.0 { core::f64::consts::SQRT_2 / d } else { 1.0 };
+    let s = if d > 0.0 {
+        core::f64::consts::SQRT_2 / d
+    } else {
+        1.0
+    };
     Matrix3::new(s, 0.0, -s * c.x, 0.0, s, -s * c.y, 0.0, 0.0, 1.0)
 }
 
 /// The normalised DLT on the correspondences selected by `pick` (indices into a and b).
-fn dlt(a: &[Vector2<f64>], b: &[Vector2<f64>], pick: impl Iterator<Item = usize> + Clone) -> Option<Homography> {
+fn dlt(
+    a: &[Vector2<f64>],
+    b: &[Vector2<f64>],
+    pick: impl Iterator<Item = usize> + Clone,
+) -> Option<Homography> {
     let ta = similarity(pick.clone().map(|i| a[i]));
     let tb = similarity(pick.clone().map(|i| b[i]));
     let mut ata = SMatrix::<f64, 9, 9>::zeros();
@@ -91,8 +102,28 @@ fn dlt(a: &[Vector2<f64>], b: &[Vector2<f64>], pick: impl Iterator<Item = usize>
         let p = ta * Vector3::new(a[i].x, a[i].y, 1.0);
         let q = tb * Vector3::new(b[i].x, b[i].y, 1.0);
         let rows = [
-            [0.0, 0.0, 0.0, -q.z * p.x, -q.z * p.y, -q.z * p.z, q.y * p.x, q.y * p.y, q.y * p.z],
-            [q.z * p.x, q.z * p.y, q.z * p.z, 0.0, 0.0, 0.0, -q.x * p.x, -q.x * p.y, -q.x * p.z],
+            [
+                0.0,
+                0.0,
+                0.0,
+                -q.z * p.x,
+                -q.z * p.y,
+                -q.z * p.z,
+                q.y * p.x,
+                q.y * p.y,
+                q.y * p.z,
+            ],
+            [
+                q.z * p.x,
+                q.z * p.y,
+                q.z * p.z,
+                0.0,
+                0.0,
+                0.0,
+                -q.x * p.x,
+                -q.x * p.y,
+                -q.x * p.z,
+            ],
         ];
         for row in rows {
             let r = SVector::<f64, 9>::from_row_slice(&row);
@@ -100,8 +131,13 @@ fn dlt(a: &[Vector2<f64>], b: &[Vector2<f64>], pick: impl Iterator<Item = usize>
         }
     }
     let eigen = ata.symmetric_eigen();
-    let (imin, _) = eigen.eigenvalues.iter().enumerate().min_by(|x, y| x.1.total_cmp(y.1))?;
-    let h = eigen.eigenvectors.column(imin);
+    let mut order: [usize; 9] = core::array::from_fn(|i| i);
+    order.sort_unstable_by(|&x, &y| eigen.eigenvalues[x].total_cmp(&eigen.eigenvalues[y]));
+    // A second (near-)null direction: the points do not determine H (collinear sets).
+    if !(eigen.eigenvalues[order[1]] > 1e-12 * eigen.eigenvalues[order[8]]) {
+        return None;
+    }
+    let h = eigen.eigenvectors.column(order[0]);
     let hn = Matrix3::new(h[0], h[1], h[2], h[3], h[4], h[5], h[6], h[7], h[8]);
     normalise(tb.try_inverse()? * hn * ta)
 }
@@ -132,14 +168,22 @@ fn collinear(p: &Vector2<f64>, q: &Vector2<f64>, r: &Vector2<f64>) -> bool {
 /// # Errors
 /// [`HomographyError`]: too few matches, mismatched lengths, NaN, collinear or
 /// otherwise degenerate points.
-pub fn homography_dlt(a: &[Vector2<f64>], b: &[Vector2<f64>]) -> Result<Homography, HomographyError> {
+pub fn homography_dlt(
+    a: &[Vector2<f64>],
+    b: &[Vector2<f64>],
+) -> Result<Homography, HomographyError> {
     validate(a, b)?;
     dlt(a, b, 0..a.len()).ok_or(HomographyError::Degenerate)
 }
 
 /// Symmetric transfer error of a match, pixels: √(d(b, H a)² + d(a, H⁻¹ b)²); infinite
 /// when a point maps to infinity.
-pub fn transfer_error(h: &Homography, h_inv: &Homography, a: &Vector2<f64>, b: &Vector2<f64>) -> f64 {
+pub fn transfer_error(
+    h: &Homography,
+    h_inv: &Homography,
+    a: &Vector2<f64>,
+    b: &Vector2<f64>,
+) -> f64 {
     match (h.apply(a), h_inv.apply(b)) {
         (Some(fb), Some(fa)) => libm::sqrt((fb - b).norm_squared() + (fa - a).norm_squared()),
         _ => f64::INFINITY,
@@ -159,7 +203,10 @@ struct Solver<'a> {
 }
 
 fn model(h: Homography) -> Option<Model> {
-    Some(Model { h, h_inv: h.inverse()? })
+    Some(Model {
+        h,
+        h_inv: h.inverse()?,
+    })
 }
 
 impl Estimator for Solver<'_> {
@@ -202,10 +249,13 @@ impl Estimator for Solver<'_> {
 /// transfer cost decreases.
 fn refine(a: &[Vector2<f64>], b: &[Vector2<f64>], mask: &[bool], start: Model) -> Model {
     let cost = |m: &Model| -> f64 {
-        (0..a.len()).filter(|&i| mask[i]).map(|i| {
-            let e = transfer_error(&m.h, &m.h_inv, &a[i], &b[i]);
-            e * e
-        }).sum()
+        (0..a.len())
+            .filter(|&i| mask[i])
+            .map(|i| {
+                let e = transfer_error(&m.h, &m.h_inv, &a[i], &b[i]);
+                e * e
+            })
+            .sum()
     };
     let mut best = start;
     let mut best_cost = cost(&best);
@@ -222,8 +272,26 @@ fn refine(a: &[Vector2<f64>], b: &[Vector2<f64>], mask: &[bool], start: Model) -
             let (u, v) = (q.x / q.z, q.y / q.z);
             let r = [u - b[i].x, v - b[i].y];
             let iz = 1.0 / q.z;
-            let ju = [p.x * iz, p.y * iz, iz, 0.0, 0.0, 0.0, -u * p.x * iz, -u * p.y * iz];
-            let jv = [0.0, 0.0, 0.0, p.x * iz, p.y * iz, iz, -v * p.x * iz, -v * p.y * iz];
+            let ju = [
+                p.x * iz,
+                p.y * iz,
+                iz,
+                0.0,
+                0.0,
+                0.0,
+                -u * p.x * iz,
+                -u * p.y * iz,
+            ];
+            let jv = [
+                0.0,
+                0.0,
+                0.0,
+                p.x * iz,
+                p.y * iz,
+                iz,
+                -v * p.x * iz,
+                -v * p.y * iz,
+            ];
             for (row, res) in [(ju, r[0]), (jv, r[1])] {
                 let jr = SVector::<f64, 8>::from_row_slice(&row);
                 jtj += jr * jr.transpose();
@@ -236,7 +304,9 @@ fn refine(a: &[Vector2<f64>], b: &[Vector2<f64>], mask: &[bool], start: Model) -
         for k in 0..8 {
             next[(k / 3, k % 3)] += step[k];
         }
-        let Some(candidate) = normalise(next).and_then(model) else { break };
+        let Some(candidate) = normalise(next).and_then(model) else {
+            break;
+        };
         let c = cost(&candidate);
         if !(c < best_cost) {
             break;
@@ -286,7 +356,9 @@ pub fn estimate_homography<R: RngCore>(
     let solver = Solver { a, b };
     let config = Config::new(threshold_px).with_max_iterations(max_iterations);
     let mask = &mut inliers[..a.len()];
-    let Some(est) = ransac(&solver, &config, rng, mask).map_err(|_| HomographyError::InvalidConfig)? else {
+    let Some(est) =
+        ransac(&solver, &config, rng, mask).map_err(|_| HomographyError::InvalidConfig)?
+    else {
         return Ok(None);
     };
     let refined = refine(a, b, mask, est.model);
@@ -311,7 +383,11 @@ pub fn estimate_homography<R: RngCore>(
 
 /// The median of the inliers' errors by bisection on the error value (no buffer needed).
 fn median_inlier_error(solver: &Solver<'_>, m: &Model, mask: &[bool], count: usize) -> f64 {
-    let errors = || (0..mask.len()).filter(|&i| mask[i]).map(|i| solver.residual(m, i));
+    let errors = || {
+        (0..mask.len())
+            .filter(|&i| mask[i])
+            .map(|i| solver.residual(m, i))
+    };
     let (mut lo, mut hi) = (0.0f64, errors().fold(0.0f64, f64::max));
     let half = count.div_ceil(2);
     for _ in 0..60 {

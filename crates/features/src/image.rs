@@ -29,7 +29,12 @@ impl<'a, T: Copy> ImageView<'a, T> {
     ///
     /// # Errors
     /// [`ImageError::Empty`], [`ImageError::StrideTooSmall`], [`ImageError::BufferTooSmall`].
-    pub fn new(data: &'a [T], width: usize, height: usize, stride: usize) -> Result<Self, ImageError> {
+    pub fn new(
+        data: &'a [T],
+        width: usize,
+        height: usize,
+        stride: usize,
+    ) -> Result<Self, ImageError> {
         let needed = required(width, height, stride)?;
         if data.len() < needed {
             return Err(ImageError::BufferTooSmall {
@@ -89,7 +94,13 @@ impl<'a, T: Copy> ImageView<'a, T> {
     ///
     /// # Errors
     /// [`ImageError::OutsideImage`] unless the window is non-empty and inside the image.
-    pub fn sub_view(&self, x: usize, y: usize, w: usize, h: usize) -> Result<ImageView<'a, T>, ImageError> {
+    pub fn sub_view(
+        &self,
+        x: usize,
+        y: usize,
+        w: usize,
+        h: usize,
+    ) -> Result<ImageView<'a, T>, ImageError> {
         let inside = w > 0
             && h > 0
             && x.checked_add(w).is_some_and(|e| e <= self.width)
@@ -137,7 +148,12 @@ impl<'a, T: Copy> ImageViewMut<'a, T> {
     ///
     /// # Errors
     /// As [`ImageView::new`].
-    pub fn new(data: &'a mut [T], width: usize, height: usize, stride: usize) -> Result<Self, ImageError> {
+    pub fn new(
+        data: &'a mut [T],
+        width: usize,
+        height: usize,
+        stride: usize,
+    ) -> Result<Self, ImageError> {
         let needed = required(width, height, stride)?;
         if data.len() < needed {
             return Err(ImageError::BufferTooSmall {
@@ -176,7 +192,8 @@ impl<'a, T: Copy> ImageViewMut<'a, T> {
     /// Mutable row `y`.
     pub fn row_mut(&mut self, y: usize) -> Option<&mut [T]> {
         if y < self.height {
-            self.data.get_mut(y * self.stride..y * self.stride + self.width)
+            self.data
+                .get_mut(y * self.stride..y * self.stride + self.width)
         } else {
             None
         }

@@ -2,7 +2,10 @@
 #![cfg_attr(not(any(test, feature = "std")), no_std)]
 #![forbid(unsafe_code)]
 #![warn(missing_docs)]
-#![cfg_attr(not(test), warn(clippy::unwrap_used, clippy::expect_used, clippy::panic))]
+#![cfg_attr(
+    not(test),
+    warn(clippy::unwrap_used, clippy::expect_used, clippy::panic)
+)]
 
 mod error;
 mod gradient;
@@ -15,9 +18,12 @@ pub mod surf;
 mod zone;
 
 pub use error::ImageError;
-pub use harris::{best_corners, corners_in_zone, harris_response, Corner, CornerMeasure, Gradient, HarrisConfig};
+pub use harris::{
+    best_corners, corners_in_zone, harris_response, Corner, CornerMeasure, Gradient, HarrisConfig,
+};
 pub use homography::{
-    estimate_homography, homography_dlt, transfer_error, Homography, HomographyError, HomographyEstimate,
+    estimate_homography, homography_dlt, transfer_error, Homography, HomographyError,
+    HomographyEstimate,
 };
 pub use image::{ImageView, ImageViewMut};
 pub use integral::IntegralImage;

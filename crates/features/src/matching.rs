@@ -56,7 +56,11 @@ impl MatchConfig {
 }
 
 /// The nearest and second-nearest allowed candidates of `d` in `set`.
-fn nearest(d: &Descriptor, set: &[Descriptor], allowed: impl Fn(usize) -> bool) -> Option<(usize, f32, f32)> {
+fn nearest(
+    d: &Descriptor,
+    set: &[Descriptor],
+    allowed: impl Fn(usize) -> bool,
+) -> Option<(usize, f32, f32)> {
     let (mut best, mut best_d, mut second) = (None, f32::INFINITY, f32::INFINITY);
     for (j, t) in set.iter().enumerate() {
         if !allowed(j) {
@@ -92,7 +96,9 @@ pub fn match_descriptors<const N: usize>(
     let ratio2 = config.ratio * config.ratio;
     let mut out = Vec::new();
     for (i, q) in query.iter().enumerate() {
-        let Some((j, best, second)) = nearest(q, train, |j| allowed(i, j)) else { continue };
+        let Some((j, best, second)) = nearest(q, train, |j| allowed(i, j)) else {
+            continue;
+        };
         let passes_ratio = config.ratio >= 1.0 || best < ratio2 * second;
         if !passes_ratio || !(libm::sqrtf(best) <= config.max_distance) {
             continue;

@@ -39,7 +39,12 @@ impl Zone {
     }
 
     /// The zone's pixels clipped to a `width × height` image, grown by `margin`.
-    pub(crate) fn rect(&self, width: usize, height: usize, margin: usize) -> Result<Rect, ImageError> {
+    pub(crate) fn rect(
+        &self,
+        width: usize,
+        height: usize,
+        margin: usize,
+    ) -> Result<Rect, ImageError> {
         Zone::new(self.x, self.y, self.radius)?;
         let lo = |c: f32| libm::floorf(c - self.radius) as isize - margin as isize;
         let hi = |c: f32| libm::floorf(c + self.radius) as isize + 1 + margin as isize;

@@ -153,3 +153,77 @@ pub fn pose_errors(pose: &Pose, truth: &Pose) -> (f64, f64) {
     let angle = relais_pose_oi::rotation_angle(&pose.r_cw, &truth.r_cw).to_degrees();
     (angle, (pose.camera_centre() - truth.camera_centre()).norm())
 }
+
+/// A procedural 8-bit texture: random bright and dark Gaussian blobs of several sizes on
+/// a mid-grey background, with corners from random rectangles — blobs for SURF, corners
+/// for Harris. Deterministic for a seed.
+pub fn texture(width: usize, height: usize, seed: u64) -> Vec<u8> {
+    let mut rng = Rng::new(seed);
+    let mut img = vec![128.0f32; width * height];
+    let area = (width * height) as f64;
+    let rects = (area / 1200.0) as usize + 4;
+    for _ in 0..rects {
+        let (x0, y0) = (
+            rng.uniform(0.0, width as f64) as usize,
+            rng.uniform(0.0, height as f64) as usize,
+        );
+        let (rw, rh) = (
+            rng.uniform(4.0, 40.0) as usize,
+            rng.uniform(4.0, 40.0) as usize,
+        );
+        let v = rng.uniform(-60.0, 60.0) as f32;
+        for y in y0..(y0 + rh).min(height) {
+            for x in x0..(x0 + rw).min(width) {
+                img[y * width + x] += v;
+            }
+        }
+    }
+    let blobs = (area / 500.0) as usize + 8;
+    for _ in 0..blobs {
+        let (cx, cy) = (
+            rng.uniform(0.0, width as f64),
+            rng.uniform(0.0, height as f64),
+        );
+        let sigma = rng.uniform(1.5, 10.0);
+        let amp = rng.uniform(-90.0, 90.0);
+        let r = (3.0 * sigma) as isize;
+        for dy in -r..=r {
+            for dx in -r..=r {
+                let (x, y) = (cx as isize + dx, cy as isize + dy);
+                if x < 0 || y < 0 || x >= width as isize || y >= height as isize {
+                    continue;
+                }
+                let d2 = (x as f64 - cx).powi(2) + (y as f64 - cy).powi(2);
+                img[y as usize * width + x as usize] +=
+                    (amp * (-d2 / (2.0 * sigma * sigma)).exp()) as f32;
+            }
+        }
+    }
+    img.iter()
+        .map(|v| v.round().clamp(0.0, 255.0) as u8)
+        .collect()
+}
+
+/// `image` warped by the homography `h` (mapping source pixels to destination pixels),
+/// bilinear, 128 outside the source.
+pub fn warp(image: &[u8], width: usize, height: usize, h: &nalgebra::Matrix3<f64>) -> Vec<u8> {
+    let inv = h.try_inverse().expect("invertible homography");
+    let mut out = vec![128u8; width * height];
+    for y in 0..height {
+        for x in 0..width {
+            let p = inv * nalgebra::Vector3::new(x as f64, y as f64, 1.0);
+            let (sx, sy) = (p.x / p.z, p.y / p.z);
+            if sx < 0.0 || sy < 0.0 || sx > (width - 1) as f64 || sy > (height - 1) as f64 {
+                continue;
+            }
+            let (x0, y0) = (sx.floor() as usize, sy.floor() as usize);
+            let (x1, y1) = ((x0 + 1).min(width - 1), (y0 + 1).min(height - 1));
+            let (fx, fy) = (sx - x0 as f64, sy - y0 as f64);
+            let at = |x: usize, y: usize| f64::from(image[y * width + x]);
+            let top = at(x0, y0) * (1.0 - fx) + at(x1, y0) * fx;
+            let bottom = at(x0, y1) * (1.0 - fx) + at(x1, y1) * fx;
+            out[y * width + x] = (top * (1.0 - fy) + bottom * fy).round() as u8;
+        }
+    }
+    out
+}

@@ -17,7 +17,11 @@ pub struct Descriptor(pub [f32; DESCRIPTOR_LEN]);
 impl Descriptor {
     /// Squared Euclidean distance.
     pub fn distance2(&self, other: &Descriptor) -> f32 {
-        self.0.iter().zip(&other.0).map(|(a, b)| (a - b) * (a - b)).sum()
+        self.0
+            .iter()
+            .zip(&other.0)
+            .map(|(a, b)| (a - b) * (a - b))
+            .sum()
     }
 }
 
@@ -30,7 +34,11 @@ pub fn describe(ii: &IntegralImage<'_>, keypoint: &Keypoint) -> Descriptor {
     } else {
         1.2
     };
-    let (sin, cos) = libm::sincosf(if keypoint.angle.is_finite() { keypoint.angle } else { 0.0 });
+    let (sin, cos) = libm::sincosf(if keypoint.angle.is_finite() {
+        keypoint.angle
+    } else {
+        0.0
+    });
     let size = (2.0 * libm::roundf(s)).max(2.0) as isize;
     let mut d = [0.0f32; DESCRIPTOR_LEN];
     let inv_2sigma2 = 1.0 / (2.0 * 3.3 * 3.3);
@@ -43,7 +51,12 @@ pub fn describe(ii: &IntegralImage<'_>, keypoint: &Keypoint) -> Descriptor {
             if !(px.is_finite() && py.is_finite()) {
                 continue;
             }
-            let (hx, hy) = haar(ii, libm::roundf(px) as isize, libm::roundf(py) as isize, size);
+            let (hx, hy) = haar(
+                ii,
+                libm::roundf(px) as isize,
+                libm::roundf(py) as isize,
+                size,
+            );
             let w = libm::expf(-(u * u + v * v) * inv_2sigma2);
             // Into the keypoint's frame.
             let rx = w * (hx * cos + hy * sin);

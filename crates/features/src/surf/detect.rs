@@ -19,7 +19,10 @@ fn insert<const N: usize>(best: &mut Vec<Keypoint, N>, k: Keypoint) {
             _ => return,
         }
     }
-    let at = best.iter().position(|b| b.response < k.response).unwrap_or(best.len());
+    let at = best
+        .iter()
+        .position(|b| b.response < k.response)
+        .unwrap_or(best.len());
     let _ = best.insert(at, k);
 }
 
@@ -35,7 +38,13 @@ pub fn detect<const N: usize>(
 ) -> Result<Vec<Keypoint, N>, ImageError> {
     config.validate()?;
     let mut out = Vec::new();
-    detect_rect(ii, config, Rect::full(ii.width(), ii.height()), buffer, &mut out)?;
+    detect_rect(
+        ii,
+        config,
+        Rect::full(ii.width(), ii.height()),
+        buffer,
+        &mut out,
+    )?;
     Ok(out)
 }
 
@@ -57,7 +66,11 @@ pub fn detect_in_zones<const N: usize>(
         let mut found: Vec<Keypoint, N> = Vec::new();
         detect_rect(ii, config, rect, buffer, &mut found)?;
         for k in found {
-            let dup = out.iter().any(|o| (o.x - k.x).abs() < 0.5 && (o.y - k.y).abs() < 0.5 && (o.scale - k.scale).abs() < 0.1 * k.scale);
+            let dup = out.iter().any(|o| {
+                (o.x - k.x).abs() < 0.5
+                    && (o.y - k.y).abs() < 0.5
+                    && (o.scale - k.scale).abs() < 0.1 * k.scale
+            });
             if !dup && zone.contains(k.x, k.y) {
                 insert(&mut out, k);
             }
@@ -130,7 +143,9 @@ fn detect_rect<const N: usize>(
                     'n: for di in 0..3 {
                         for dy in 0..3 {
                             for dx in 0..3 {
-                                if (di, dy, dx) != (1, 1, 1) && !(at(i + di - 1, kx + dx - 1, ky + dy - 1) < v) {
+                                if (di, dy, dx) != (1, 1, 1)
+                                    && !(at(i + di - 1, kx + dx - 1, ky + dy - 1) < v)
+                                {
                                     is_max = false;
                                     break 'n;
                                 }
@@ -142,7 +157,11 @@ fn detect_rect<const N: usize>(
                     }
                     // Quadratic interpolation in (x, y, interval).
                     let d = |di: isize, dx: isize, dy: isize| {
-                        at((i as isize + di) as usize, (kx as isize + dx) as usize, (ky as isize + dy) as usize)
+                        at(
+                            (i as isize + di) as usize,
+                            (kx as isize + dx) as usize,
+                            (ky as isize + dy) as usize,
+                        )
                     };
                     let g = Vector3::new(
                         (d(0, 1, 0) - d(0, -1, 0)) / 2.0,
@@ -156,7 +175,9 @@ fn detect_rect<const N: usize>(
                     let hxs = (d(1, 1, 0) - d(1, -1, 0) - d(-1, 1, 0) + d(-1, -1, 0)) / 4.0;
                     let hys = (d(1, 0, 1) - d(1, 0, -1) - d(-1, 0, 1) + d(-1, 0, -1)) / 4.0;
                     let hm = Matrix3::new(hxx, hxy, hxs, hxy, hyy, hys, hxs, hys, hss);
-                    let Some(inv) = hm.try_inverse() else { continue };
+                    let Some(inv) = hm.try_inverse() else {
+                        continue;
+                    };
                     let o = -(inv * g);
                     if !(o.iter().all(|c| c.abs() <= 1.0)) {
                         continue;
@@ -164,13 +185,19 @@ fn detect_rect<const N: usize>(
                     let x = ((k0x + kx) as f32 + o.x) * step as f32;
                     let y = ((k0y + ky) as f32 + o.y) * step as f32;
                     let (xs, ys) = (x as usize, y as usize);
-                    let inside = x >= rect.x0 as f32 && y >= rect.y0 as f32 && xs < rect.x1 && ys < rect.y1;
+                    let inside =
+                        x >= rect.x0 as f32 && y >= rect.y0 as f32 && xs < rect.x1 && ys < rect.y1;
                     if !inside {
                         continue;
                     }
                     let size = sizes[i] as f32 + o.z * (sizes[i + 1] - sizes[i]) as f32;
                     let scale = 1.2 * size / 9.0;
-                    let (dxx, dyy, _) = responses(ii, ((k0x + kx) * step) as isize, ((k0y + ky) * step) as isize, sizes[i]);
+                    let (dxx, dyy, _) = responses(
+                        ii,
+                        ((k0x + kx) * step) as isize,
+                        ((k0y + ky) * step) as isize,
+                        sizes[i],
+                    );
                     let mut k = Keypoint {
                         x,
                         y,

@@ -4,7 +4,12 @@
 use crate::IntegralImage;
 
 /// (Dxx, Dyy, Dxy) normalised by the filter area L², at integer (x, y).
-pub(crate) fn responses(ii: &IntegralImage<'_>, x: isize, y: isize, size: usize) -> (f32, f32, f32) {
+pub(crate) fn responses(
+    ii: &IntegralImage<'_>,
+    x: isize,
+    y: isize,
+    size: usize,
+) -> (f32, f32, f32) {
     let l = (size / 3) as isize;
     let half = (size as isize - 1) / 2;
     let b = |x0: isize, y0: isize, x1: isize, y1: isize| ii.box_sum(x + x0, y + y0, x + x1, y + y1);
@@ -14,7 +19,11 @@ pub(crate) fn responses(ii: &IntegralImage<'_>, x: isize, y: isize, size: usize)
     // Dxy: four l × l quadrants around a one-pixel cross.
     let dxy = b(1, 1, l + 1, l + 1) + b(-l, -l, 0, 0) - b(1, -l, l + 1, 0) - b(-l, 1, 0, l + 1);
     let inv_area = 1.0 / (size * size) as f32;
-    (dxx as f32 * inv_area, dyy as f32 * inv_area, dxy as f32 * inv_area)
+    (
+        dxx as f32 * inv_area,
+        dyy as f32 * inv_area,
+        dxy as f32 * inv_area,
+    )
 }
 
 /// det of the approximated Hessian with Bay's relative weight 0.9 on Dxy.
