@@ -65,6 +65,12 @@ impl<'a> IntegralImage<'a> {
         self.height
     }
 
+    /// The table, row stride `width + 1` (entry (x, y) is the sum of the pixels above and
+    /// left of pixel (x, y)).
+    pub fn table(&self) -> &[u32] {
+        self.table
+    }
+
     /// Sum of the pixels with x0 ≤ x < x1, y0 ≤ y < y1, the box clipped to the image
     /// (zero for an empty box).
     pub fn box_sum(&self, x0: isize, y0: isize, x1: isize, y1: isize) -> i64 {

@@ -65,3 +65,20 @@ pub extern "C" fn relais_oi_centre_z(world: &[f64; 18], image: &[f64; 12]) -> f6
     relais_pose_oi::solve_oi(&w, &x, relais_pose_oi::Init::Auto, &config)
         .map_or(f64::NAN, |s| s.pose.camera_centre().z)
 }
+
+/// Number of SURF keypoints (at most 32) in a 64 × 64 image, with a caller-sized buffer.
+#[no_mangle]
+pub extern "C" fn relais_surf_count(
+    pixels: &[u8; 4096],
+    table: &mut [u32; 4225],
+    buffer: &mut [f32; 16384],
+) -> usize {
+    let Ok(view) = relais_features::ImageView::new(pixels, 64, 64, 64) else {
+        return 0;
+    };
+    let Ok(ii) = relais_features::IntegralImage::compute(&view, table) else {
+        return 0;
+    };
+    let config = relais_features::surf::SurfConfig::default().with_octaves(2);
+    relais_features::surf::detect::<32>(&ii, &config, buffer).map_or(0, |k| k.len())
+}

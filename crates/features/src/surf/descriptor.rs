@@ -3,7 +3,7 @@
 //! keypoint's frame and Gaussian-weighted (σ = 3.3s); per sub-region Σdx, Σ|dx|, Σdy,
 //! Σ|dy|; normalised to unit length (invariance to contrast).
 
-use super::hessian::haar;
+use super::hessian::{haar, haar_inside};
 use super::Keypoint;
 use crate::IntegralImage;
 
@@ -41,7 +41,19 @@ pub fn describe(ii: &IntegralImage<'_>, keypoint: &Keypoint) -> Descriptor {
     });
     let size = (2.0 * libm::roundf(s)).max(2.0) as isize;
     let mut d = [0.0f32; DESCRIPTOR_LEN];
+    // The Gaussian weight (σ = 3.3 s) is separable: g(u) g(v).
     let inv_2sigma2 = 1.0 / (2.0 * 3.3 * 3.3);
+    let g: [f32; 20] = core::array::from_fn(|i| {
+        let u = i as f32 - 9.5;
+        libm::expf(-u * u * inv_2sigma2)
+    });
+    // Whole window inside the image: unclipped lookups.
+    let reach = s * 9.5 * core::f32::consts::SQRT_2 + 1.0 + size as f32 / 2.0;
+    let inside = keypoint.x - reach >= 0.0
+        && keypoint.y - reach >= 0.0
+        && keypoint.x + reach <= ii.width() as f32 - 1.0
+        && keypoint.y + reach <= ii.height() as f32 - 1.0;
+    let (table, stride) = (ii.table(), ii.width() + 1);
     for j in 0..20 {
         for i in 0..20 {
             let u = i as f32 - 9.5;
@@ -51,13 +63,13 @@ pub fn describe(ii: &IntegralImage<'_>, keypoint: &Keypoint) -> Descriptor {
             if !(px.is_finite() && py.is_finite()) {
                 continue;
             }
-            let (hx, hy) = haar(
-                ii,
-                libm::roundf(px) as isize,
-                libm::roundf(py) as isize,
-                size,
-            );
-            let w = libm::expf(-(u * u + v * v) * inv_2sigma2);
+            let (qx, qy) = (libm::roundf(px), libm::roundf(py));
+            let (hx, hy) = if inside {
+                haar_inside(table, stride, qx as usize, qy as usize, size as usize)
+            } else {
+                haar(ii, qx as isize, qy as isize, size)
+            };
+            let w = g[i] * g[j];
             // Into the keypoint's frame.
             let rx = w * (hx * cos + hy * sin);
             let ry = w * (-hx * sin + hy * cos);

@@ -2,7 +2,7 @@
 //! a scale space of box filters, 3×3×3 non-maximum suppression, threshold and quadratic
 //! interpolation of position and scale.
 
-use super::hessian::{determinant, responses};
+use super::hessian::{responses, Kernel};
 use super::{filter_size, orientation, Keypoint, SurfConfig, INTERVALS};
 use crate::zone::Rect;
 use crate::{ImageError, IntegralImage, Zone};
@@ -110,8 +110,11 @@ fn detect_rect<const N: usize>(
                 got: buffer.len(),
             });
         }
+        let table = ii.table();
+        let table_stride = ii.width() + 1;
         for (i, &size) in sizes.iter().enumerate() {
             let half = (size as isize - 1) / 2;
+            let kernel = Kernel::new(size, table_stride);
             let layer = &mut buffer[i * plane..(i + 1) * plane];
             for ky in 0..ny {
                 let y = ((k0y + ky) * step) as isize;
@@ -125,8 +128,7 @@ fn detect_rect<const N: usize>(
                     *v = if x < half || x + half >= w {
                         0.0
                     } else {
-                        let (dxx, dyy, dxy) = responses(ii, x, y, size);
-                        determinant(dxx, dyy, dxy)
+                        kernel.determinant(table, y as usize * table_stride + x as usize)
                     };
                 }
             }

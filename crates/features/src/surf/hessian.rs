@@ -40,3 +40,84 @@ pub(crate) fn haar(ii: &IntegralImage<'_>, x: isize, y: isize, size: isize) -> (
     let dy = b(-h, 0, h, h) - b(-h, -h, h, 0);
     (dx as f32, dy as f32)
 }
+
+/// The eight boxes of (Dxx, Dyy, Dxy) for one filter size as table-index offsets of their
+/// corners, evaluated without clipping where the whole filter lies inside the image. Box
+/// sums use wrapping u32 arithmetic, exact because each box sum is far below 2³².
+pub(crate) struct Kernel {
+    /// Corner offsets (x1y1, x0y1, x1y0, x0y0) of: Dxx outer, Dxx middle, Dyy outer,
+    /// Dyy middle, Dxy ++, Dxy −−, Dxy +−, Dxy −+.
+    boxes: [[isize; 4]; 8],
+    inv_area: f32,
+}
+
+impl Kernel {
+    pub(crate) fn new(size: usize, table_stride: usize) -> Self {
+        let l = (size / 3) as isize;
+        let half = (size as isize - 1) / 2;
+        let s = table_stride as isize;
+        let corners = |x0: isize, y0: isize, x1: isize, y1: isize| {
+            [y1 * s + x1, y1 * s + x0, y0 * s + x1, y0 * s + x0]
+        };
+        Kernel {
+            boxes: [
+                corners(-half, -(l - 1), half + 1, l),
+                corners(-(l - 1) / 2, -(l - 1), (l - 1) / 2 + 1, l),
+                corners(-(l - 1), -half, l, half + 1),
+                corners(-(l - 1), -(l - 1) / 2, l, (l - 1) / 2 + 1),
+                corners(1, 1, l + 1, l + 1),
+                corners(-l, -l, 0, 0),
+                corners(1, -l, l + 1, 0),
+                corners(-l, 1, 0, l + 1),
+            ],
+            inv_area: 1.0 / (size * size) as f32,
+        }
+    }
+
+    /// det of the Hessian at the sample whose table index is `base` (filter inside).
+    pub(crate) fn determinant(&self, table: &[u32], base: usize) -> f32 {
+        let b = |k: usize| -> i64 {
+            let c = &self.boxes[k];
+            // In bounds: the caller only asks where the whole filter fits in the image.
+            let at = |o: isize| table[base.wrapping_add_signed(o)];
+            i64::from(
+                at(c[0])
+                    .wrapping_sub(at(c[1]))
+                    .wrapping_sub(at(c[2]))
+                    .wrapping_add(at(c[3])),
+            )
+        };
+        let dxx = b(0) - 3 * b(1);
+        let dyy = b(2) - 3 * b(3);
+        let dxy = b(4) + b(5) - b(6) - b(7);
+        let f = self.inv_area;
+        determinant(dxx as f32 * f, dyy as f32 * f, dxy as f32 * f)
+    }
+}
+
+/// [`haar`] by direct table lookups, for a wavelet known to lie inside the image
+/// (x − size/2 ≥ 0, x + size/2 ≤ width, same for y): six lookups per direction.
+pub(crate) fn haar_inside(
+    table: &[u32],
+    stride: usize,
+    x: usize,
+    y: usize,
+    size: usize,
+) -> (f32, f32) {
+    let h = size / 2;
+    let (x0, x1, x2) = (x - h, x, x + h);
+    let (y0, y1, y2) = (y - h, y, y + h);
+    let t = |x: usize, y: usize| table[y * stride + x];
+    // Box [xa, xb) × [ya, yb) with wrapping arithmetic (exact: the sums are small).
+    let b = |xa: usize, ya: usize, xb: usize, yb: usize| {
+        i64::from(
+            t(xb, yb)
+                .wrapping_sub(t(xa, yb))
+                .wrapping_sub(t(xb, ya))
+                .wrapping_add(t(xa, ya)),
+        )
+    };
+    let dx = b(x1, y0, x2, y2) - b(x0, y0, x1, y2);
+    let dy = b(x0, y1, x2, y2) - b(x0, y0, x2, y1);
+    (dx as f32, dy as f32)
+}
