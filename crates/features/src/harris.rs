@@ -115,16 +115,25 @@ fn response_rect(
         Gradient::Scharr => (3.0 / 32.0, 10.0 / 32.0),
     };
     for y in gy0..gy1 {
-        let interior_y = y > 0 && y + 1 < h;
-        let (r0, r1, r2) = if interior_y {
-            (image.row(y - 1), image.row(y), image.row(y + 1))
-        } else {
-            (None, None, None)
-        };
         let base = (y - gy0) * pw;
+        let (oxx, oyy, oxy) = (
+            &mut xx[base..base + pw],
+            &mut yy[base..base + pw],
+            &mut xy[base..base + pw],
+        );
+        let interior_y = y > 0 && y + 1 < h;
+        let rows = if interior_y {
+            image.row(y - 1).zip(image.row(y)).zip(image.row(y + 1))
+        } else {
+            None
+        };
+        // Interior pixels from the three rows directly; borders replicated.
+        let lo = gx0.max(1);
+        let hi = gx1.min(w.saturating_sub(1));
         for x in gx0..gx1 {
-            let (ix, iy) = match (r0, r1, r2) {
-                (Some(r0), Some(r1), Some(r2)) if x > 0 && x + 1 < w => {
+            let fast = rows.is_some() && x >= lo && x < hi;
+            let (ix, iy) = match rows {
+                Some(((r0, r1), r2)) if fast => {
                     let p = |row: &[u8], i: usize| f32::from(row[i]);
                     let gx = a * (p(r0, x + 1) - p(r0, x - 1))
                         + b * (p(r1, x + 1) - p(r1, x - 1))
@@ -136,10 +145,10 @@ fn response_rect(
                 }
                 _ => config.gradient.at(image, x, y),
             };
-            let i = base + x - gx0;
-            xx[i] = ix * ix;
-            yy[i] = iy * iy;
-            xy[i] = ix * iy;
+            let i = x - gx0;
+            oxx[i] = ix * ix;
+            oyy[i] = iy * iy;
+            oxy[i] = ix * iy;
         }
     }
     // Separable Gaussian window (border: renormalised truncated kernel).
@@ -148,6 +157,10 @@ fn response_rect(
     for (i, k) in kernel.iter_mut().enumerate().take(2 * r + 1) {
         let d = i as f32 - r as f32;
         *k = libm::expf(-d * d / s2);
+    }
+    let total: f32 = kernel.iter().sum();
+    for k in kernel.iter_mut() {
+        *k /= total;
     }
     let kernel = &kernel[..2 * r + 1];
     for planes in [&mut *xx, &mut *yy, &mut *xy] {
@@ -174,21 +187,31 @@ fn response_rect(
     Ok(())
 }
 
-/// Horizontal then vertical convolution of a `w × h` plane, `tmp` as the intermediate.
+/// Horizontal then vertical convolution of a `w × h` plane with a normalised kernel,
+/// `tmp` as the intermediate; near the borders the truncated kernel is renormalised.
 fn blur(plane: &mut [f32], tmp: &mut [f32], w: usize, h: usize, kernel: &[f32], r: usize) {
+    let edge = |row: &[f32], x: usize| {
+        let lo = x.saturating_sub(r);
+        let hi = (x + r + 1).min(w);
+        let (mut s, mut n) = (0.0, 0.0);
+        for (j, v) in row[lo..hi].iter().enumerate() {
+            let k = kernel[lo + j + r - x];
+            s += k * v;
+            n += k;
+        }
+        s / n
+    };
     for y in 0..h {
         let row = &plane[y * w..(y + 1) * w];
         let out = &mut tmp[y * w..(y + 1) * w];
-        for x in 0..w {
-            let lo = x.saturating_sub(r);
-            let hi = (x + r + 1).min(w);
-            let (mut s, mut n) = (0.0, 0.0);
-            for (j, v) in row[lo..hi].iter().enumerate() {
-                let k = kernel[lo + j + r - x];
-                s += k * v;
-                n += k;
+        if w > 2 * r {
+            for (x, o) in out.iter_mut().enumerate().take(w - r).skip(r) {
+                let window = &row[x - r..=x + r];
+                *o = window.iter().zip(kernel).map(|(v, k)| v * k).sum();
             }
-            out[x] = s / n;
+        }
+        for x in (0..r.min(w)).chain(w.saturating_sub(r).max(r.min(w))..w) {
+            out[x] = edge(row, x);
         }
     }
     for y in 0..h {
@@ -204,8 +227,10 @@ fn blur(plane: &mut [f32], tmp: &mut [f32], w: usize, h: usize, kernel: &[f32], 
                 *o += k * v;
             }
         }
-        for o in out.iter_mut() {
-            *o /= n;
+        if (n - 1.0f32).abs() > 1e-6 {
+            for o in out.iter_mut() {
+                *o /= n;
+            }
         }
     }
 }

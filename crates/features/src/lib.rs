@@ -13,6 +13,8 @@ mod harris;
 mod homography;
 mod image;
 mod integral;
+#[cfg(feature = "std")]
+pub mod io;
 mod matching;
 pub mod surf;
 mod zone;

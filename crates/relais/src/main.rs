@@ -1,5 +1,6 @@
 //! `relais`: the command-line tool of the relais workspace.
 
+mod features;
 mod geo;
 mod pose;
 
@@ -18,6 +19,9 @@ struct Cli {
 enum Command {
     /// Convert WGS84 coordinates to Lambert-93, Lambert II étendu, ECEF or local ENU (and back).
     Geo(geo::GeoArgs),
+    /// Keypoints (Harris, SURF) and robust image-to-image homographies.
+    #[command(subcommand)]
+    Features(features::FeaturesCommand),
     /// Camera pose from 2D/3D matches (Orthogonal Iteration, P3P + MSAC with outliers).
     #[command(subcommand)]
     Pose(pose::PoseCommand),
@@ -28,5 +32,6 @@ fn main() -> ExitCode {
     match cli.command {
         Command::Geo(args) => geo::run(&args),
         Command::Pose(command) => pose::run(&command),
+        Command::Features(command) => features::run(&command),
     }
 }
