@@ -75,7 +75,7 @@ pub(crate) struct MatchArgs {
     threshold: f32,
 }
 
-fn load(path: &PathBuf) -> Result<GrayImage, String> {
+fn load(path: &std::path::Path) -> Result<GrayImage, String> {
     read_image(path).map_err(|e| format!("{}: {e}", path.display()))
 }
 
