@@ -127,24 +127,33 @@ fn response_rect(
         } else {
             None
         };
-        // Interior pixels from the three rows directly; borders replicated.
+        // Interior pixels from the three rows as whole-slice operations (vectorised);
+        // the border columns and rows replicate the edge.
         let lo = gx0.max(1);
         let hi = gx1.min(w.saturating_sub(1));
+        let mut done = (0, 0);
+        if let (Some(((r0, r1), r2)), true) = (rows, hi > lo) {
+            let n = hi - lo;
+            let (l0, c0, q0) = (&r0[lo - 1..lo - 1 + n], &r0[lo..lo + n], &r0[lo + 1..lo + 1 + n]);
+            let (l1, q1) = (&r1[lo - 1..lo - 1 + n], &r1[lo + 1..lo + 1 + n]);
+            let (l2, c2, q2) = (&r2[lo - 1..lo - 1 + n], &r2[lo..lo + n], &r2[lo + 1..lo + 1 + n]);
+            let off = lo - gx0;
+            let (dxx, dyy, dxy) = (&mut oxx[off..off + n], &mut oyy[off..off + n], &mut oxy[off..off + n]);
+            for i in 0..n {
+                let f = |v: u8| f32::from(v);
+                let gx = a * (f(q0[i]) - f(l0[i])) + b * (f(q1[i]) - f(l1[i])) + a * (f(q2[i]) - f(l2[i]));
+                let gy = a * (f(l2[i]) - f(l0[i])) + b * (f(c2[i]) - f(c0[i])) + a * (f(q2[i]) - f(q0[i]));
+                dxx[i] = gx * gx;
+                dyy[i] = gy * gy;
+                dxy[i] = gx * gy;
+            }
+            done = (lo, hi);
+        }
         for x in gx0..gx1 {
-            let fast = rows.is_some() && x >= lo && x < hi;
-            let (ix, iy) = match rows {
-                Some(((r0, r1), r2)) if fast => {
-                    let p = |row: &[u8], i: usize| f32::from(row[i]);
-                    let gx = a * (p(r0, x + 1) - p(r0, x - 1))
-                        + b * (p(r1, x + 1) - p(r1, x - 1))
-                        + a * (p(r2, x + 1) - p(r2, x - 1));
-                    let gy = a * (p(r2, x - 1) - p(r0, x - 1))
-                        + b * (p(r2, x) - p(r0, x))
-                        + a * (p(r2, x + 1) - p(r0, x + 1));
-                    (gx, gy)
-                }
-                _ => config.gradient.at(image, x, y),
-            };
+            if x >= done.0 && x < done.1 {
+                continue;
+            }
+            let (ix, iy) = config.gradient.at(image, x, y);
             let i = x - gx0;
             oxx[i] = ix * ix;
             oyy[i] = iy * iy;
@@ -205,9 +214,14 @@ fn blur(plane: &mut [f32], tmp: &mut [f32], w: usize, h: usize, kernel: &[f32], 
         let row = &plane[y * w..(y + 1) * w];
         let out = &mut tmp[y * w..(y + 1) * w];
         if w > 2 * r {
-            for (x, o) in out.iter_mut().enumerate().take(w - r).skip(r) {
-                let window = &row[x - r..=x + r];
-                *o = window.iter().zip(kernel).map(|(v, k)| v * k).sum();
+            // Tap by tap over the whole interior: element-wise, so it vectorises.
+            let n = w - 2 * r;
+            let dst = &mut out[r..r + n];
+            dst.fill(0.0);
+            for (k, &kk) in kernel.iter().enumerate() {
+                for (d, v) in dst.iter_mut().zip(&row[k..k + n]) {
+                    *d += kk * v;
+                }
             }
         }
         for x in (0..r.min(w)).chain(w.saturating_sub(r).max(r.min(w))..w) {
