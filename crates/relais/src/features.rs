@@ -55,6 +55,9 @@ pub(crate) struct DetectArgs {
     /// SURF Hessian threshold (8-bit intensities).
     #[arg(long, default_value_t = 400.0)]
     threshold: f32,
+    /// Upright SURF (U-SURF): no orientation, angle 0.
+    #[arg(long)]
+    upright: bool,
 }
 
 /// Arguments of `relais features match`.
@@ -97,12 +100,13 @@ fn parse_zone(text: &str) -> Result<Zone, String> {
 fn surf_keypoints(
     view: &ImageView<'_, u8>,
     threshold: f32,
+    upright: bool,
     zone: Option<&Zone>,
 ) -> Result<(Vec<Keypoint>, Vec<Descriptor>), String> {
     let (w, h) = (view.width(), view.height());
     let mut table = vec![0u32; IntegralImage::buffer_len(w, h)];
     let ii = IntegralImage::compute(view, &mut table).map_err(|e| e.to_string())?;
-    let config = SurfConfig::default().with_threshold(threshold);
+    let config = SurfConfig::default().with_threshold(threshold).with_upright(upright);
     let mut buffer = vec![0.0f32; config.buffer_len(w, h)];
     let kps = match zone {
         Some(z) => surf::detect_in_zones::<MAX_KEYPOINTS>(
@@ -123,7 +127,7 @@ fn detect(args: &DetectArgs) -> Result<(), String> {
     let view = image.view().map_err(|e| e.to_string())?;
     let zone = args.zone.as_deref().map(parse_zone).transpose()?;
     let (keypoints, descriptors) = match args.method {
-        Method::Surf => surf_keypoints(&view, args.threshold, zone.as_ref())?,
+        Method::Surf => surf_keypoints(&view, args.threshold, args.upright, zone.as_ref())?,
         Method::Harris => {
             let (w, h) = (view.width(), view.height());
             let config = HarrisConfig::default();
@@ -177,8 +181,8 @@ fn detect(args: &DetectArgs) -> Result<(), String> {
 
 fn matches(args: &MatchArgs) -> Result<Option<serde_json::Value>, String> {
     let (a, b) = (load(&args.a)?, load(&args.b)?);
-    let (ka, da) = surf_keypoints(&a.view().map_err(|e| e.to_string())?, args.threshold, None)?;
-    let (kb, db) = surf_keypoints(&b.view().map_err(|e| e.to_string())?, args.threshold, None)?;
+    let (ka, da) = surf_keypoints(&a.view().map_err(|e| e.to_string())?, args.threshold, false, None)?;
+    let (kb, db) = surf_keypoints(&b.view().map_err(|e| e.to_string())?, args.threshold, false, None)?;
     let config = MatchConfig::default().with_ratio(args.ratio);
     let found = match_descriptors::<MAX_KEYPOINTS>(&da, &db, &config, |i, j| {
         ka[i].dark_blob == kb[j].dark_blob

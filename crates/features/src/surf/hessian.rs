@@ -3,7 +3,16 @@
 
 use crate::IntegralImage;
 
-/// (Dxx, Dyy, Dxy) normalised by the filter area L², at integer (x, y).
+/// Scale of Dxx / Dyy (one lobe's area, l (2l − 1)) and of Dxy (one quadrant's, l²):
+/// each lobe's sum becomes its mean, which keeps the response independent of the filter
+/// size (Bay et al. §3.1) on the scale of OpenCV's implementation, so the customary
+/// threshold of 400 means the same thing.
+fn normalisers(size: usize) -> (f32, f32) {
+    let l = (size / 3) as f32;
+    (1.0 / (l * (2.0 * l - 1.0)), 1.0 / (l * l))
+}
+
+/// (Dxx, Dyy, Dxy), lobe sums normalised to means, at integer (x, y).
 pub(crate) fn responses(
     ii: &IntegralImage<'_>,
     x: isize,
@@ -18,12 +27,8 @@ pub(crate) fn responses(
     let dxx = b(-half, -(l - 1), half + 1, l) - 3 * b(-(l - 1) / 2, -(l - 1), (l - 1) / 2 + 1, l);
     // Dxy: four l × l quadrants around a one-pixel cross.
     let dxy = b(1, 1, l + 1, l + 1) + b(-l, -l, 0, 0) - b(1, -l, l + 1, 0) - b(-l, 1, 0, l + 1);
-    let inv_area = 1.0 / (size * size) as f32;
-    (
-        dxx as f32 * inv_area,
-        dyy as f32 * inv_area,
-        dxy as f32 * inv_area,
-    )
+    let (f, g) = normalisers(size);
+    (dxx as f32 * f, dyy as f32 * f, dxy as f32 * g)
 }
 
 /// det of the approximated Hessian with Bay's relative weight 0.9 on Dxy.
@@ -48,7 +53,8 @@ pub(crate) struct Kernel {
     /// Corner offsets (x1y1, x0y1, x1y0, x0y0) of: Dxx outer, Dxx middle, Dyy outer,
     /// Dyy middle, Dxy ++, Dxy −−, Dxy +−, Dxy −+.
     boxes: [[isize; 4]; 8],
-    inv_area: f32,
+    lobe: f32,
+    quadrant: f32,
 }
 
 impl Kernel {
@@ -70,7 +76,8 @@ impl Kernel {
                 corners(1, -l, l + 1, 0),
                 corners(-l, 1, 0, l + 1),
             ],
-            inv_area: 1.0 / (size * size) as f32,
+            lobe: normalisers(size).0,
+            quadrant: normalisers(size).1,
         }
     }
 
@@ -90,8 +97,7 @@ impl Kernel {
         let dxx = b(0) - 3 * b(1);
         let dyy = b(2) - 3 * b(3);
         let dxy = b(4) + b(5) - b(6) - b(7);
-        let f = self.inv_area;
-        determinant(dxx as f32 * f, dyy as f32 * f, dxy as f32 * f)
+        determinant(dxx as f32 * self.lobe, dyy as f32 * self.lobe, dxy as f32 * self.quadrant)
     }
 }
 
