@@ -134,15 +134,31 @@ fn response_rect(
         let mut done = (0, 0);
         if let (Some(((r0, r1), r2)), true) = (rows, hi > lo) {
             let n = hi - lo;
-            let (l0, c0, q0) = (&r0[lo - 1..lo - 1 + n], &r0[lo..lo + n], &r0[lo + 1..lo + 1 + n]);
+            let (l0, c0, q0) = (
+                &r0[lo - 1..lo - 1 + n],
+                &r0[lo..lo + n],
+                &r0[lo + 1..lo + 1 + n],
+            );
             let (l1, q1) = (&r1[lo - 1..lo - 1 + n], &r1[lo + 1..lo + 1 + n]);
-            let (l2, c2, q2) = (&r2[lo - 1..lo - 1 + n], &r2[lo..lo + n], &r2[lo + 1..lo + 1 + n]);
+            let (l2, c2, q2) = (
+                &r2[lo - 1..lo - 1 + n],
+                &r2[lo..lo + n],
+                &r2[lo + 1..lo + 1 + n],
+            );
             let off = lo - gx0;
-            let (dxx, dyy, dxy) = (&mut oxx[off..off + n], &mut oyy[off..off + n], &mut oxy[off..off + n]);
+            let (dxx, dyy, dxy) = (
+                &mut oxx[off..off + n],
+                &mut oyy[off..off + n],
+                &mut oxy[off..off + n],
+            );
             for i in 0..n {
                 let f = |v: u8| f32::from(v);
-                let gx = a * (f(q0[i]) - f(l0[i])) + b * (f(q1[i]) - f(l1[i])) + a * (f(q2[i]) - f(l2[i]));
-                let gy = a * (f(l2[i]) - f(l0[i])) + b * (f(c2[i]) - f(c0[i])) + a * (f(q2[i]) - f(q0[i]));
+                let gx = a * (f(q0[i]) - f(l0[i]))
+                    + b * (f(q1[i]) - f(l1[i]))
+                    + a * (f(q2[i]) - f(l2[i]));
+                let gy = a * (f(l2[i]) - f(l0[i]))
+                    + b * (f(c2[i]) - f(c0[i]))
+                    + a * (f(q2[i]) - f(q0[i]));
                 dxx[i] = gx * gx;
                 dyy[i] = gy * gy;
                 dxy[i] = gx * gy;

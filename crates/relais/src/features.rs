@@ -106,7 +106,9 @@ fn surf_keypoints(
     let (w, h) = (view.width(), view.height());
     let mut table = vec![0u32; IntegralImage::buffer_len(w, h)];
     let ii = IntegralImage::compute(view, &mut table).map_err(|e| e.to_string())?;
-    let config = SurfConfig::default().with_threshold(threshold).with_upright(upright);
+    let config = SurfConfig::default()
+        .with_threshold(threshold)
+        .with_upright(upright);
     let mut buffer = vec![0.0f32; config.buffer_len(w, h)];
     let kps = match zone {
         Some(z) => surf::detect_in_zones::<MAX_KEYPOINTS>(
@@ -181,8 +183,18 @@ fn detect(args: &DetectArgs) -> Result<(), String> {
 
 fn matches(args: &MatchArgs) -> Result<Option<serde_json::Value>, String> {
     let (a, b) = (load(&args.a)?, load(&args.b)?);
-    let (ka, da) = surf_keypoints(&a.view().map_err(|e| e.to_string())?, args.threshold, false, None)?;
-    let (kb, db) = surf_keypoints(&b.view().map_err(|e| e.to_string())?, args.threshold, false, None)?;
+    let (ka, da) = surf_keypoints(
+        &a.view().map_err(|e| e.to_string())?,
+        args.threshold,
+        false,
+        None,
+    )?;
+    let (kb, db) = surf_keypoints(
+        &b.view().map_err(|e| e.to_string())?,
+        args.threshold,
+        false,
+        None,
+    )?;
     let config = MatchConfig::default().with_ratio(args.ratio);
     let found = match_descriptors::<MAX_KEYPOINTS>(&da, &db, &config, |i, j| {
         ka[i].dark_blob == kb[j].dark_blob

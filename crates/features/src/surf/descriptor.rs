@@ -3,7 +3,7 @@
 //! keypoint's frame and Gaussian-weighted (σ = 3.3s); per sub-region Σdx, Σ|dx|, Σdy,
 //! Σ|dy|; normalised to unit length (invariance to contrast).
 
-use super::hessian::{haar, haar_inside};
+use super::hessian::{corner_of, haar, haar_inside};
 use super::Keypoint;
 use crate::IntegralImage;
 
@@ -48,7 +48,7 @@ pub fn describe(ii: &IntegralImage<'_>, keypoint: &Keypoint) -> Descriptor {
         libm::expf(-u * u * inv_2sigma2)
     });
     // Whole window inside the image: unclipped lookups.
-    let reach = s * 9.5 * core::f32::consts::SQRT_2 + 1.0 + size as f32 / 2.0;
+    let reach = s * 9.5 * core::f32::consts::SQRT_2 + 2.0 + size as f32 / 2.0;
     let inside = keypoint.x - reach >= 0.0
         && keypoint.y - reach >= 0.0
         && keypoint.x + reach <= ii.width() as f32 - 1.0
@@ -63,7 +63,7 @@ pub fn describe(ii: &IntegralImage<'_>, keypoint: &Keypoint) -> Descriptor {
             if !(px.is_finite() && py.is_finite()) {
                 continue;
             }
-            let (qx, qy) = (libm::roundf(px), libm::roundf(py));
+            let (qx, qy) = (corner_of(px), corner_of(py));
             let (hx, hy) = if inside {
                 haar_inside(table, stride, qx as usize, qy as usize, size as usize)
             } else {

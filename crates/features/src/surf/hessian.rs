@@ -36,8 +36,9 @@ pub(crate) fn determinant(dxx: f32, dyy: f32, dxy: f32) -> f32 {
     dxx * dyy - 0.81 * dxy * dxy
 }
 
-/// Haar wavelet responses (dx, dy) of side `size` (even, ≥ 2) centred at (x, y): right
-/// minus left half, bottom minus top half.
+/// Haar wavelet responses (dx, dy) of side `size` (even, ≥ 2) around the pixel corner
+/// (x − ½, y − ½): right minus left half, bottom minus top half. To centre a wavelet on a
+/// continuous position p, pass round(p + ½) (see [`corner_of`]).
 pub(crate) fn haar(ii: &IntegralImage<'_>, x: isize, y: isize, size: isize) -> (f32, f32) {
     let h = size / 2;
     let b = |x0: isize, y0: isize, x1: isize, y1: isize| ii.box_sum(x + x0, y + y0, x + x1, y + y1);
@@ -97,7 +98,11 @@ impl Kernel {
         let dxx = b(0) - 3 * b(1);
         let dyy = b(2) - 3 * b(3);
         let dxy = b(4) + b(5) - b(6) - b(7);
-        determinant(dxx as f32 * self.lobe, dyy as f32 * self.lobe, dxy as f32 * self.quadrant)
+        determinant(
+            dxx as f32 * self.lobe,
+            dyy as f32 * self.lobe,
+            dxy as f32 * self.quadrant,
+        )
     }
 }
 
@@ -126,4 +131,11 @@ pub(crate) fn haar_inside(
     let dx = b(x1, y0, x2, y2) - b(x0, y0, x1, y2);
     let dy = b(x0, y1, x2, y2) - b(x0, y0, x2, y1);
     (dx as f32, dy as f32)
+}
+
+/// The integer argument of [`haar`] that centres the wavelet on the continuous position
+/// `p` (pixel centres at integers): round(p + ½), so that rotated and mirrored images
+/// sample the same wavelets.
+pub(crate) fn corner_of(p: f32) -> f32 {
+    libm::floorf(p + 1.0)
 }

@@ -2,22 +2,19 @@
 //! 6s of the keypoint (step s), Gaussian-weighted (σ = 2s), summed in a sliding window of
 //! π/3; the longest sum gives the orientation.
 
-use super::hessian::{haar, haar_inside};
+use super::hessian::{corner_of, haar, haar_inside};
 use crate::IntegralImage;
 use core::f32::consts::PI;
 
-/// Angular bins of 6°: the π/3 window is exactly ten bins.
-const BINS: usize = 60;
-const WINDOW: usize = 10;
+/// Samples: the points (i, j) with i² + j² < 36.
+const SAMPLES: usize = 109;
 
-/// The dominant orientation (radians, in (−π, π]) of a keypoint at (x, y) and scale s:
-/// the weighted responses are accumulated in 6° bins of their angle and the window of ten
-/// consecutive bins (π/3) with the longest summed vector wins.
+/// The dominant orientation (radians, in (−π, π]) of a keypoint at (x, y) and scale s: the
+/// Gaussian-weighted responses are sorted by angle and a window of π/3 starting at every
+/// response's angle is summed (Bay's sliding window); the longest sum wins.
 pub fn orientation(ii: &IntegralImage<'_>, x: f32, y: f32, scale: f32) -> f32 {
-    let mut bx = [0.0f32; BINS];
-    let mut by = [0.0f32; BINS];
     let size = (2.0 * libm::roundf(2.0 * scale)).max(2.0) as isize;
-    let reach = 6.0 * scale + 1.0 + size as f32 / 2.0;
+    let reach = 6.0 * scale + 2.0 + size as f32 / 2.0;
     let inside = x - reach >= 0.0
         && y - reach >= 0.0
         && x + reach <= ii.width() as f32 - 1.0
@@ -26,42 +23,71 @@ pub fn orientation(ii: &IntegralImage<'_>, x: f32, y: f32, scale: f32) -> f32 {
     let (table, stride) = (ii.table(), ii.width() + 1);
     // Gaussian weights exp(−r² / 8) (σ = 2 in units of s) for r² = 0..36.
     let gauss: [f32; 36] = core::array::from_fn(|r2| libm::expf(-(r2 as f32) / 8.0));
+    let mut samples = [(0.0f32, 0.0f32, 0.0f32); SAMPLES];
+    let mut n = 0;
     for j in -5i32..=5 {
         for i in -5i32..=5 {
             let r2 = i * i + j * j;
-            if r2 >= 36 {
+            if r2 >= 36 || n >= SAMPLES {
                 continue;
             }
-            let px = libm::roundf(x + i as f32 * scale) as isize;
-            let py = libm::roundf(y + j as f32 * scale) as isize;
+            let px = corner_of(x + i as f32 * scale);
+            let py = corner_of(y + j as f32 * scale);
             let (hx, hy) = if inside {
                 haar_inside(table, stride, px as usize, py as usize, size as usize)
             } else {
-                haar(ii, px, py, size)
+                haar(ii, px as isize, py as isize, size)
             };
-            // Gaussian weight, σ = 2s.
             let w = gauss[r2 as usize];
             let (dx, dy) = (w * hx, w * hy);
             if dx == 0.0 && dy == 0.0 {
                 continue;
             }
-            let a = libm::atan2f(dy, dx) + PI;
-            let bin = ((a * BINS as f32 / (2.0 * PI)) as usize).min(BINS - 1);
-            bx[bin] += dx;
-            by[bin] += dy;
+            samples[n] = (libm::atan2f(dy, dx), dx, dy);
+            n += 1;
         }
     }
-    let (mut sx, mut sy) = (0.0f32, 0.0f32);
-    for k in 0..WINDOW {
-        sx += bx[k];
-        sy += by[k];
+    let samples = &mut samples[..n];
+    // Insertion sort by angle (at most 109 elements).
+    for k in 1..samples.len() {
+        let mut m = k;
+        while m > 0 && samples[m - 1].0 > samples[m].0 {
+            samples.swap(m - 1, m);
+            m -= 1;
+        }
     }
-    let (mut best, mut best_angle) = (sx * sx + sy * sy, libm::atan2f(sy, sx));
-    for start in 1..BINS {
-        let out = start - 1;
-        let inn = (start + WINDOW - 1) % BINS;
-        sx += bx[inn] - bx[out];
-        sy += by[inn] - by[out];
+    if samples.is_empty() {
+        return 0.0;
+    }
+    // Two pointers over the circle: the window [θ_start, θ_start + π/3).
+    let (mut sx, mut sy) = (0.0f32, 0.0f32);
+    let (mut best, mut best_angle) = (-1.0f32, 0.0f32);
+    let mut end = 0; // samples start..start+count are in the window (indices modulo n)
+    let mut count = 0;
+    for start in 0..n {
+        if start > 0 {
+            let (_, dx, dy) = samples[start - 1];
+            sx -= dx;
+            sy -= dy;
+            count -= 1;
+        }
+        loop {
+            if count >= n {
+                break;
+            }
+            let (a, dx, dy) = samples[end % n];
+            let mut d = a - samples[start].0;
+            if d < 0.0 {
+                d += 2.0 * PI;
+            }
+            if d >= PI / 3.0 {
+                break;
+            }
+            sx += dx;
+            sy += dy;
+            end += 1;
+            count += 1;
+        }
         let length = sx * sx + sy * sy;
         if length > best {
             best = length;
