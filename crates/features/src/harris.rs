@@ -3,6 +3,7 @@
 //! over the image or in a zone, and sub-pixel refinement by a quadratic fit.
 
 pub use crate::gradient::Gradient;
+use crate::strongest::insert_strongest;
 use crate::zone::Rect;
 use crate::{ImageError, ImageView, Zone};
 use heapless::Vec;
@@ -285,23 +286,6 @@ pub fn harris_response(
     response_rect(image, Rect::full(w, h), config, scratch, response, w)
 }
 
-/// Inserts `c` into `best` (descending by response), dropping the weakest when full.
-fn insert<const N: usize>(best: &mut Vec<Corner, N>, c: Corner) {
-    if best.is_full() {
-        match best.last() {
-            Some(last) if last.response < c.response => {
-                best.pop();
-            }
-            _ => return,
-        }
-    }
-    let at = best
-        .iter()
-        .position(|b| b.response < c.response)
-        .unwrap_or(best.len());
-    let _ = best.insert(at, c);
-}
-
 /// The `N` strongest local maxima (3×3, strict) of a response map above `min_response`,
 /// optionally only in `zone`, refined to sub-pixel by a separable quadratic fit.
 ///
@@ -362,7 +346,7 @@ pub fn best_corners<const N: usize>(
                 response: v,
             };
             if zone.is_none_or(|z| z.contains(corner.x, corner.y)) {
-                insert(&mut best, corner);
+                insert_strongest(&mut best, corner, |c| c.response);
             }
         }
     }

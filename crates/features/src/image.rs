@@ -1,5 +1,14 @@
 use crate::ImageError;
 
+/// Checks that a buffer of `len` elements holds a `width × height` image with `stride`.
+fn check(len: usize, width: usize, height: usize, stride: usize) -> Result<(), ImageError> {
+    let needed = required(width, height, stride)?;
+    if len < needed {
+        return Err(ImageError::BufferTooSmall { needed, got: len });
+    }
+    Ok(())
+}
+
 /// Elements a `width × height` image with `stride` needs: (height − 1) · stride + width.
 fn required(width: usize, height: usize, stride: usize) -> Result<usize, ImageError> {
     if width == 0 || height == 0 {
@@ -35,13 +44,7 @@ impl<'a, T: Copy> ImageView<'a, T> {
         height: usize,
         stride: usize,
     ) -> Result<Self, ImageError> {
-        let needed = required(width, height, stride)?;
-        if data.len() < needed {
-            return Err(ImageError::BufferTooSmall {
-                needed,
-                got: data.len(),
-            });
-        }
+        check(data.len(), width, height, stride)?;
         Ok(ImageView {
             data,
             width,
@@ -154,13 +157,7 @@ impl<'a, T: Copy> ImageViewMut<'a, T> {
         height: usize,
         stride: usize,
     ) -> Result<Self, ImageError> {
-        let needed = required(width, height, stride)?;
-        if data.len() < needed {
-            return Err(ImageError::BufferTooSmall {
-                needed,
-                got: data.len(),
-            });
-        }
+        check(data.len(), width, height, stride)?;
         Ok(ImageViewMut {
             data,
             width,

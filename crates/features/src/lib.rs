@@ -16,6 +16,7 @@ mod integral;
 #[cfg(feature = "std")]
 pub mod io;
 mod matching;
+mod strongest;
 pub mod surf;
 mod zone;
 

@@ -41,6 +41,15 @@ proptest! {
         let h = random_h(&mut rng);
         let a: Vec<_> = (0..n).map(|_| Vector2::new(rng.uniform(0.0, 768.0), rng.uniform(0.0, 576.0))).collect();
         let b: Vec<_> = a.iter().map(|p| map(&h, p)).collect();
+        // Four points close to a line leave H ill-determined for any method: the test
+        // needs one well-spread quadruple (every triangle of the first four points with a
+        // sine above 0.05).
+        let spread = |p: &Vector2<f64>, q: &Vector2<f64>, r: &Vector2<f64>| {
+            let (u, v) = (q - p, r - p);
+            (u.x * v.y - u.y * v.x).abs() / (u.norm() * v.norm())
+        };
+        let tri = [(0, 1, 2), (0, 1, 3), (0, 2, 3), (1, 2, 3)];
+        prop_assume!(tri.iter().all(|&(i, j, k)| spread(&a[i], &a[j], &a[k]) > 0.05));
         match homography_dlt(&a, &b) {
             Ok(found) => prop_assert!(same(&found.0, &h) < 1e-9, "{}", same(&found.0, &h)),
             // Four random points may be nearly collinear.

@@ -4,27 +4,11 @@
 
 use super::hessian::{responses, Kernel};
 use super::{filter_size, orientation, Keypoint, SurfConfig, INTERVALS};
+use crate::strongest::insert_strongest;
 use crate::zone::Rect;
 use crate::{ImageError, IntegralImage, Zone};
 use heapless::Vec;
 use nalgebra::{Matrix3, Vector3};
-
-/// Keeps the `N` strongest keypoints (descending response).
-fn insert<const N: usize>(best: &mut Vec<Keypoint, N>, k: Keypoint) {
-    if best.is_full() {
-        match best.last() {
-            Some(last) if last.response < k.response => {
-                best.pop();
-            }
-            _ => return,
-        }
-    }
-    let at = best
-        .iter()
-        .position(|b| b.response < k.response)
-        .unwrap_or(best.len());
-    let _ = best.insert(at, k);
-}
 
 /// Detects keypoints over the whole image: at most `N`, the strongest kept. `buffer` needs
 /// [`SurfConfig::buffer_len`] elements. Orientations are computed unless `upright`.
@@ -72,7 +56,7 @@ pub fn detect_in_zones<const N: usize>(
                     && (o.scale - k.scale).abs() < 0.1 * k.scale
             });
             if !dup && zone.contains(k.x, k.y) {
-                insert(&mut out, k);
+                insert_strongest(&mut out, k, |k| k.response);
             }
         }
     }
@@ -211,7 +195,7 @@ fn detect_rect<const N: usize>(
                     if !config.upright {
                         k.angle = orientation(ii, k.x, k.y, k.scale);
                     }
-                    insert(out, k);
+                    insert_strongest(out, k, |k| k.response);
                 }
             }
         }
