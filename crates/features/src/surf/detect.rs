@@ -107,13 +107,23 @@ fn detect_rect<const N: usize>(
                     row.fill(0.0);
                     continue;
                 }
-                for (kx, v) in row.iter_mut().enumerate() {
-                    let x = ((k0x + kx) * step) as isize;
-                    *v = if x < half || x + half >= w {
-                        0.0
-                    } else {
-                        kernel.determinant(table, y as usize * table_stride + x as usize)
-                    };
+                // Samples whose filter fits: half ≤ x ≤ w − half − 1.
+                let first = (half as usize).div_ceil(step).saturating_sub(k0x).min(nx);
+                let last = ((w - half - 1) as usize / step + 1)
+                    .saturating_sub(k0x)
+                    .min(nx);
+                row[..first].fill(0.0);
+                if last > first {
+                    row[last..].fill(0.0);
+                    let x0 = (k0x + first) * step;
+                    kernel.row(
+                        table,
+                        y as usize * table_stride + x0,
+                        step,
+                        &mut row[first..last],
+                    );
+                } else {
+                    row.fill(0.0);
                 }
             }
         }

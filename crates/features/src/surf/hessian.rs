@@ -82,7 +82,65 @@ impl Kernel {
         }
     }
 
+    /// Determinants of `out.len()` samples whose table indices are `first`, `first + step`,
+    /// … (filters inside), a box at a time over the whole run so that step-1 runs vectorise.
+    pub(crate) fn row(&self, table: &[u32], first: usize, step: usize, out: &mut [f32]) {
+        const CHUNK: usize = 128;
+        let mut done = 0;
+        while done < out.len() {
+            let n = CHUNK.min(out.len() - done);
+            let start = first + done * step;
+            let mut d = [[0i32; CHUNK]; 3];
+            for (k, c) in self.boxes.iter().enumerate() {
+                let (which, weight) = match k {
+                    0 => (0, 1),
+                    1 => (0, -3),
+                    2 => (1, 1),
+                    3 => (1, -3),
+                    4 | 5 => (2, 1),
+                    _ => (2, -1),
+                };
+                let at = |o: isize| start.wrapping_add_signed(o);
+                let acc = &mut d[which][..n];
+                if step == 1 {
+                    let (t0, t1, t2, t3) = (
+                        &table[at(c[0])..at(c[0]) + n],
+                        &table[at(c[1])..at(c[1]) + n],
+                        &table[at(c[2])..at(c[2]) + n],
+                        &table[at(c[3])..at(c[3]) + n],
+                    );
+                    for i in 0..n {
+                        let b = t0[i]
+                            .wrapping_sub(t1[i])
+                            .wrapping_sub(t2[i])
+                            .wrapping_add(t3[i]) as i32;
+                        acc[i] += weight * b;
+                    }
+                } else {
+                    for (i, a) in acc.iter_mut().enumerate() {
+                        let o = i * step;
+                        let b = table[at(c[0]) + o]
+                            .wrapping_sub(table[at(c[1]) + o])
+                            .wrapping_sub(table[at(c[2]) + o])
+                            .wrapping_add(table[at(c[3]) + o])
+                            as i32;
+                        *a += weight * b;
+                    }
+                }
+            }
+            for (i, v) in out[done..done + n].iter_mut().enumerate() {
+                *v = determinant(
+                    d[0][i] as f32 * self.lobe,
+                    d[1][i] as f32 * self.lobe,
+                    d[2][i] as f32 * self.quadrant,
+                );
+            }
+            done += n;
+        }
+    }
+
     /// det of the Hessian at the sample whose table index is `base` (filter inside).
+    #[cfg(test)]
     pub(crate) fn determinant(&self, table: &[u32], base: usize) -> f32 {
         let b = |k: usize| -> i64 {
             let c = &self.boxes[k];
@@ -138,4 +196,38 @@ pub(crate) fn haar_inside(
 /// sample the same wavelets.
 pub(crate) fn corner_of(p: f32) -> f32 {
     libm::floorf(p + 1.0)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::ImageView;
+
+    #[test]
+    fn row_kernel_matches_clipped_responses() {
+        let (w, h) = (64usize, 48usize);
+        let img: Vec<u8> = (0..w * h)
+            .map(|i| ((i * 37 + i / w * 11) % 251) as u8)
+            .collect();
+        let view = ImageView::new(&img, w, h, w).unwrap();
+        let mut table = vec![0u32; IntegralImage::buffer_len(w, h)];
+        let ii = IntegralImage::compute(&view, &mut table).unwrap();
+        for (size, step) in [(9usize, 1usize), (15, 1), (27, 2), (21, 3)] {
+            let kernel = Kernel::new(size, w + 1);
+            let half = (size - 1) / 2;
+            let y = 20;
+            let xs: Vec<usize> = (half..w - half).step_by(step).collect();
+            let mut out = vec![0.0f32; xs.len()];
+            kernel.row(ii.table(), y * (w + 1) + xs[0], step, &mut out);
+            for (x, v) in xs.iter().zip(&out) {
+                let (dxx, dyy, dxy) = responses(&ii, *x as isize, y as isize, size);
+                let expected = determinant(dxx, dyy, dxy);
+                assert!(
+                    (v - expected).abs() <= 1e-3 * expected.abs().max(1.0),
+                    "{size} {x}: {v} vs {expected}"
+                );
+                assert_eq!(*v, kernel.determinant(ii.table(), y * (w + 1) + x));
+            }
+        }
+    }
 }

@@ -43,7 +43,7 @@ pub fn orientation(ii: &IntegralImage<'_>, x: f32, y: f32, scale: f32) -> f32 {
             if dx == 0.0 && dy == 0.0 {
                 continue;
             }
-            samples[n] = (libm::atan2f(dy, dx), dx, dy);
+            samples[n] = (fast_atan2(dy, dx), dx, dy);
             n += 1;
         }
     }
@@ -95,4 +95,49 @@ pub fn orientation(ii: &IntegralImage<'_>, x: f32, y: f32, scale: f32) -> f32 {
         }
     }
     best_angle
+}
+
+/// atan2 to about 2e-4 rad (a polynomial after reduction to [0, 1]): the window
+/// search needs angles, not libm's last bit.
+fn fast_atan2(y: f32, x: f32) -> f32 {
+    let (ax, ay) = (x.abs(), y.abs());
+    if ax == 0.0 && ay == 0.0 {
+        return 0.0;
+    }
+    let (a, swapped) = if ax >= ay {
+        (ay / ax, false)
+    } else {
+        (ax / ay, true)
+    };
+    let s = a * a;
+    let mut r = ((-0.046_496_475 * s + 0.159_314_22) * s - 0.327_622_76) * s * a + a;
+    if swapped {
+        r = core::f32::consts::FRAC_PI_2 - r;
+    }
+    if x < 0.0 {
+        r = PI - r;
+    }
+    if y < 0.0 {
+        -r
+    } else {
+        r
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    #[test]
+    fn fast_atan2_is_within_3e4_rad() {
+        let mut worst = 0.0f32;
+        for k in 0..3600 {
+            let a = (k as f32 / 3600.0) * 2.0 * core::f32::consts::PI - core::f32::consts::PI;
+            for r in [1e-3f32, 1.0, 250.0] {
+                let (y, x) = (r * libm::sinf(a), r * libm::cosf(a));
+                let d = super::fast_atan2(y, x) - libm::atan2f(y, x);
+                let d = libm::remainderf(d, 2.0 * core::f32::consts::PI).abs();
+                worst = worst.max(d);
+            }
+        }
+        assert!(worst < 3e-4, "{worst}");
+    }
 }
