@@ -381,22 +381,76 @@ pub fn estimate_homography<R: RngCore>(
     }))
 }
 
-/// The median of the inliers' errors by bisection on the error value (no buffer needed).
+/// The median of the inliers' errors without a buffer: three counting passes over
+/// 256-bin histograms, each zooming into the bin that holds the median, resolve it to the
+/// largest error / 2²⁴.
 fn median_inlier_error(solver: &Solver<'_>, m: &Model, mask: &[bool], count: usize) -> f64 {
     let errors = || {
         (0..mask.len())
             .filter(|&i| mask[i])
             .map(|i| solver.residual(m, i))
     };
-    let (mut lo, mut hi) = (0.0f64, errors().fold(0.0f64, f64::max));
-    let half = count.div_ceil(2);
-    for _ in 0..60 {
-        let mid = 0.5 * (lo + hi);
-        if errors().filter(|e| *e <= mid).count() >= half {
-            hi = mid;
-        } else {
-            lo = mid;
+    let (mut lo, mut width) = (0.0f64, errors().fold(0.0f64, f64::max));
+    // Rank (0-based) of the upper median.
+    let mut rank = count / 2;
+    for _ in 0..3 {
+        if !(width > 0.0) {
+            break;
         }
+        let mut bins = [0usize; 256];
+        let mut below = 0usize;
+        for e in errors() {
+            if e < lo {
+                below += 1;
+                continue;
+            }
+            let b = (((e - lo) / width) * 256.0) as usize;
+            if b < 256 {
+                bins[b] += 1;
+            } else if e - lo <= width {
+                bins[255] += 1;
+            }
+        }
+        let mut seen = below;
+        let mut chosen = 255;
+        for (b, c) in bins.iter().enumerate() {
+            if seen + c > rank {
+                chosen = b;
+                break;
+            }
+            seen += c;
+        }
+        lo += width * chosen as f64 / 256.0;
+        width /= 256.0;
     }
-    hi
+    lo + 0.5 * width
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn median_of_known_errors() {
+        // H = I and b = a + (d_i, 0): the symmetric transfer error is √2 d_i.
+        let a: [Vector2<f64>; 9] = core::array::from_fn(|i| Vector2::new(10.0 * i as f64, 3.0));
+        let b: [Vector2<f64>; 9] = core::array::from_fn(|i| {
+            a[i] + Vector2::new([7.0, 1.0, 9.0, 3.0, 5.0, 2.0, 8.0, 4.0, 6.0][i], 0.0)
+        });
+        let m = model(Homography(Matrix3::identity() / 3f64.sqrt())).unwrap();
+        let solver = Solver { a: &a, b: &b };
+        let mask = [true; 9];
+        let median = median_inlier_error(&solver, &m, &mask, 9);
+        assert!(
+            (median - 5.0 * core::f64::consts::SQRT_2).abs() < 1e-5,
+            "{median}"
+        );
+        let mut some = [false; 9];
+        some[..4].fill(true); // errors 7, 1, 9, 3 (·√2): upper median 7
+        let median = median_inlier_error(&solver, &m, &some, 4);
+        assert!(
+            (median - 7.0 * core::f64::consts::SQRT_2).abs() < 1e-5,
+            "{median}"
+        );
+    }
 }
