@@ -392,7 +392,7 @@ fn median_inlier_error(solver: &Solver<'_>, m: &Model, mask: &[bool], count: usi
     };
     let (mut lo, mut width) = (0.0f64, errors().fold(0.0f64, f64::max));
     // Rank (0-based) of the upper median.
-    let mut rank = count / 2;
+    let rank = count / 2;
     for _ in 0..3 {
         if !(width > 0.0) {
             break;
