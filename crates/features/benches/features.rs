@@ -21,14 +21,14 @@ fn benches(c: &mut Criterion) {
     c.bench_function("integral image 768x576", |b| {
         b.iter(|| IntegralImage::compute(black_box(&view), &mut table).map(|_| ()))
     });
-    // The procedural texture is softer than a photograph: a lower threshold gives the
-    // ~1500 keypoints OpenCV's SURF finds at 400 on scikit-image's astronaut.
-    let config = SurfConfig::default().with_threshold(40.0);
+    // The default threshold (400, OpenCV's scale); on this texture it gives about as many
+    // keypoints as on scikit-image's astronaut (see docs/features.md for that image).
+    let config = SurfConfig::default();
     let mut buffer = vec![0.0f32; config.buffer_len(w, h)];
     {
         let ii = IntegralImage::compute(&view, &mut table).unwrap();
         let kps = surf::detect::<4000>(&ii, &config, &mut buffer).unwrap();
-        eprintln!("SURF keypoints at threshold 40: {}", kps.len());
+        eprintln!("SURF keypoints at threshold 400: {}", kps.len());
     }
     c.bench_function("SURF detect 768x576", |b| {
         b.iter(|| {
