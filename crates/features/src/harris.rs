@@ -306,26 +306,21 @@ pub fn best_corners<const N: usize>(
     };
     let mut best = Vec::new();
     for y in rect.y0.max(1)..rect.y1.min(h.saturating_sub(1)) {
+        let (Some(up), Some(row), Some(down)) =
+            (response.row(y - 1), response.row(y), response.row(y + 1))
+        else {
+            continue;
+        };
         for x in rect.x0.max(1)..rect.x1.min(w.saturating_sub(1)) {
-            let Some(v) = response.get(x, y) else {
-                continue;
-            };
+            let v = row[x];
             if !(v > min_response) {
                 continue;
             }
-            let mut is_max = true;
-            'n: for dy in 0..3 {
-                for dx in 0..3 {
-                    if (dx, dy) != (1, 1)
-                        && response
-                            .get(x + dx - 1, y + dy - 1)
-                            .is_some_and(|n| !(n < v))
-                    {
-                        is_max = false;
-                        break 'n;
-                    }
-                }
-            }
+            // Strict 3×3 maximum, on the three rows directly.
+            let is_max = v > row[x - 1]
+                && v > row[x + 1]
+                && up[x - 1..=x + 1].iter().all(|n| v > *n)
+                && down[x - 1..=x + 1].iter().all(|n| v > *n);
             if !is_max {
                 continue;
             }
