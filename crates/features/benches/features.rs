@@ -4,7 +4,7 @@
 
 use criterion::{criterion_group, criterion_main, Criterion};
 use nalgebra::{Matrix3, Vector2};
-use relais_features::surf::{self, describe, SurfConfig};
+use relais_features::surf::{self, describe, describe_with, Sampling, SurfConfig};
 use relais_features::{
     corners_in_zone, estimate_homography, harris_response, HarrisConfig, ImageView, IntegralImage,
     Zone,
@@ -41,6 +41,15 @@ fn benches(c: &mut Criterion) {
             let ii = IntegralImage::compute(&view, &mut table).unwrap();
             let kps = surf::detect::<4000>(&ii, &config, &mut buffer).unwrap();
             kps.iter().map(|k| describe(&ii, k).0[0]).sum::<f32>()
+        })
+    });
+    c.bench_function("SURF detect + describe 768x576 (nearest sampling)", |b| {
+        b.iter(|| {
+            let ii = IntegralImage::compute(&view, &mut table).unwrap();
+            let kps = surf::detect::<4000>(&ii, &config, &mut buffer).unwrap();
+            kps.iter()
+                .map(|k| describe_with(&ii, k, Sampling::Nearest).0[0])
+                .sum::<f32>()
         })
     });
     let harris = HarrisConfig::default();

@@ -4,7 +4,7 @@
 #![allow(missing_docs)]
 
 use relais_features::io::read_image;
-use relais_features::surf::{self, describe, SurfConfig};
+use relais_features::surf::{self, describe, describe_with, Sampling, SurfConfig};
 use relais_features::{harris_response, HarrisConfig, IntegralImage};
 use std::time::Instant;
 
@@ -39,11 +39,20 @@ fn main() {
         let s: f32 = kps.iter().map(|k| describe(&ii, k).0[0]).sum();
         std::hint::black_box(s);
     });
+    let nearest = best_ms(|| {
+        let ii = IntegralImage::compute(&view, &mut table).expect("integral");
+        let kps = surf::detect::<8192>(&ii, &config, &mut buffer).expect("detect");
+        let s: f32 = kps
+            .iter()
+            .map(|k| describe_with(&ii, k, Sampling::Nearest).0[0])
+            .sum();
+        std::hint::black_box(s);
+    });
     let mut scratch = vec![0.0f32; HarrisConfig::scratch_len(w, h)];
     let mut response = vec![0.0f32; w * h];
     let harris = best_ms(|| {
         harris_response(&view, &HarrisConfig::default(), &mut scratch, &mut response)
             .expect("harris")
     });
-    println!("relais_time_ms {full:.1} {detect:.1} {count} {harris:.2}");
+    println!("relais_time_ms {full:.1} {detect:.1} {count} {harris:.2} {nearest:.1}");
 }

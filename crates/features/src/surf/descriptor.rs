@@ -3,7 +3,7 @@
 //! keypoint's frame and Gaussian-weighted (σ = 3.3s); per sub-region Σdx, Σ|dx|, Σdy,
 //! Σ|dy|; normalised to unit length (invariance to contrast).
 
-use super::hessian::{corner_of, haar, haar_inside};
+use super::hessian::{haar, haar_inside};
 use super::Keypoint;
 use crate::IntegralImage;
 
@@ -25,10 +25,30 @@ impl Descriptor {
     }
 }
 
-/// Describes `keypoint` at its position, scale and angle (set `angle` to 0 for U-SURF).
-/// Also used to describe Harris corners at a chosen scale (SPEC §3 initialisation).
-/// Samples outside the image read as zero.
+/// How the descriptor's 400 Haar samples are taken.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+#[non_exhaustive]
+pub enum Sampling {
+    /// Bilinear blend of the four wavelets around each sample point: the better matching
+    /// score (docs/features.md), about twice the cost of [`Sampling::Nearest`].
+    Bilinear,
+    /// The wavelet at the nearest pixel corner: about 9 µs a keypoint.
+    Nearest,
+}
+
+/// Describes `keypoint` at its position, scale and angle (set `angle` to 0 for U-SURF),
+/// with [`Sampling::Bilinear`]. Also used to describe Harris corners at a chosen scale
+/// (SPEC §3 initialisation). Samples outside the image read as zero.
 pub fn describe(ii: &IntegralImage<'_>, keypoint: &Keypoint) -> Descriptor {
+    describe_with(ii, keypoint, Sampling::Bilinear)
+}
+
+/// [`describe`] with a choice of [`Sampling`].
+pub fn describe_with(
+    ii: &IntegralImage<'_>,
+    keypoint: &Keypoint,
+    sampling: Sampling,
+) -> Descriptor {
     let s = if keypoint.scale.is_finite() && keypoint.scale > 0.0 {
         keypoint.scale
     } else {
@@ -63,11 +83,28 @@ pub fn describe(ii: &IntegralImage<'_>, keypoint: &Keypoint) -> Descriptor {
             if !(px.is_finite() && py.is_finite()) {
                 continue;
             }
-            let (qx, qy) = (corner_of(px), corner_of(py));
-            let (hx, hy) = if inside {
-                haar_inside(table, stride, qx as usize, qy as usize, size as usize)
-            } else {
-                haar(ii, qx as isize, qy as isize, size)
+            // Bilinear blend of the wavelets at the four pixel corners around the sample
+            // (centre (px + ½, py + ½) in corner coordinates): no half-pixel jitter.
+            let (cx, cy) = (px + 0.5, py + 0.5);
+            let (x0, y0) = (libm::floorf(cx), libm::floorf(cy));
+            let (fx, fy) = (cx - x0, cy - y0);
+            let at = |x: f32, y: f32| {
+                if inside {
+                    haar_inside(table, stride, x as usize, y as usize, size as usize)
+                } else {
+                    haar(ii, x as isize, y as isize, size)
+                }
+            };
+            let (hx, hy) = match sampling {
+                Sampling::Nearest => at(libm::roundf(cx), libm::roundf(cy)),
+                Sampling::Bilinear => {
+                    let (a, b) = (at(x0, y0), at(x0 + 1.0, y0));
+                    let (c, e) = (at(x0, y0 + 1.0), at(x0 + 1.0, y0 + 1.0));
+                    let blend = |p: f32, q: f32, r: f32, t: f32| {
+                        (p * (1.0 - fx) + q * fx) * (1.0 - fy) + (r * (1.0 - fx) + t * fx) * fy
+                    };
+                    (blend(a.0, b.0, c.0, e.0), blend(a.1, b.1, c.1, e.1))
+                }
             };
             let w = g[i] * g[j];
             // Into the keypoint's frame.

@@ -7,7 +7,7 @@ mod detect;
 mod hessian;
 mod orientation;
 
-pub use descriptor::{describe, Descriptor, DESCRIPTOR_LEN};
+pub use descriptor::{describe, describe_with, Descriptor, Sampling, DESCRIPTOR_LEN};
 pub use detect::{detect, detect_in_zones};
 pub use orientation::orientation;
 
