@@ -192,22 +192,27 @@ fn response_rect(
     for planes in [&mut *xx, &mut *yy, &mut *xy] {
         blur(planes, tmp, pw, ph, kernel, r);
     }
+    let n = rect.x1 - rect.x0;
     for y in rect.y0..rect.y1 {
-        for x in rect.x0..rect.x1 {
-            let i = (y - gy0) * pw + (x - gx0);
-            let (sxx, syy, sxy) = (xx[i], yy[i], xy[i]);
-            let value = match config.measure {
-                CornerMeasure::Harris { k } => {
-                    let tr = sxx + syy;
-                    sxx * syy - sxy * sxy - k * tr * tr
+        // Row slices of equal length: the loop below vectorises.
+        let i = (y - gy0) * pw + (rect.x0 - gx0);
+        let (rxx, ryy, rxy) = (&xx[i..i + n], &yy[i..i + n], &xy[i..i + n]);
+        let o = (y - rect.y0) * out_stride;
+        let row = &mut out[o..o + n];
+        match config.measure {
+            CornerMeasure::Harris { k } => {
+                for x in 0..n {
+                    let tr = rxx[x] + ryy[x];
+                    row[x] = rxx[x] * ryy[x] - rxy[x] * rxy[x] - k * tr * tr;
                 }
-                CornerMeasure::ShiTomasi => {
-                    let half_tr = 0.5 * (sxx + syy);
-                    let d = 0.5 * (sxx - syy);
-                    half_tr - libm::sqrtf(d * d + sxy * sxy)
+            }
+            CornerMeasure::ShiTomasi => {
+                for x in 0..n {
+                    let half_tr = 0.5 * (rxx[x] + ryy[x]);
+                    let d = 0.5 * (rxx[x] - ryy[x]);
+                    row[x] = half_tr - libm::sqrtf(d * d + rxy[x] * rxy[x]);
                 }
-            };
-            out[(y - rect.y0) * out_stride + (x - rect.x0)] = value;
+            }
         }
     }
     Ok(())
