@@ -119,7 +119,7 @@ impl<T: Copy + Into<f32>> ImageView<'_, T> {
     /// Bilinear interpolation at (x, y) (pixel centres at integers); `None` unless the
     /// four neighbours are inside the image and (x, y) is finite.
     pub fn bilinear(&self, x: f32, y: f32) -> Option<f32> {
-        if !(x >= 0.0 && y >= 0.0) {
+        if !(x >= 0.0 && y >= 0.0 && x < self.width as f32 && y < self.height as f32) {
             return None;
         }
         let (x0, y0) = (x as usize, y as usize);

@@ -46,8 +46,10 @@ impl Zone {
         margin: usize,
     ) -> Result<Rect, ImageError> {
         Zone::new(self.x, self.y, self.radius)?;
-        let lo = |c: f32| libm::floorf(c - self.radius) as isize - margin as isize;
-        let hi = |c: f32| libm::floorf(c + self.radius) as isize + 1 + margin as isize;
+        // Saturating: a finite centre may still be far outside any image.
+        let margin = margin as isize;
+        let lo = |c: f32| (libm::floorf(c - self.radius) as isize).saturating_sub(margin);
+        let hi = |c: f32| (libm::floorf(c + self.radius) as isize).saturating_add(1 + margin);
         let clip = |v: isize, max: usize| v.clamp(0, max as isize) as usize;
         let r = Rect {
             x0: clip(lo(self.x), width),

@@ -211,3 +211,51 @@ fn bad_images_are_typed_errors() {
     let mut small = [0u32; 3];
     assert!(IntegralImage::compute(&v, &mut small).is_err());
 }
+
+#[test]
+fn describe_and_orientation_survive_absurd_keypoints() {
+    // Keypoint is a public struct: any values may arrive, from a user or a file.
+    let (w, h) = (64, 48);
+    let img = texture(w, h, 5);
+    let view = ImageView::new(&img, w, h, w).unwrap();
+    let mut table = vec![0; IntegralImage::buffer_len(w, h)];
+    let ii = IntegralImage::compute(&view, &mut table).unwrap();
+    for (x, y, scale, angle) in [
+        (1e30f32, -1e30f32, 2.0f32, 0.3f32),
+        (10.0, 10.0, 1e30, 1.0),
+        (f32::NAN, 5.0, f32::INFINITY, f32::NAN),
+        (-5.0, 70.0, 1e-30, 7.0),
+        (f32::MAX, f32::MIN, f32::MAX, f32::MAX),
+    ] {
+        let k = Keypoint {
+            x,
+            y,
+            scale,
+            angle,
+            response: 0.0,
+            dark_blob: false,
+        };
+        let d = describe(&ii, &k);
+        assert!(d.0.iter().all(|v| v.is_finite()), "{k:?}");
+        let a = surf::orientation(&ii, x, y, scale);
+        assert!(a.is_finite(), "{k:?}: {a}");
+    }
+}
+
+#[test]
+fn far_zones_and_samples_are_errors_not_overflows() {
+    let (w, h) = (32, 24);
+    let img = texture(w, h, 6);
+    let view = ImageView::new(&img, w, h, w).unwrap();
+    let mut scratch = vec![0.0; HarrisConfig::scratch_len(w, h) + w * h];
+    for (x, y) in [(1e30f32, 5.0f32), (-1e30, -1e30), (f32::MAX, f32::MIN)] {
+        let zone = Zone::new(x, y, 3.0).unwrap();
+        let got = corners_in_zone::<4>(&view, &zone, &HarrisConfig::default(), 0.0, &mut scratch);
+        assert_eq!(got.unwrap_err(), ImageError::OutsideImage);
+        assert_eq!(view.bilinear(x, y), None);
+    }
+    assert_eq!(view.bilinear(1.8e19, 3.0), None);
+    assert!(view.bilinear(30.5, 22.25).is_some());
+    // The last row and column still interpolate (the far neighbour has zero weight).
+    assert_eq!(view.bilinear(31.0, 23.0), Some(f32::from(img[23 * w + 31])));
+}

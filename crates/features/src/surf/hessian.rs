@@ -41,7 +41,15 @@ pub(crate) fn determinant(dxx: f32, dyy: f32, dxy: f32) -> f32 {
 /// continuous position p, pass round(p + ½) (see [`corner_of`]).
 pub(crate) fn haar(ii: &IntegralImage<'_>, x: isize, y: isize, size: isize) -> (f32, f32) {
     let h = size / 2;
-    let b = |x0: isize, y0: isize, x1: isize, y1: isize| ii.box_sum(x + x0, y + y0, x + x1, y + y1);
+    // Saturating: a keypoint is a public value and may sit anywhere; box_sum clips.
+    let b = |x0: isize, y0: isize, x1: isize, y1: isize| {
+        ii.box_sum(
+            x.saturating_add(x0),
+            y.saturating_add(y0),
+            x.saturating_add(x1),
+            y.saturating_add(y1),
+        )
+    };
     let dx = b(0, -h, h, h) - b(-h, -h, 0, h);
     let dy = b(-h, 0, h, h) - b(-h, -h, h, 0);
     (dx as f32, dy as f32)
