@@ -49,9 +49,13 @@ const MAX_RADIUS: usize = 16;
 
 impl HarrisConfig {
     /// Scratch (f32 elements) needed for a `width × height` image or zone.
+    /// Saturates at `usize::MAX` for impossible sizes (no buffer is that long).
     pub fn scratch_len(width: usize, height: usize) -> usize {
         let m = 2 * (MAX_RADIUS + 1);
-        4 * (width + m) * (height + m)
+        width
+            .saturating_add(m)
+            .saturating_mul(height.saturating_add(m))
+            .saturating_mul(4)
     }
 
     fn radius(&self) -> Result<usize, ImageError> {

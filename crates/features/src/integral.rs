@@ -15,8 +15,11 @@ const MAX_PIXELS: usize = (u32::MAX / 255) as usize;
 
 impl<'a> IntegralImage<'a> {
     /// Buffer length (u32 elements) for a `width × height` image.
+    /// Saturates at `usize::MAX` for impossible sizes (no buffer is that long).
     pub fn buffer_len(width: usize, height: usize) -> usize {
-        (width + 1) * (height + 1)
+        width
+            .saturating_add(1)
+            .saturating_mul(height.saturating_add(1))
     }
 
     /// Computes the table of `image` into `buffer`.

@@ -208,6 +208,13 @@ fn bad_images_are_typed_errors() {
     let v = ImageView::new(&data, 5, 2, 5).unwrap();
     assert!(v.sub_view(3, 0, 3, 1).is_err());
     assert!(Zone::new(f32::NAN, 0.0, 1.0).is_err());
+    // Buffer sizes of impossible images saturate rather than overflow.
+    assert_eq!(IntegralImage::buffer_len(usize::MAX, 3), usize::MAX);
+    assert_eq!(HarrisConfig::scratch_len(usize::MAX / 2, 9), usize::MAX);
+    assert_eq!(
+        SurfConfig::default().buffer_len(usize::MAX, usize::MAX),
+        usize::MAX
+    );
     let mut small = [0u32; 3];
     assert!(IntegralImage::compute(&v, &mut small).is_err());
 }

@@ -87,8 +87,12 @@ impl SurfConfig {
     /// Response buffer (f32 elements) the detector needs for a `width × height` image:
     /// four layers of the first octave (later octaves reuse it).
     pub fn buffer_len(&self, width: usize, height: usize) -> usize {
+        // Saturates at `usize::MAX` for impossible sizes (no buffer is that long).
         let step = self.initial_step.max(1);
-        INTERVALS * width.div_ceil(step) * height.div_ceil(step)
+        width
+            .div_ceil(step)
+            .saturating_mul(height.div_ceil(step))
+            .saturating_mul(INTERVALS)
     }
 
     pub(crate) fn validate(&self) -> Result<(), ImageError> {
