@@ -88,8 +88,9 @@ proptest! {
             .iter()
             .map(|s| (s.r_cw.matrix() - truth.r_cw.matrix()).norm() + (s.t_cw - truth.t_cw).norm() / (1.0 + truth.t_cw.norm()))
             .fold(f64::INFINITY, f64::min);
-        // Typically 1e-12; distant, narrow triplets (rays within a few degrees, the
-        // thesis's façades 20–50 m away) lose three more digits in the ray angles.
+        // 1e-8, not 1e-9: distant, narrow triplets (rays within a few degrees, the
+        // thesis's façades 20–50 m away) lose digits in the ray angles; 1e-9 failed on
+        // such cases (1.1e-9 to 3.1e-9 seen) that pass the conditioning gates above.
         prop_assert!(best < 1e-8, "best {best:e}");
         for s in &sols {
             prop_assert!((s.r_cw.matrix().determinant() - 1.0).abs() < 1e-12);
