@@ -48,14 +48,14 @@ impl Default for HarrisConfig {
 const MAX_RADIUS: usize = 16;
 
 impl HarrisConfig {
-    /// Scratch (f32 elements) needed for a `width × height` image or zone.
-    /// Saturates at `usize::MAX` for impossible sizes (no buffer is that long).
-    pub fn scratch_len(width: usize, height: usize) -> usize {
-        let m = 2 * (MAX_RADIUS + 1);
+    /// Scratch (f32 elements) the response of a `width × height` image or zone needs: a
+    /// ring of blurred gradient-product rows, so it grows with the width only (the height
+    /// is accepted for symmetry with the response buffer). Saturates at `usize::MAX` for
+    /// impossible sizes (no buffer is that long).
+    pub fn scratch_len(width: usize, _height: usize) -> usize {
         width
-            .saturating_add(m)
-            .saturating_mul(height.saturating_add(m))
-            .saturating_mul(4)
+            .saturating_add(2 * MAX_RADIUS)
+            .saturating_mul(3 * (2 * MAX_RADIUS + 5))
     }
 
     fn radius(&self) -> Result<usize, ImageError> {
@@ -88,6 +88,10 @@ pub struct Corner {
 
 /// Writes the corner response of every pixel of `rect` into `out` (row stride `out_stride`,
 /// origin at the rect's top-left), using `scratch`.
+///
+/// One streaming pass: each row of gradient products is blurred horizontally into a ring
+/// of 2r + 1 rows, and each output row is blurred vertically from the ring and turned into
+/// the measure at once, so the working set stays in cache.
 fn response_rect(
     image: &ImageView<'_, u8>,
     rect: Rect,
@@ -103,87 +107,103 @@ fn response_rect(
     let gy0 = rect.y0.saturating_sub(r);
     let gx1 = (rect.x1 + r).min(w);
     let gy1 = (rect.y1 + r).min(h);
-    let (pw, ph) = (gx1 - gx0, gy1 - gy0);
-    let plane = pw * ph;
-    if scratch.len() < 4 * plane {
+    let pw = gx1 - gx0;
+    let ring_rows = 2 * r + 1;
+    let needed = 3 * pw * (ring_rows + 4);
+    if scratch.len() < needed {
         return Err(ImageError::BufferTooSmall {
-            needed: 4 * plane,
+            needed,
             got: scratch.len(),
         });
     }
-    let (xx, rest) = scratch.split_at_mut(plane);
-    let (yy, rest) = rest.split_at_mut(plane);
-    let (xy, rest) = rest.split_at_mut(plane);
-    let tmp = &mut rest[..plane];
-    let (a, b) = match config.gradient {
-        Gradient::Sobel => (1.0 / 8.0, 2.0 / 8.0),
-        Gradient::Scharr => (3.0 / 32.0, 10.0 / 32.0),
-    };
-    for y in gy0..gy1 {
-        let base = (y - gy0) * pw;
-        let (oxx, oyy, oxy) = (
-            &mut xx[base..base + pw],
-            &mut yy[base..base + pw],
-            &mut xy[base..base + pw],
-        );
-        let interior_y = y > 0 && y + 1 < h;
-        let rows = if interior_y {
-            image.row(y - 1).zip(image.row(y)).zip(image.row(y + 1))
-        } else {
-            None
-        };
-        // Interior pixels from the three rows as whole-slice operations (vectorised);
-        // the border columns and rows replicate the edge.
-        let lo = gx0.max(1);
-        let hi = gx1.min(w.saturating_sub(1));
-        let mut done = (0, 0);
-        if let (Some(((r0, r1), r2)), true) = (rows, hi > lo) {
-            let n = hi - lo;
-            let (l0, c0, q0) = (
-                &r0[lo - 1..lo - 1 + n],
-                &r0[lo..lo + n],
-                &r0[lo + 1..lo + 1 + n],
-            );
-            let (l1, q1) = (&r1[lo - 1..lo - 1 + n], &r1[lo + 1..lo + 1 + n]);
-            let (l2, c2, q2) = (
-                &r2[lo - 1..lo - 1 + n],
-                &r2[lo..lo + n],
-                &r2[lo + 1..lo + 1 + n],
-            );
-            let off = lo - gx0;
-            let (dxx, dyy, dxy) = (
-                &mut oxx[off..off + n],
-                &mut oyy[off..off + n],
-                &mut oxy[off..off + n],
-            );
-            for i in 0..n {
-                let f = |v: u8| f32::from(v);
-                let gx = a * (f(q0[i]) - f(l0[i]))
-                    + b * (f(q1[i]) - f(l1[i]))
-                    + a * (f(q2[i]) - f(l2[i]));
-                let gy = a * (f(l2[i]) - f(l0[i]))
-                    + b * (f(c2[i]) - f(c0[i]))
-                    + a * (f(q2[i]) - f(q0[i]));
-                dxx[i] = gx * gx;
-                dyy[i] = gy * gy;
-                dxy[i] = gx * gy;
+    let (ring, rest) = scratch.split_at_mut(3 * pw * ring_rows);
+    let (raw, rest) = rest.split_at_mut(3 * pw);
+    let (acc, rest) = rest.split_at_mut(3 * pw);
+    let mut sobel = SobelRows::new(&mut rest[..6 * pw], gx0, gx1, config.gradient);
+    let kernel = gaussian_kernel(config.sigma, r);
+    let kernel = &kernel[..ring_rows];
+    let slot = |y: usize| (y - gy0) % ring_rows;
+    let n = rect.x1 - rect.x0;
+    let ox = rect.x0 - gx0;
+    let mut next = gy0; // next product row to produce
+    for y in rect.y0..rect.y1 {
+        let (lo, hi) = (y.saturating_sub(r).max(gy0), (y + r + 1).min(gy1));
+        while next < hi {
+            let (pxx, rest) = raw.split_at_mut(pw);
+            let (pyy, pxy) = rest.split_at_mut(pw);
+            sobel.products(image, next, pxx, pyy, pxy);
+            let s = slot(next) * 3 * pw;
+            for (p, plane) in [&*pxx, &*pyy, &*pxy].into_iter().enumerate() {
+                let dst = &mut ring[s + p * pw..s + (p + 1) * pw];
+                blur_row(plane, dst, kernel, r, ox, ox + n);
             }
-            done = (lo, hi);
+            next += 1;
         }
-        for x in gx0..gx1 {
-            if x >= done.0 && x < done.1 {
-                continue;
+        // Vertical window over the rows lo..hi, renormalised where truncated.
+        let (sxx, rest) = acc.split_at_mut(pw);
+        let (syy, sxy) = rest.split_at_mut(pw);
+        let (sxx, syy, sxy) = (
+            &mut sxx[ox..ox + n],
+            &mut syy[ox..ox + n],
+            &mut sxy[ox..ox + n],
+        );
+        let plane = |yy: usize, p: usize| {
+            let s = slot(yy) * 3 * pw + p * pw + ox;
+            &ring[s..s + n]
+        };
+        let mut total = 1.0;
+        for (p, acc) in [&mut *sxx, &mut *syy, &mut *sxy].into_iter().enumerate() {
+            if hi - lo == ring_rows {
+                // Full window: the centre row, then the rows in symmetric pairs.
+                for (a, v) in acc.iter_mut().zip(plane(y, p)) {
+                    *a = kernel[r] * v;
+                }
+                for t in 1..=r {
+                    let kk = kernel[r + t];
+                    for ((a, u), d) in acc.iter_mut().zip(plane(y - t, p)).zip(plane(y + t, p)) {
+                        *a += kk * (u + d);
+                    }
+                }
+            } else {
+                acc.fill(0.0);
+                total = 0.0;
+                for yy in lo..hi {
+                    let k = kernel[yy + r - y];
+                    total += k;
+                    for (a, v) in acc.iter_mut().zip(plane(yy, p)) {
+                        *a += k * v;
+                    }
+                }
             }
-            let (ix, iy) = config.gradient.at(image, x, y);
-            let i = x - gx0;
-            oxx[i] = ix * ix;
-            oyy[i] = iy * iy;
-            oxy[i] = ix * iy;
+        }
+        // The measure is scale-covariant: renormalise it once instead of the three sums.
+        let inv = 1.0 / total;
+        let o = (y - rect.y0) * out_stride;
+        let row = &mut out[o..o + n];
+        match config.measure {
+            CornerMeasure::Harris { k } => {
+                let s = inv * inv;
+                for (((o, a), b), c) in row.iter_mut().zip(&*sxx).zip(&*syy).zip(&*sxy) {
+                    let tr = a + b;
+                    *o = s * (a * b - c * c - k * tr * tr);
+                }
+            }
+            CornerMeasure::ShiTomasi => {
+                for x in 0..n {
+                    let half_tr = 0.5 * (sxx[x] + syy[x]);
+                    let d = 0.5 * (sxx[x] - syy[x]);
+                    row[x] = inv * (half_tr - libm::sqrtf(d * d + sxy[x] * sxy[x]));
+                }
+            }
         }
     }
-    // Separable Gaussian window (border: renormalised truncated kernel).
+    Ok(())
+}
+
+/// The normalised Gaussian of standard deviation `sigma` on −r..=r.
+fn gaussian_kernel(sigma: f32, r: usize) -> [f32; 2 * MAX_RADIUS + 1] {
     let mut kernel = [0.0f32; 2 * MAX_RADIUS + 1];
-    let s2 = 2.0 * config.sigma * config.sigma;
+    let s2 = 2.0 * sigma * sigma;
     for (i, k) in kernel.iter_mut().enumerate().take(2 * r + 1) {
         let d = i as f32 - r as f32;
         *k = libm::expf(-d * d / s2);
@@ -192,86 +212,132 @@ fn response_rect(
     for k in kernel.iter_mut() {
         *k /= total;
     }
-    let kernel = &kernel[..2 * r + 1];
-    for planes in [&mut *xx, &mut *yy, &mut *xy] {
-        blur(planes, tmp, pw, ph, kernel, r);
+    kernel
+}
+
+/// The separable halves of the 3×3 derivative filter for the columns gx0..gx1 of up to
+/// three image rows (border pixels replicate the edge): per row, the central difference
+/// d = I(x+1) − I(x−1) and the smoothing s = a I(x−1) + b I(x) + a I(x+1), so that
+/// Ix = a d(y−1) + b d(y) + a d(y+1) and Iy = s(y+1) − s(y−1). Each image row is
+/// converted once, not three times.
+struct SobelRows<'a> {
+    rows: &'a mut [f32],
+    held: [usize; 3],
+    gx0: usize,
+    gx1: usize,
+    a: f32,
+    b: f32,
+}
+
+impl<'a> SobelRows<'a> {
+    fn new(rows: &'a mut [f32], gx0: usize, gx1: usize, gradient: Gradient) -> Self {
+        let (a, b) = gradient.weights();
+        SobelRows {
+            rows,
+            held: [usize::MAX; 3],
+            gx0,
+            gx1,
+            a,
+            b,
+        }
     }
-    let n = rect.x1 - rect.x0;
-    for y in rect.y0..rect.y1 {
-        // Row slices of equal length: the loop below vectorises.
-        let i = (y - gy0) * pw + (rect.x0 - gx0);
-        let (rxx, ryy, rxy) = (&xx[i..i + n], &yy[i..i + n], &xy[i..i + n]);
-        let o = (y - rect.y0) * out_stride;
-        let row = &mut out[o..o + n];
-        match config.measure {
-            CornerMeasure::Harris { k } => {
-                for x in 0..n {
-                    let tr = rxx[x] + ryy[x];
-                    row[x] = rxx[x] * ryy[x] - rxy[x] * rxy[x] - k * tr * tr;
+
+    /// The (d, s) slices of image row `y`, computed if not held.
+    fn row(&mut self, image: &ImageView<'_, u8>, y: usize) -> usize {
+        let slot = y % 3;
+        if self.held[slot] != y {
+            self.held[slot] = y;
+            let pw = self.gx1 - self.gx0;
+            let (d, s) = self.rows[slot * 2 * pw..(slot + 1) * 2 * pw].split_at_mut(pw);
+            let w = image.width();
+            let (a, b) = (self.a, self.b);
+            if let Some(px) = image.row(y) {
+                let f = |v: u8| f32::from(v);
+                // Interior columns as whole-slice operations (vectorised).
+                let lo = self.gx0.max(1);
+                let hi = self.gx1.min(w.saturating_sub(1));
+                if hi > lo {
+                    let n = hi - lo;
+                    let (l, c, q) = (&px[lo - 1..hi - 1], &px[lo..hi], &px[lo + 1..hi + 1]);
+                    let off = lo - self.gx0;
+                    let (dd, ss) = (&mut d[off..off + n], &mut s[off..off + n]);
+                    for i in 0..n {
+                        dd[i] = f(q[i]) - f(l[i]);
+                        ss[i] = a * (f(l[i]) + f(q[i])) + b * f(c[i]);
+                    }
                 }
-            }
-            CornerMeasure::ShiTomasi => {
-                for x in 0..n {
-                    let half_tr = 0.5 * (rxx[x] + ryy[x]);
-                    let d = 0.5 * (rxx[x] - ryy[x]);
-                    row[x] = half_tr - libm::sqrtf(d * d + rxy[x] * rxy[x]);
+                for x in (self.gx0..lo).chain(hi.max(lo)..self.gx1) {
+                    let l = f(px[x.saturating_sub(1)]);
+                    let q = f(px[(x + 1).min(w - 1)]);
+                    d[x - self.gx0] = q - l;
+                    s[x - self.gx0] = a * (l + q) + b * f(px[x]);
                 }
             }
         }
+        slot
     }
-    Ok(())
+
+    /// Gradient products Ix², Iy², IxIy of image row `y` for the columns gx0..gx1.
+    fn products(
+        &mut self,
+        image: &ImageView<'_, u8>,
+        y: usize,
+        oxx: &mut [f32],
+        oyy: &mut [f32],
+        oxy: &mut [f32],
+    ) {
+        let last = image.height().saturating_sub(1);
+        let up = self.row(image, y.saturating_sub(1));
+        let mid = self.row(image, y);
+        let down = self.row(image, (y + 1).min(last));
+        let pw = self.gx1 - self.gx0;
+        let (a, b) = (self.a, self.b);
+        let part = |slot: usize, k: usize| &self.rows[(2 * slot + k) * pw..(2 * slot + k + 1) * pw];
+        let (d0, d1, d2) = (part(up, 0), part(mid, 0), part(down, 0));
+        let (s0, s2) = (part(up, 1), part(down, 1));
+        for i in 0..pw {
+            let gx = a * (d0[i] + d2[i]) + b * d1[i];
+            let gy = s2[i] - s0[i];
+            oxx[i] = gx * gx;
+            oyy[i] = gy * gy;
+            oxy[i] = gx * gy;
+        }
+    }
 }
 
-/// Horizontal then vertical convolution of a `w × h` plane with a normalised kernel,
-/// `tmp` as the intermediate; near the borders the truncated kernel is renormalised.
-fn blur(plane: &mut [f32], tmp: &mut [f32], w: usize, h: usize, kernel: &[f32], r: usize) {
-    let edge = |row: &[f32], x: usize| {
-        let lo = x.saturating_sub(r);
-        let hi = (x + r + 1).min(w);
+/// Horizontal convolution of one row with the symmetric normalised kernel, for the
+/// columns `from..to` only; within r of the row's ends the truncated kernel is
+/// renormalised.
+fn blur_row(row: &[f32], out: &mut [f32], kernel: &[f32], r: usize, from: usize, to: usize) {
+    let w = row.len();
+    let lo = from.max(r);
+    let hi = to.min(w.saturating_sub(r));
+    if hi > lo {
+        // Tap pair by tap pair over the interior: element-wise, so it vectorises.
+        let n = hi - lo;
+        let dst = &mut out[lo..hi];
+        let kc = kernel[r];
+        for (d, v) in dst.iter_mut().zip(&row[lo..hi]) {
+            *d = kc * v;
+        }
+        for t in 1..=r {
+            let kk = kernel[r + t];
+            let (left, right) = (&row[lo - t..lo - t + n], &row[lo + t..lo + t + n]);
+            for ((d, l), q) in dst.iter_mut().zip(left).zip(right) {
+                *d += kk * (l + q);
+            }
+        }
+    }
+    for x in (from..lo.min(to)).chain(hi.max(lo).max(from)..to) {
+        let a = x.saturating_sub(r);
+        let b = (x + r + 1).min(w);
         let (mut s, mut n) = (0.0, 0.0);
-        for (j, v) in row[lo..hi].iter().enumerate() {
-            let k = kernel[lo + j + r - x];
+        for (j, v) in row[a..b].iter().enumerate() {
+            let k = kernel[a + j + r - x];
             s += k * v;
             n += k;
         }
-        s / n
-    };
-    for y in 0..h {
-        let row = &plane[y * w..(y + 1) * w];
-        let out = &mut tmp[y * w..(y + 1) * w];
-        if w > 2 * r {
-            // Tap by tap over the whole interior: element-wise, so it vectorises.
-            let n = w - 2 * r;
-            let dst = &mut out[r..r + n];
-            dst.fill(0.0);
-            for (k, &kk) in kernel.iter().enumerate() {
-                for (d, v) in dst.iter_mut().zip(&row[k..k + n]) {
-                    *d += kk * v;
-                }
-            }
-        }
-        for x in (0..r.min(w)).chain(w.saturating_sub(r).max(r.min(w))..w) {
-            out[x] = edge(row, x);
-        }
-    }
-    for y in 0..h {
-        let lo = y.saturating_sub(r);
-        let hi = (y + r + 1).min(h);
-        let out = &mut plane[y * w..(y + 1) * w];
-        out.fill(0.0);
-        let mut n = 0.0;
-        for yy in lo..hi {
-            let k = kernel[yy + r - y];
-            n += k;
-            for (o, v) in out.iter_mut().zip(&tmp[yy * w..(yy + 1) * w]) {
-                *o += k * v;
-            }
-        }
-        if (n - 1.0f32).abs() > 1e-6 {
-            for o in out.iter_mut() {
-                *o /= n;
-            }
-        }
+        out[x] = s / n;
     }
 }
 

@@ -50,6 +50,75 @@ fn harris_finds_checkerboard_corners_to_subpixel() {
     assert!(worst < 0.35, "worst corner offset {worst} px");
 }
 
+/// The response from its definition, in f64: clamped Sobel gradients, products, a 2-D
+/// Gaussian window (truncated at ⌈2.5σ⌉, renormalised where it leaves the image).
+fn harris_by_definition(img: &[u8], w: usize, h: usize, sigma: f64, k: f64) -> Vec<f64> {
+    let px = |x: isize, y: isize| {
+        f64::from(
+            img[(y.clamp(0, h as isize - 1) as usize) * w + x.clamp(0, w as isize - 1) as usize],
+        )
+    };
+    let mut prods = vec![[0.0f64; 3]; w * h];
+    for y in 0..h as isize {
+        for x in 0..w as isize {
+            let gx = (px(x + 1, y - 1) - px(x - 1, y - 1)) / 8.0
+                + (px(x + 1, y) - px(x - 1, y)) / 4.0
+                + (px(x + 1, y + 1) - px(x - 1, y + 1)) / 8.0;
+            let gy = (px(x - 1, y + 1) - px(x - 1, y - 1)) / 8.0
+                + (px(x, y + 1) - px(x, y - 1)) / 4.0
+                + (px(x + 1, y + 1) - px(x + 1, y - 1)) / 8.0;
+            prods[y as usize * w + x as usize] = [gx * gx, gy * gy, gx * gy];
+        }
+    }
+    let r = (2.5 * sigma).ceil() as isize;
+    let mut out = vec![0.0; w * h];
+    for y in 0..h as isize {
+        for x in 0..w as isize {
+            let (mut m, mut total) = ([0.0f64; 3], 0.0);
+            for dy in -r..=r {
+                for dx in -r..=r {
+                    let (u, v) = (x + dx, y + dy);
+                    if u < 0 || v < 0 || u >= w as isize || v >= h as isize {
+                        continue;
+                    }
+                    let g = (-((dx * dx + dy * dy) as f64) / (2.0 * sigma * sigma)).exp();
+                    total += g;
+                    let p = prods[v as usize * w + u as usize];
+                    for c in 0..3 {
+                        m[c] += g * p[c];
+                    }
+                }
+            }
+            let [a, b, c] = m.map(|v| v / total);
+            out[y as usize * w + x as usize] = a * b - c * c - k * (a + b) * (a + b);
+        }
+    }
+    out
+}
+
+#[test]
+fn harris_response_matches_its_definition() {
+    for (w, h, sigma) in [(97, 61, 1.0f32), (40, 9, 1.5), (7, 30, 0.7)] {
+        let img = texture(w, h, 8);
+        let view = ImageView::new(&img, w, h, w).unwrap();
+        let mut config = HarrisConfig::default();
+        config.sigma = sigma;
+        let mut scratch = vec![0.0; HarrisConfig::scratch_len(w, h)];
+        let mut response = vec![0.0; w * h];
+        harris_response(&view, &config, &mut scratch, &mut response).unwrap();
+        let expected = harris_by_definition(&img, w, h, f64::from(sigma), 0.04);
+        let scale = expected.iter().fold(0.0f64, |m, v| m.max(v.abs()));
+        for (i, (got, want)) in response.iter().zip(&expected).enumerate() {
+            assert!(
+                (f64::from(*got) - want).abs() <= 1e-4 * scale,
+                "{w}x{h} σ {sigma}: pixel ({}, {}) {got} vs {want}",
+                i % w,
+                i / w
+            );
+        }
+    }
+}
+
 #[test]
 fn zone_corners_match_full_image_corners() {
     let (w, h) = (160, 120);
