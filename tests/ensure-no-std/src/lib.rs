@@ -82,3 +82,31 @@ pub extern "C" fn relais_surf_count(
     let config = relais_features::surf::SurfConfig::default().with_octaves(2);
     relais_features::surf::detect::<32>(&ii, &config, buffer).map_or(0, |k| k.len())
 }
+
+/// x of one point tracked between two 32 × 32 images, pyramids in caller buffers.
+#[no_mangle]
+pub extern "C" fn relais_klt_x(
+    a: &[u8; 1024],
+    b: &[u8; 1024],
+    buf_a: &mut [f32; 1600],
+    buf_b: &mut [f32; 1600],
+) -> f32 {
+    let (Ok(va), Ok(vb)) = (
+        relais_features::ImageView::new(a, 32, 32, 32),
+        relais_features::ImageView::new(b, 32, 32, 32),
+    ) else {
+        return f32::NAN;
+    };
+    let (Ok(pa), Ok(pb)) = (
+        relais_klt::Pyramid::build(&va, 2, buf_a),
+        relais_klt::Pyramid::build(&vb, 2, buf_b),
+    ) else {
+        return f32::NAN;
+    };
+    let mut out = [relais_klt::Track::default(); 1];
+    let config = relais_klt::KltConfig::default();
+    match relais_klt::track(&pa, &pb, &[[16.0, 16.0]], None, &config, &mut out) {
+        Ok(()) => out[0].x,
+        Err(_) => f32::NAN,
+    }
+}

@@ -1,0 +1,22 @@
+#![doc = include_str!("../README.md")]
+#![cfg_attr(not(any(test, feature = "std")), no_std)]
+#![forbid(unsafe_code)]
+#![warn(missing_docs)]
+#![cfg_attr(
+    not(test),
+    warn(clippy::unwrap_used, clippy::expect_used, clippy::panic)
+)]
+
+mod error;
+mod patch;
+mod pyramid;
+mod solve;
+mod track;
+
+pub use error::KltError;
+pub use pyramid::{Pyramid, MAX_LEVELS};
+pub use track::{track, KltConfig, Motion, Status, Track, MAX_WINDOW};
+
+/// Pyramid levels the command line and the examples use unless told otherwise (level 0
+/// and two halvings: motions of about 40 px with the default window).
+pub const DEFAULT_LEVELS: usize = 3;

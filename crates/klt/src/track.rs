@@ -1,0 +1,524 @@
+//! Pyramidal Lucas–Kanade (Bouguet's coarse-to-fine formulation): per point and level,
+//! Gauss–Newton on the sum of squared differences between the template window in the
+//! previous image and the moved window in the next one.
+
+use crate::patch::{bilinear_clamped, cubic_clamped, sample_grid, sample_grid_cubic, scharr};
+use crate::solve::solve_spd;
+use crate::{KltError, Pyramid};
+use relais_features::ImageView;
+
+/// Largest window side.
+pub const MAX_WINDOW: usize = 31;
+const PATCH: usize = (MAX_WINDOW + 2) * (MAX_WINDOW + 2);
+const WIN: usize = MAX_WINDOW * MAX_WINDOW;
+
+/// The window's geometric model.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+#[non_exhaustive]
+pub enum Motion {
+    /// The window translates (the classic tracker; fastest).
+    Translation,
+    /// The window deforms affinely, x′ = p + d + (I + A)(x − p): follows rotation,
+    /// scale and shear of the patch (Shi & Tomasi 1994).
+    Affine,
+}
+
+/// Tracker settings. Pixels are level-0 pixels, grey levels those of the input images.
+#[derive(Debug, Clone, Copy, PartialEq)]
+#[non_exhaustive]
+pub struct KltConfig {
+    /// Window side, odd, 3 to [`MAX_WINDOW`] (default 21).
+    pub window: usize,
+    /// Gauss–Newton iterations per level at most (default 30).
+    pub max_iterations: u32,
+    /// Stop a level when the update is below this, pixels of that level (default 0.01).
+    pub epsilon: f32,
+    /// Smallest eigenvalue of the window's mean gradient structure tensor, (grey
+    /// level / pixel)², below which the point is untrackable (default 0.1, which is
+    /// OpenCV's `minEigThreshold` 1e-4 in its fixed-point scale).
+    pub min_eigenvalue: f32,
+    /// Mean absolute residual over the final window, grey levels, above which the point
+    /// is reported lost (default 40).
+    pub max_residual: f32,
+    /// Window model (default translation).
+    pub motion: Motion,
+    /// Estimate a gain and a bias per window, J ≈ α I + β, so the tracker survives
+    /// brightness and gamma changes (default off).
+    pub photometric: bool,
+    /// Track back from the result to the start and reject the point when it returns
+    /// farther than this, pixels (default off).
+    pub fb_threshold: Option<f32>,
+}
+
+impl Default for KltConfig {
+    fn default() -> Self {
+        KltConfig {
+            window: 21,
+            max_iterations: 30,
+            epsilon: 0.01,
+            min_eigenvalue: 0.1,
+            max_residual: 40.0,
+            motion: Motion::Translation,
+            photometric: false,
+            fb_threshold: None,
+        }
+    }
+}
+
+impl KltConfig {
+    fn validate(&self) -> Result<(), KltError> {
+        if self.window < 3 || self.window > MAX_WINDOW || self.window % 2 == 0 {
+            return Err(KltError::InvalidWindow {
+                window: self.window,
+            });
+        }
+        let fb_ok = self.fb_threshold.is_none_or(|t| t.is_finite() && t > 0.0);
+        let ok = self.epsilon.is_finite()
+            && self.epsilon > 0.0
+            && self.min_eigenvalue.is_finite()
+            && self.min_eigenvalue >= 0.0
+            && !self.max_residual.is_nan()
+            && self.max_residual > 0.0
+            && self.max_iterations > 0
+            && fb_ok;
+        if ok {
+            Ok(())
+        } else {
+            Err(KltError::InvalidParameter)
+        }
+    }
+}
+
+/// Outcome of one point.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+#[non_exhaustive]
+pub enum Status {
+    /// Found in the next image.
+    Tracked,
+    /// The point, its estimate or its window left the image.
+    OutOfImage,
+    /// The window's gradients are too weak or one-dimensional (smallest eigenvalue
+    /// below [`KltConfig::min_eigenvalue`]).
+    LowTexture,
+    /// The final window differs too much (above [`KltConfig::max_residual`]).
+    LargeResidual,
+    /// Tracking back did not return to the start (above [`KltConfig::fb_threshold`]).
+    FbMismatch,
+}
+
+impl Status {
+    /// The snake-case name (`tracked`, `out_of_image`, `low_texture`, `large_residual`,
+    /// `fb_mismatch`).
+    pub fn as_str(self) -> &'static str {
+        match self {
+            Status::Tracked => "tracked",
+            Status::OutOfImage => "out_of_image",
+            Status::LowTexture => "low_texture",
+            Status::LargeResidual => "large_residual",
+            Status::FbMismatch => "fb_mismatch",
+        }
+    }
+}
+
+/// One tracked point.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Track {
+    /// Position in the next image, pixels (the last estimate when not tracked).
+    pub x: f32,
+    /// Position in the next image, pixels.
+    pub y: f32,
+    /// Outcome.
+    pub status: Status,
+    /// Mean absolute residual over the final window, grey levels (after the gain/bias
+    /// correction when it is on); NaN when no final window was compared.
+    pub error: f32,
+}
+
+impl Default for Track {
+    fn default() -> Self {
+        Track {
+            x: 0.0,
+            y: 0.0,
+            status: Status::OutOfImage,
+            error: f32::NAN,
+        }
+    }
+}
+
+/// Tracks `points` (pixels of the image of `prev`) into the image of `next`, writing one
+/// [`Track`] per point into `out`. `hints`, when given, are the predicted positions in the
+/// next image (from the IMU rotation or an assistance pose), so motions far beyond the
+/// pyramid's reach are followed; without them the search starts at the point itself.
+///
+/// ```
+/// use relais_features::ImageView;
+/// use relais_klt::{track, KltConfig, Pyramid, Status, Track};
+/// let (w, h) = (96, 80);
+/// let blob = |dx: f32| -> Vec<u8> {
+///     (0..w * h)
+///         .map(|i| {
+///             let (x, y) = ((i % w) as f32 - 48.0 - dx, (i / w) as f32 - 40.0);
+///             (40.0 + 180.0 * (-(x * x + y * y) / 60.0).exp()) as u8
+///         })
+///         .collect()
+/// };
+/// let (a, b) = (blob(0.0), blob(2.5));
+/// let mut buf_a = vec![0.0; Pyramid::buffer_len(w, h, 3)?];
+/// let mut buf_b = buf_a.clone();
+/// let pa = Pyramid::build(&ImageView::new(&a, w, h, w)?, 3, &mut buf_a)?;
+/// let pb = Pyramid::build(&ImageView::new(&b, w, h, w)?, 3, &mut buf_b)?;
+/// let mut out = [Track::default(); 1];
+/// track(&pa, &pb, &[[48.0, 40.0]], None, &KltConfig::default(), &mut out)?;
+/// assert_eq!(out[0].status, Status::Tracked);
+/// assert!((out[0].x - 50.5).abs() < 0.1 && (out[0].y - 40.0).abs() < 0.1);
+/// # Ok::<(), Box<dyn std::error::Error>>(())
+/// ```
+///
+/// # Errors
+/// [`KltError::PyramidMismatch`], [`KltError::LengthMismatch`],
+/// [`KltError::InvalidPoint`] (a non-finite coordinate), [`KltError::InvalidWindow`],
+/// [`KltError::InvalidParameter`]. A point outside the image is not an error: its
+/// status is [`Status::OutOfImage`].
+pub fn track(
+    prev: &Pyramid<'_>,
+    next: &Pyramid<'_>,
+    points: &[[f32; 2]],
+    hints: Option<&[[f32; 2]]>,
+    config: &KltConfig,
+    out: &mut [Track],
+) -> Result<(), KltError> {
+    config.validate()?;
+    if prev.size() != next.size() || prev.levels() != next.levels() {
+        return Err(KltError::PyramidMismatch);
+    }
+    if out.len() != points.len() || hints.is_some_and(|h| h.len() != points.len()) {
+        return Err(KltError::LengthMismatch);
+    }
+    let finite = |p: &[f32; 2]| p[0].is_finite() && p[1].is_finite();
+    for (index, p) in points.iter().enumerate() {
+        if !finite(p) || hints.is_some_and(|h| !finite(&h[index])) {
+            return Err(KltError::InvalidPoint { index });
+        }
+    }
+    for (i, (p, o)) in points.iter().zip(out.iter_mut()).enumerate() {
+        let guess = hints.map_or(*p, |h| h[i]);
+        *o = track_point(prev, next, *p, guess, config);
+        if let (Status::Tracked, Some(limit)) = (o.status, config.fb_threshold) {
+            // Back from the result, with the hinted motion reversed.
+            let back_guess = [o.x - (guess[0] - p[0]), o.y - (guess[1] - p[1])];
+            let back = track_point(next, prev, [o.x, o.y], back_guess, config);
+            let gap = libm::hypotf(back.x - p[0], back.y - p[1]);
+            if back.status != Status::Tracked || !(gap <= limit) {
+                o.status = Status::FbMismatch;
+            }
+        }
+    }
+    Ok(())
+}
+
+/// Whether (x, y) lies in the `w × h` image grown by `margin` pixels.
+fn within(x: f32, y: f32, w: usize, h: usize, margin: f32) -> bool {
+    x >= -margin && y >= -margin && x <= w as f32 - 1.0 + margin && y <= h as f32 - 1.0 + margin
+}
+
+/// The tracker's state carried from level to level: displacement (pixels of the current
+/// level), affine deformation, gain and bias.
+#[derive(Debug, Clone, Copy)]
+struct State {
+    d: [f32; 2],
+    a: [f32; 4],
+    gain: f32,
+    bias: f32,
+}
+
+fn track_point(
+    prev: &Pyramid<'_>,
+    next: &Pyramid<'_>,
+    p: [f32; 2],
+    guess: [f32; 2],
+    config: &KltConfig,
+) -> Track {
+    let (w, h) = prev.size();
+    let lost = |status, at: [f32; 2]| Track {
+        x: at[0],
+        y: at[1],
+        status,
+        error: f32::NAN,
+    };
+    if !within(p[0], p[1], w, h, 0.0) {
+        return lost(Status::OutOfImage, p);
+    }
+    let top = prev.levels() - 1;
+    let scale_top = (1u32 << top) as f32;
+    let mut s = State {
+        d: [(guess[0] - p[0]) / scale_top, (guess[1] - p[1]) / scale_top],
+        a: [0.0; 4],
+        gain: 1.0,
+        bias: 0.0,
+    };
+    let n = config.window;
+    let half = (n / 2) as f32;
+    let mut t = [0.0f32; PATCH];
+    let mut gx = [0.0f32; WIN];
+    let mut gy = [0.0f32; WIN];
+    let mut j = [0.0f32; WIN];
+    let mut tw = [0.0f32; WIN];
+    for level in (0..=top).rev() {
+        let (Some(li), Some(lj)) = (prev.level(level), next.level(level)) else {
+            return lost(Status::OutOfImage, p);
+        };
+        let scale = (1u32 << level) as f32;
+        let c = [p[0] / scale, p[1] / scale];
+        // Template with a one-pixel ring, then its derivatives on the window.
+        grid(
+            level,
+            &li,
+            c[0] - half - 1.0,
+            c[1] - half - 1.0,
+            n + 2,
+            &mut t,
+        );
+        scharr(&t, n, &mut gx, &mut gy);
+        for jy in 0..n {
+            let src = &t[(jy + 1) * (n + 2) + 1..(jy + 1) * (n + 2) + 1 + n];
+            tw[jy * n..(jy + 1) * n].copy_from_slice(src);
+        }
+        let m = n * n;
+        let [sxx, sxy, syy] = tensor_sums(&gx[..m], &gy[..m]);
+        let area = (n * n) as f32;
+        let half_tr = 0.5 * (sxx + syy);
+        let disc = libm::sqrtf(0.25 * (sxx - syy) * (sxx - syy) + sxy * sxy);
+        let min_eig = (half_tr - disc) / area;
+        let det = sxx * syy - sxy * sxy;
+        if !(min_eig >= config.min_eigenvalue) || !(det > f32::EPSILON) {
+            if level == 0 {
+                return lost(Status::LowTexture, [p[0] + s.d[0], p[1] + s.d[1]]);
+            }
+            // Too flat at this resolution: carry the estimate down unchanged.
+            s.d = [2.0 * s.d[0], 2.0 * s.d[1]];
+            continue;
+        }
+        let generic = config.photometric || config.motion == Motion::Affine;
+        let mut prev_step = [0.0f32; 2];
+        for it in 0..config.max_iterations {
+            let q = [c[0] + s.d[0], c[1] + s.d[1]];
+            if !within(q[0], q[1], lj.width(), lj.height(), half) {
+                return lost(Status::OutOfImage, [q[0] * scale, q[1] * scale]);
+            }
+            let step = if generic {
+                sample_window(level, &lj, q, &s, n, &mut j);
+                match generic_step(&mut s, config, n, &tw, &gx, &gy, &j) {
+                    Some(step) => step,
+                    None => break,
+                }
+            } else {
+                grid(level, &lj, q[0] - half, q[1] - half, n, &mut j);
+                let [bx, by] = residual_sums(&tw[..m], &j[..m], &gx[..m], &gy[..m]);
+                let dx = (syy * bx - sxy * by) / det;
+                let dy = (sxx * by - sxy * bx) / det;
+                s.d[0] += dx;
+                s.d[1] += dy;
+                [dx, dy]
+            };
+            if step[0] * step[0] + step[1] * step[1] < config.epsilon * config.epsilon {
+                break;
+            }
+            // Oscillation between two positions: settle in the middle.
+            if it > 0
+                && libm::fabsf(step[0] + prev_step[0]) < config.epsilon
+                && libm::fabsf(step[1] + prev_step[1]) < config.epsilon
+            {
+                s.d[0] -= 0.5 * step[0];
+                s.d[1] -= 0.5 * step[1];
+                break;
+            }
+            prev_step = step;
+        }
+        if level > 0 {
+            s.d = [2.0 * s.d[0], 2.0 * s.d[1]];
+        }
+    }
+    let at = [p[0] + s.d[0], p[1] + s.d[1]];
+    if !(within(at[0], at[1], w, h, 0.0)) {
+        return lost(Status::OutOfImage, at);
+    }
+    // Final comparison at level 0 (tw still holds the level-0 template).
+    let (Some(lj), true) = (next.level(0), at[0].is_finite() && at[1].is_finite()) else {
+        return lost(Status::OutOfImage, p);
+    };
+    sample_window(0, &lj, at, &s, n, &mut j);
+    let mut sum = 0.0f32;
+    for (jk, tk) in j[..n * n].iter().zip(&tw[..n * n]) {
+        sum += libm::fabsf(jk - (s.gain * tk + s.bias));
+    }
+    let error = sum / (n * n) as f32;
+    let status = if error <= config.max_residual {
+        Status::Tracked
+    } else {
+        Status::LargeResidual
+    };
+    Track {
+        x: at[0],
+        y: at[1],
+        status,
+        error,
+    }
+}
+
+/// Samples an `n × n` grid from pyramid level `level`: bilinear on the coarse levels,
+/// where only a starting point is needed, bicubic on level 0, where the result is made.
+fn grid(level: usize, img: &ImageView<'_, f32>, x0: f32, y0: f32, n: usize, out: &mut [f32]) {
+    if level == 0 {
+        sample_grid_cubic(img, x0, y0, n, out);
+    } else {
+        sample_grid(img, x0, y0, n, out);
+    }
+}
+
+/// The next window at centre `q` (pixels of level `level`) under the state's deformation.
+fn sample_window(
+    level: usize,
+    img: &ImageView<'_, f32>,
+    q: [f32; 2],
+    s: &State,
+    n: usize,
+    out: &mut [f32],
+) {
+    let half = (n / 2) as f32;
+    if s.a == [0.0; 4] {
+        grid(level, img, q[0] - half, q[1] - half, n, out);
+        return;
+    }
+    for jy in 0..n {
+        let v = jy as f32 - half;
+        for ix in 0..n {
+            let u = ix as f32 - half;
+            let x = q[0] + (1.0 + s.a[0]) * u + s.a[1] * v;
+            let y = q[1] + s.a[2] * u + (1.0 + s.a[3]) * v;
+            out[jy * n + ix] = if level == 0 {
+                cubic_clamped(img, x, y)
+            } else {
+                bilinear_clamped(img, x, y)
+            };
+        }
+    }
+}
+
+/// One Gauss–Newton step of the affine and/or photometric model, applied to the state;
+/// returns the displacement update, or `None` when the normal equations are singular.
+#[allow(clippy::too_many_arguments)]
+fn generic_step(
+    s: &mut State,
+    config: &KltConfig,
+    n: usize,
+    template: &[f32],
+    gx: &[f32],
+    gy: &[f32],
+    j: &[f32],
+) -> Option<[f32; 2]> {
+    // Parameters: dx, dy, [a11, a12, a21, a22], [gain, bias].
+    let affine = config.motion == Motion::Affine;
+    let m = 2 + if affine { 4 } else { 0 } + if config.photometric { 2 } else { 0 };
+    let mut hm = [[0.0f64; 8]; 8];
+    let mut g = [0.0f64; 8];
+    let half = (n / 2) as f32;
+    for k in 0..n * n {
+        let tk = template[k];
+        let r = f64::from(j[k] - (s.gain * tk + s.bias));
+        let (ax, ay) = (s.gain * gx[k], s.gain * gy[k]);
+        let mut jac = [0.0f64; 8];
+        jac[0] = f64::from(ax);
+        jac[1] = f64::from(ay);
+        let mut i = 2;
+        if affine {
+            let (u, v) = ((k % n) as f32 - half, (k / n) as f32 - half);
+            jac[2] = f64::from(ax * u);
+            jac[3] = f64::from(ax * v);
+            jac[4] = f64::from(ay * u);
+            jac[5] = f64::from(ay * v);
+            i = 6;
+        }
+        if config.photometric {
+            jac[i] = -f64::from(tk);
+            jac[i + 1] = -1.0;
+        }
+        for a in 0..m {
+            g[a] += jac[a] * r;
+            for b in 0..=a {
+                hm[a][b] += jac[a] * jac[b];
+            }
+        }
+    }
+    let delta = solve_spd(&mut hm, &mut g, m)?;
+    let mut s2 = *s;
+    s2.d[0] -= delta[0] as f32;
+    s2.d[1] -= delta[1] as f32;
+    let mut i = 2;
+    if affine {
+        for (a, d) in s2.a.iter_mut().zip(&delta[2..6]) {
+            *a -= *d as f32;
+        }
+        i = 6;
+    }
+    if config.photometric {
+        s2.gain -= delta[i] as f32;
+        s2.bias -= delta[i + 1] as f32;
+    }
+    let finite = s2.d.iter().chain(&s2.a).all(|v| v.is_finite())
+        && s2.gain.is_finite()
+        && s2.bias.is_finite()
+        && s2.gain > 0.0;
+    if !finite {
+        return None;
+    }
+    let step = [s2.d[0] - s.d[0], s2.d[1] - s.d[1]];
+    *s = s2;
+    Some(step)
+}
+
+/// Σ gx², Σ gx gy, Σ gy², lane-parallel (eight accumulators so the reduction vectorises).
+fn tensor_sums(gx: &[f32], gy: &[f32]) -> [f32; 3] {
+    let (mut xx, mut xy, mut yy) = ([0.0f32; 8], [0.0f32; 8], [0.0f32; 8]);
+    let (cx, cy) = (gx.chunks_exact(8), gy.chunks_exact(8));
+    let (rx, ry) = (cx.remainder(), cy.remainder());
+    for (x, y) in cx.zip(cy) {
+        for l in 0..8 {
+            xx[l] += x[l] * x[l];
+            xy[l] += x[l] * y[l];
+            yy[l] += y[l] * y[l];
+        }
+    }
+    let mut out = [xx, xy, yy].map(|v| v.iter().sum::<f32>());
+    for (x, y) in rx.iter().zip(ry) {
+        out[0] += x * x;
+        out[1] += x * y;
+        out[2] += y * y;
+    }
+    out
+}
+
+/// Σ gx (T − J) and Σ gy (T − J), lane-parallel.
+fn residual_sums(t: &[f32], j: &[f32], gx: &[f32], gy: &[f32]) -> [f32; 2] {
+    let mut ax = [0.0f32; 8];
+    let mut ay = [0.0f32; 8];
+    let chunks = t
+        .chunks_exact(8)
+        .zip(j.chunks_exact(8))
+        .zip(gx.chunks_exact(8))
+        .zip(gy.chunks_exact(8));
+    for (((t, j), x), y) in chunks {
+        for l in 0..8 {
+            let e = t[l] - j[l];
+            ax[l] += x[l] * e;
+            ay[l] += y[l] * e;
+        }
+    }
+    let mut out = [ax.iter().sum::<f32>(), ay.iter().sum::<f32>()];
+    let tail = t.len() - t.len() % 8;
+    for k in tail..t.len() {
+        let e = t[k] - j[k];
+        out[0] += gx[k] * e;
+        out[1] += gy[k] * e;
+    }
+    out
+}

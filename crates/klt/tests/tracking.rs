@@ -1,0 +1,443 @@
+//! Tracking on images whose motion is known exactly.
+
+use nalgebra::Matrix3;
+use proptest::prelude::*;
+use relais_features::{
+    best_corners, harris_response, CornerMeasure, HarrisConfig, ImageView, Zone,
+};
+use relais_klt::{track, KltConfig, KltError, Motion, Pyramid, Status, Track};
+use relais_test_support::{texture, warp};
+
+const W: usize = 160;
+const H: usize = 120;
+
+/// Blob centres, amplitudes and widths of a smooth aperiodic intensity field.
+fn blobs() -> &'static [(f64, f64, f64, f64)] {
+    static BLOBS: std::sync::OnceLock<Vec<(f64, f64, f64, f64)>> = std::sync::OnceLock::new();
+    BLOBS.get_or_init(|| {
+        let mut rng = relais_test_support::Rng::new(77);
+        (0..300)
+            .map(|_| {
+                (
+                    rng.uniform(-60.0, W as f64 + 60.0),
+                    rng.uniform(-60.0, H as f64 + 60.0),
+                    rng.uniform(-80.0, 80.0),
+                    rng.uniform(3.0, 5.0),
+                )
+            })
+            .collect()
+    })
+}
+
+/// A smooth, aperiodic intensity field with strong gradients: Gaussian blobs, squashed
+/// into 18–238 so that no region saturates flat.
+fn field(x: f64, y: f64) -> f64 {
+    let mut v = 0.0;
+    for &(cx, cy, amp, s) in blobs() {
+        let d2 = (x - cx) * (x - cx) + (y - cy) * (y - cy);
+        if d2 < 25.0 * s * s {
+            v += amp * (-d2 / (2.0 * s * s)).exp();
+        }
+    }
+    128.0 + 110.0 * (v / 110.0).tanh()
+}
+
+/// The field sampled at (x − dx, y − dy): the image moved by (dx, dy) exactly, rounded
+/// to u8.
+fn smooth(dx: f64, dy: f64) -> Vec<u8> {
+    (0..W * H)
+        .map(|i| {
+            field((i % W) as f64 - dx, (i / W) as f64 - dy)
+                .round()
+                .clamp(0.0, 255.0) as u8
+        })
+        .collect()
+}
+
+struct Pair {
+    buf_a: Vec<f32>,
+    buf_b: Vec<f32>,
+}
+
+impl Pair {
+    fn new(levels: usize) -> Self {
+        let len = Pyramid::buffer_len(W, H, levels).unwrap();
+        Pair {
+            buf_a: vec![0.0; len],
+            buf_b: vec![0.0; len],
+        }
+    }
+
+    fn run<T: Copy + Into<f32>>(
+        &mut self,
+        a: &[T],
+        b: &[T],
+        levels: usize,
+        points: &[[f32; 2]],
+        hints: Option<&[[f32; 2]]>,
+        config: &KltConfig,
+    ) -> Vec<Track> {
+        let pa = Pyramid::build(
+            &ImageView::new(a, W, H, W).unwrap(),
+            levels,
+            &mut self.buf_a,
+        )
+        .unwrap();
+        let pb = Pyramid::build(
+            &ImageView::new(b, W, H, W).unwrap(),
+            levels,
+            &mut self.buf_b,
+        )
+        .unwrap();
+        let mut out = vec![Track::default(); points.len()];
+        track(&pa, &pb, points, hints, config, &mut out).unwrap();
+        out
+    }
+}
+
+/// The 30 strongest Shi–Tomasi corners of the unmoved smooth image at least 25 px from
+/// the border: well-textured windows, as a tracker's user selects them.
+fn grid() -> Vec<[f32; 2]> {
+    let img = smooth(0.0, 0.0);
+    let view = ImageView::new(&img, W, H, W).unwrap();
+    let mut config = HarrisConfig::default();
+    config.measure = CornerMeasure::ShiTomasi;
+    let mut scratch = vec![0.0; HarrisConfig::scratch_len(W, H)];
+    let mut response = vec![0.0; W * H];
+    harris_response(&view, &config, &mut scratch, &mut response).unwrap();
+    let zone = Zone::new(80.0, 60.0, 34.0).unwrap();
+    let map = ImageView::new(&response, W, H, W).unwrap();
+    let corners = best_corners::<30>(&map, Some(&zone), 0.0).unwrap();
+    assert_eq!(corners.len(), 30);
+    corners.iter().map(|c| [c.x.round(), c.y.round()]).collect()
+}
+
+fn worst_error(out: &[Track], points: &[[f32; 2]], dx: f32, dy: f32) -> f32 {
+    out.iter()
+        .zip(points)
+        .map(|(t, p)| {
+            assert_eq!(t.status, Status::Tracked, "{t:?} from {p:?}");
+            libm_hypot(t.x - p[0] - dx, t.y - p[1] - dy)
+        })
+        .fold(0.0, f32::max)
+}
+
+fn libm_hypot(a: f32, b: f32) -> f32 {
+    (a * a + b * b).sqrt()
+}
+
+/// The field moved by (dx, dy), unquantised.
+fn smooth_f32(dx: f64, dy: f64) -> Vec<f32> {
+    (0..W * H)
+        .map(|i| field((i % W) as f64 - dx, (i / W) as f64 - dy) as f32)
+        .collect()
+}
+
+fn median_error(out: &[Track], points: &[[f32; 2]], dx: f32, dy: f32) -> f32 {
+    let mut e: Vec<f32> = out
+        .iter()
+        .zip(points)
+        .map(|(t, p)| {
+            assert_eq!(t.status, Status::Tracked, "{t:?} from {p:?}");
+            libm_hypot(t.x - p[0] - dx, t.y - p[1] - dy)
+        })
+        .collect();
+    e.sort_by(f32::total_cmp);
+    e[e.len() / 2]
+}
+
+#[test]
+fn pure_translation_is_recovered_to_a_hundredth_of_a_pixel() {
+    let pts = grid();
+    let len = Pyramid::buffer_len(W, H, 3).unwrap();
+    let (mut ba, mut bb) = (vec![0.0; len], vec![0.0; len]);
+    let a = smooth_f32(0.0, 0.0);
+    let mut pair = Pair::new(3);
+    let a8 = smooth(0.0, 0.0);
+    for (dx, dy) in [
+        (0.3, -0.45),
+        (0.5, 0.5),
+        (2.3, -1.7),
+        (-6.8, 4.1),
+        (11.2, 9.6),
+    ] {
+        // Unquantised input: every point, bicubic sampling leaves no interpolation bias.
+        let b = smooth_f32(dx, dy);
+        let pa = Pyramid::build(&ImageView::new(&a, W, H, W).unwrap(), 3, &mut ba).unwrap();
+        let pb = Pyramid::build(&ImageView::new(&b, W, H, W).unwrap(), 3, &mut bb).unwrap();
+        let mut out = vec![Track::default(); pts.len()];
+        track(&pa, &pb, &pts, None, &KltConfig::default(), &mut out).unwrap();
+        let e = worst_error(&out, &pts, dx as f32, dy as f32);
+        assert!(e < 0.01, "f32 ({dx}, {dy}): worst {e} px");
+        // u8 input: the rounding pattern does not move with the image, so single points
+        // are off by up to ~0.015 px; the median stays below a hundredth.
+        let out = pair.run(&a8, &smooth(dx, dy), 3, &pts, None, &KltConfig::default());
+        let e = median_error(&out, &pts, dx as f32, dy as f32);
+        assert!(e < 0.01, "u8 ({dx}, {dy}): median {e} px");
+    }
+}
+
+#[test]
+fn photometric_and_affine_models_are_exact_on_pure_translation_too() {
+    let pts = grid();
+    let mut pair = Pair::new(3);
+    let (a, b) = (smooth_f32(0.0, 0.0), smooth_f32(3.7, -2.2));
+    for (motion, photometric) in [
+        (Motion::Translation, true),
+        (Motion::Affine, false),
+        (Motion::Affine, true),
+    ] {
+        let mut config = KltConfig::default();
+        config.motion = motion;
+        config.photometric = photometric;
+        let out = pair.run(&a, &b, 3, &pts, None, &config);
+        let e = worst_error(&out, &pts, 3.7, -2.2);
+        assert!(
+            e < 0.01,
+            "{motion:?} photometric {photometric}: worst {e} px"
+        );
+    }
+}
+
+#[test]
+fn gain_and_bias_follow_a_brightness_change_that_plain_lk_does_not() {
+    let pts = grid();
+    let mut pair = Pair::new(3);
+    let a = smooth(0.0, 0.0);
+    let b: Vec<u8> = smooth(2.4, 1.3)
+        .iter()
+        .map(|&v| (0.6 * f32::from(v) + 20.0).round() as u8)
+        .collect();
+    let mut config = KltConfig::default();
+    config.photometric = true;
+    let out = pair.run(&a, &b, 3, &pts, None, &config);
+    let e = median_error(&out, &pts, 2.4, 1.3);
+    assert!(e < 0.02, "gain/bias: median {e} px");
+    assert!(
+        out.iter().all(|t| t.error < 1.0),
+        "residual after gain/bias"
+    );
+    // Without the model the residual stays large.
+    // Without the model most points end far off, lost, or with a large residual.
+    let plain = pair.run(&a, &b, 3, &pts, None, &KltConfig::default());
+    let good = plain
+        .iter()
+        .zip(&pts)
+        .filter(|(t, p)| {
+            t.status == Status::Tracked
+                && t.error < 5.0
+                && libm_hypot(t.x - p[0] - 2.4, t.y - p[1] - 1.3) < 0.05
+        })
+        .count();
+    assert!(
+        good < pts.len() / 2,
+        "plain LK: {good} of {} good",
+        pts.len()
+    );
+}
+
+#[test]
+fn affine_window_follows_a_rotation_better_than_translation() {
+    let (w, h) = (W, H);
+    let a = texture(w, h, 4);
+    let (c, s) = (8f64.to_radians().cos(), 8f64.to_radians().sin());
+    // Rotation by 8° about the image centre, plus a shift.
+    let (cx, cy) = (80.0, 60.0);
+    let hm = Matrix3::new(
+        c,
+        -s,
+        cx - c * cx + s * cy + 1.5,
+        s,
+        c,
+        cy - s * cx - c * cy - 0.8,
+        0.0,
+        0.0,
+        1.0,
+    );
+    let b = warp(&a, w, h, &hm);
+    let pts = grid();
+    let mut pair = Pair::new(3);
+    let truth = |p: &[f32; 2]| {
+        let q = hm * nalgebra::Vector3::new(f64::from(p[0]), f64::from(p[1]), 1.0);
+        [(q.x / q.z) as f32, (q.y / q.z) as f32]
+    };
+    let median_error = |config: &KltConfig, pair: &mut Pair| {
+        let out = pair.run(&a, &b, 3, &pts, None, config);
+        let mut e: Vec<f32> = out
+            .iter()
+            .zip(&pts)
+            .map(|(t, p)| {
+                let q = truth(p);
+                libm_hypot(t.x - q[0], t.y - q[1])
+            })
+            .collect();
+        e.sort_by(f32::total_cmp);
+        e[e.len() / 2]
+    };
+    let mut affine = KltConfig::default();
+    affine.motion = Motion::Affine;
+    let e_affine = median_error(&affine, &mut pair);
+    let e_plain = median_error(&KltConfig::default(), &mut pair);
+    assert!(e_affine < 0.1, "affine median {e_affine} px");
+    assert!(
+        e_affine < e_plain,
+        "affine {e_affine} vs translation {e_plain}"
+    );
+}
+
+#[test]
+fn a_hint_carries_a_motion_beyond_the_pyramid() {
+    let pts: Vec<[f32; 2]> = vec![[50.0, 50.0], [60.0, 70.0], [45.0, 60.0]];
+    let a = smooth(0.0, 0.0);
+    let b = smooth(55.0, 3.0);
+    let mut pair = Pair::new(2);
+    let hints: Vec<[f32; 2]> = pts.iter().map(|p| [p[0] + 53.0, p[1] + 4.0]).collect();
+    let out = pair.run(&a, &b, 2, &pts, Some(&hints), &KltConfig::default());
+    let e = worst_error(&out, &pts, 55.0, 3.0);
+    assert!(e < 0.02, "with a hint: worst {e} px");
+    let blind = pair.run(&a, &b, 2, &pts, None, &KltConfig::default());
+    assert!(blind
+        .iter()
+        .any(|t| libm_hypot(t.x - 55.0 - 50.0, t.y - 53.0) > 1.0 || t.status != Status::Tracked));
+}
+
+#[test]
+fn statuses_say_why_a_point_was_lost() {
+    let mut pair = Pair::new(3);
+    let mut a = smooth(0.0, 0.0);
+    // A flat square: no gradient to track.
+    for y in 40..80 {
+        for x in 60..100 {
+            a[y * W + x] = 90;
+        }
+    }
+    let mut b = a.clone();
+    // The next image replaces a region by an unrelated texture (occlusion).
+    let noise = texture(W, H, 9);
+    for y in 0..40 {
+        for x in 0..50 {
+            b[y * W + x] = noise[y * W + x];
+        }
+    }
+    let points = [[80.0, 60.0], [-3.0, 10.0], [20.0, 20.0], [140.0, 100.0]];
+    let mut config = KltConfig::default();
+    config.max_residual = 12.0;
+    let out = pair.run(&a, &b, 3, &points, None, &config);
+    assert_eq!(out[0].status, Status::LowTexture, "{:?}", out[0]);
+    assert_eq!(out[1].status, Status::OutOfImage, "{:?}", out[1]);
+    assert!(
+        matches!(out[2].status, Status::LargeResidual | Status::OutOfImage),
+        "{:?}",
+        out[2]
+    );
+    assert_eq!(out[3].status, Status::Tracked, "{:?}", out[3]);
+    // A forward-backward check catches the occluded point even with a lax residual bound.
+    config.max_residual = 200.0;
+    config.fb_threshold = Some(0.5);
+    let out = pair.run(&a, &b, 3, &points, None, &config);
+    assert!(
+        matches!(out[2].status, Status::FbMismatch | Status::OutOfImage),
+        "{:?}",
+        out[2]
+    );
+    assert_eq!(out[3].status, Status::Tracked, "{:?}", out[3]);
+    // A point moved out of the next image.
+    let a = smooth(0.0, 0.0);
+    let b = smooth(9.0, 0.0);
+    let out = pair.run(&a, &b, 3, &[[154.0, 60.0]], None, &KltConfig::default());
+    assert_eq!(out[0].status, Status::OutOfImage, "{:?}", out[0]);
+}
+
+#[test]
+fn bad_input_is_a_typed_error() {
+    let a = smooth(0.0, 0.0);
+    let view = ImageView::new(&a, W, H, W).unwrap();
+    let mut small = vec![0.0; 10];
+    assert!(matches!(
+        Pyramid::build(&view, 3, &mut small),
+        Err(KltError::BufferTooSmall { .. })
+    ));
+    assert_eq!(
+        Pyramid::buffer_len(W, H, 0),
+        Err(KltError::InvalidLevels { levels: 0 })
+    );
+    assert!(Pyramid::buffer_len(0, H, 2).is_err());
+    let len3 = Pyramid::buffer_len(W, H, 3).unwrap();
+    let len2 = Pyramid::buffer_len(W, H, 2).unwrap();
+    let (mut b3, mut b2) = (vec![0.0; len3], vec![0.0; len2]);
+    let p3 = Pyramid::build(&view, 3, &mut b3).unwrap();
+    let p2 = Pyramid::build(&view, 2, &mut b2).unwrap();
+    let mut out = [Track::default(); 1];
+    let cfg = KltConfig::default();
+    assert_eq!(
+        track(&p3, &p2, &[[5.0, 5.0]], None, &cfg, &mut out),
+        Err(KltError::PyramidMismatch)
+    );
+    assert_eq!(
+        track(&p3, &p3, &[[f32::NAN, 5.0]], None, &cfg, &mut out),
+        Err(KltError::InvalidPoint { index: 0 })
+    );
+    assert_eq!(
+        track(
+            &p3,
+            &p3,
+            &[[5.0, 5.0]],
+            Some(&[[5.0, f32::INFINITY]]),
+            &cfg,
+            &mut out
+        ),
+        Err(KltError::InvalidPoint { index: 0 })
+    );
+    assert_eq!(
+        track(&p3, &p3, &[[5.0, 5.0]; 2], None, &cfg, &mut out),
+        Err(KltError::LengthMismatch)
+    );
+    for window in [0, 4, 33] {
+        let mut c = cfg;
+        c.window = window;
+        assert_eq!(
+            track(&p3, &p3, &[[5.0, 5.0]], None, &c, &mut out),
+            Err(KltError::InvalidWindow { window })
+        );
+    }
+    let mut c = cfg;
+    c.epsilon = f32::NAN;
+    assert_eq!(
+        track(&p3, &p3, &[[5.0, 5.0]], None, &c, &mut out),
+        Err(KltError::InvalidParameter)
+    );
+}
+
+#[test]
+fn pyramid_levels_are_smoothed_halvings() {
+    // A constant image stays constant at every level; a ramp keeps its slope per level pixel ×2.
+    let ramp: Vec<u8> = (0..W * H).map(|i| (i % W) as u8).collect();
+    let mut buf = vec![0.0; Pyramid::buffer_len(W, H, 4).unwrap()];
+    let p = Pyramid::build(&ImageView::new(&ramp, W, H, W).unwrap(), 4, &mut buf).unwrap();
+    for l in 0..4 {
+        let level = p.level(l).unwrap();
+        assert_eq!(level.width(), W.div_ceil(1 << l));
+        let row = level.row(level.height() / 2).unwrap();
+        for x in 2..level.width() - 2 {
+            let want = (x * (1 << l)) as f32;
+            assert!(
+                (row[x] - want).abs() < 1e-3,
+                "level {l} x {x}: {} vs {want}",
+                row[x]
+            );
+        }
+    }
+    assert!(p.level(4).is_none());
+}
+
+proptest! {
+    #![proptest_config(ProptestConfig::with_cases(24))]
+    #[test]
+    fn any_moderate_translation_is_exact(dx in -12.0f64..12.0, dy in -12.0f64..12.0) {
+        let pts = grid();
+        let mut pair = Pair::new(3);
+        let out = pair.run(&smooth_f32(0.0, 0.0), &smooth_f32(dx, dy), 3, &pts, None, &KltConfig::default());
+        let e = worst_error(&out, &pts, dx as f32, dy as f32);
+        prop_assert!(e < 0.01, "({}, {}): worst {} px", dx, dy, e);
+    }
+}
