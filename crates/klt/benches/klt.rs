@@ -29,7 +29,7 @@ fn benches(c: &mut Criterion) {
     let len = Pyramid::buffer_len(w, h, DEFAULT_LEVELS).unwrap();
     let (mut buf_a, mut buf_b) = (vec![0.0; len], vec![0.0; len]);
     let config = KltConfig::default();
-    c.bench_function("pyramid 768x576, 3 levels", |bch| {
+    c.bench_function("pyramid 768x576, 4 levels", |bch| {
         bch.iter(|| Pyramid::build(black_box(&va), DEFAULT_LEVELS, &mut buf_a).map(|p| p.levels()))
     });
     for n in [100usize, 500] {

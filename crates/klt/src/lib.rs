@@ -17,6 +17,7 @@ pub use error::KltError;
 pub use pyramid::{Pyramid, MAX_LEVELS};
 pub use track::{track, KltConfig, Motion, Status, Track, MAX_WINDOW};
 
-/// Pyramid levels the command line and the examples use unless told otherwise (level 0
-/// and two halvings: motions of about 40 px with the default window).
-pub const DEFAULT_LEVELS: usize = 3;
+/// Pyramid levels the command line and the examples use unless told otherwise: level 0
+/// and three halvings (OpenCV's `maxLevel = 3`), enough for motions of about 60 px with
+/// the default window.
+pub const DEFAULT_LEVELS: usize = 4;

@@ -192,18 +192,23 @@ fn pyr_down(
             *t = r[0][x] + r[4][x] + 4.0 * (r[1][x] + r[3][x]) + 6.0 * r[2][x];
         }
         let out = &mut dst[y * dw..(y + 1) * dw];
-        for (x, o) in out.iter_mut().enumerate() {
+        // Interior outputs (all five taps inside) without a branch, then the two ends.
+        let lo = 1usize.min(dw);
+        let hi = if sw >= 5 { (sw - 3) / 2 + 1 } else { lo };
+        let hi = hi.clamp(lo, dw);
+        for (o, t) in out[lo..hi]
+            .iter_mut()
+            .zip(tmp[2 * lo - 2..].windows(5).step_by(2))
+        {
+            *o = (t[0] + t[4] + 4.0 * (t[1] + t[3]) + 6.0 * t[2]) * (1.0 / 256.0);
+        }
+        for x in (0..lo).chain(hi..dw) {
             let c = 2 * x;
-            *o = if c >= 2 && c + 2 < sw {
-                (tmp[c - 2] + tmp[c + 2] + 4.0 * (tmp[c - 1] + tmp[c + 1]) + 6.0 * tmp[c])
-                    * (1.0 / 256.0)
-            } else {
-                let mut s = 0.0;
-                for (k, d) in K.iter().zip(-2isize..=2) {
-                    s += k * tmp[reflect(c as isize + d, sw)];
-                }
-                s * (1.0 / 256.0)
-            };
+            let mut s = 0.0;
+            for (k, d) in K.iter().zip(-2isize..=2) {
+                s += k * tmp[reflect(c as isize + d, sw)];
+            }
+            out[x] = s * (1.0 / 256.0);
         }
     }
 }

@@ -3,6 +3,7 @@
 mod features;
 mod geo;
 mod pose;
+mod track;
 
 use clap::{Parser, Subcommand};
 use std::process::ExitCode;
@@ -25,6 +26,9 @@ enum Command {
     /// Camera pose from 2D/3D matches (Orthogonal Iteration, P3P + MSAC with outliers).
     #[command(subcommand)]
     Pose(pose::PoseCommand),
+    /// Track points from image A to image B (pyramidal Lucas–Kanade): one JSON array of
+    /// {"x", "y", "status": tracked|out_of_image|low_texture|large_residual|fb_mismatch, "error"}.
+    Track(track::TrackArgs),
 }
 
 fn main() -> ExitCode {
@@ -33,5 +37,6 @@ fn main() -> ExitCode {
         Command::Geo(args) => geo::run(&args),
         Command::Pose(command) => pose::run(&command),
         Command::Features(command) => features::run(&command),
+        Command::Track(args) => track::run(&args),
     }
 }
