@@ -106,6 +106,11 @@ pub(crate) fn scharr(t: &[f32], n: usize, gx: &mut [f32], gy: &mut [f32]) {
     }
 }
 
+const ROWS: usize = crate::track::MAX_WINDOW + 5;
+const COLS: usize = crate::track::MAX_WINDOW + 2;
+/// f32 elements of the intermediate rows of [`sample_grid_cubic`].
+pub(crate) const CUBIC_SCRATCH: usize = ROWS * COLS;
+
 /// Catmull–Rom (Keys, a = −½) weights of the taps at −1, 0, 1, 2 for a fraction `f`.
 fn cubic_weights(f: f32) -> [f32; 4] {
     let (f2, f3) = (f * f, f * f * f);
@@ -145,9 +150,8 @@ pub(crate) fn sample_grid_cubic(
     y0: f32,
     n: usize,
     out: &mut [f32],
+    tmp: &mut [f32; CUBIC_SCRATCH],
 ) {
-    const ROWS: usize = crate::track::MAX_WINDOW + 5;
-    const COLS: usize = crate::track::MAX_WINDOW + 2;
     let (fx0, fy0) = (libm::floorf(x0), libm::floorf(y0));
     let (wx, wy) = (cubic_weights(x0 - fx0), cubic_weights(y0 - fy0));
     let (w, h) = (img.width() as isize, img.height() as isize);
@@ -157,7 +161,6 @@ pub(crate) fn sample_grid_cubic(
     for (i, c) in cols.iter_mut().enumerate().take(n + 3) {
         *c = (ix - 1).saturating_add(i as isize).clamp(0, w - 1) as usize;
     }
-    let mut tmp = [0.0f32; ROWS * COLS];
     for r in 0..n + 3 {
         let ry = (iy - 1).saturating_add(r as isize).clamp(0, h - 1) as usize;
         let Some(row) = img.row(ry) else {

@@ -2,7 +2,9 @@
 //! Gauss–Newton on the sum of squared differences between the template window in the
 //! previous image and the moved window in the next one.
 
-use crate::patch::{bilinear_clamped, cubic_clamped, sample_grid, sample_grid_cubic, scharr};
+use crate::patch::{
+    bilinear_clamped, cubic_clamped, sample_grid, sample_grid_cubic, scharr, CUBIC_SCRATCH,
+};
 use crate::solve::solve_spd;
 use crate::{KltError, Pyramid};
 use relais_features::ImageView;
@@ -263,6 +265,7 @@ fn track_point(
     let mut gy = [0.0f32; WIN];
     let mut j = [0.0f32; WIN];
     let mut tw = [0.0f32; WIN];
+    let mut cubic = [0.0f32; CUBIC_SCRATCH];
     for level in (0..=top).rev() {
         let (Some(li), Some(lj)) = (prev.level(level), next.level(level)) else {
             return lost(Status::OutOfImage, p);
@@ -277,6 +280,7 @@ fn track_point(
             c[1] - half - 1.0,
             n + 2,
             &mut t,
+            &mut cubic,
         );
         scharr(&t, n, &mut gx, &mut gy);
         for jy in 0..n {
@@ -306,13 +310,13 @@ fn track_point(
                 return lost(Status::OutOfImage, [q[0] * scale, q[1] * scale]);
             }
             let step = if generic {
-                sample_window(level, &lj, q, &s, n, &mut j);
+                sample_window(level, &lj, q, &s, n, &mut j, &mut cubic);
                 match generic_step(&mut s, config, n, &tw, &gx, &gy, &j) {
                     Some(step) => step,
                     None => break,
                 }
             } else {
-                grid(level, &lj, q[0] - half, q[1] - half, n, &mut j);
+                grid(level, &lj, q[0] - half, q[1] - half, n, &mut j, &mut cubic);
                 let [bx, by] = residual_sums(&tw[..m], &j[..m], &gx[..m], &gy[..m]);
                 let dx = (syy * bx - sxy * by) / det;
                 let dy = (sxx * by - sxy * bx) / det;
@@ -346,7 +350,7 @@ fn track_point(
     let (Some(lj), true) = (next.level(0), at[0].is_finite() && at[1].is_finite()) else {
         return lost(Status::OutOfImage, p);
     };
-    sample_window(0, &lj, at, &s, n, &mut j);
+    sample_window(0, &lj, at, &s, n, &mut j, &mut cubic);
     let mut sum = 0.0f32;
     for (jk, tk) in j[..n * n].iter().zip(&tw[..n * n]) {
         sum += libm::fabsf(jk - (s.gain * tk + s.bias));
@@ -367,9 +371,17 @@ fn track_point(
 
 /// Samples an `n × n` grid from pyramid level `level`: bilinear on the coarse levels,
 /// where only a starting point is needed, bicubic on level 0, where the result is made.
-fn grid(level: usize, img: &ImageView<'_, f32>, x0: f32, y0: f32, n: usize, out: &mut [f32]) {
+fn grid(
+    level: usize,
+    img: &ImageView<'_, f32>,
+    x0: f32,
+    y0: f32,
+    n: usize,
+    out: &mut [f32],
+    scratch: &mut [f32; CUBIC_SCRATCH],
+) {
     if level == 0 {
-        sample_grid_cubic(img, x0, y0, n, out);
+        sample_grid_cubic(img, x0, y0, n, out, scratch);
     } else {
         sample_grid(img, x0, y0, n, out);
     }
@@ -383,10 +395,11 @@ fn sample_window(
     s: &State,
     n: usize,
     out: &mut [f32],
+    scratch: &mut [f32; CUBIC_SCRATCH],
 ) {
     let half = (n / 2) as f32;
     if s.a == [0.0; 4] {
-        grid(level, img, q[0] - half, q[1] - half, n, out);
+        grid(level, img, q[0] - half, q[1] - half, n, out, scratch);
         return;
     }
     for jy in 0..n {
