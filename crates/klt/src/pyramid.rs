@@ -7,6 +7,11 @@ use relais_features::ImageView;
 /// Most pyramid levels a [`Pyramid`] holds.
 pub const MAX_LEVELS: usize = 8;
 
+/// Border stored around every level (filled by reflection), so windows that reach past
+/// the image edge are read like interior ones: half the largest window plus the ring of
+/// the template and the reach of the bicubic taps.
+pub(crate) const PAD: usize = crate::track::MAX_WINDOW / 2 + 4;
+
 #[derive(Debug, Clone, Copy, Default)]
 struct Level {
     offset: usize,
@@ -14,9 +19,20 @@ struct Level {
     height: usize,
 }
 
+impl Level {
+    fn stride(&self) -> usize {
+        self.width + 2 * PAD
+    }
+
+    fn len(&self) -> usize {
+        self.stride() * (self.height + 2 * PAD)
+    }
+}
+
 /// An image and its successively halved copies, level 0 the full resolution. Level ℓ
 /// pixel (x, y) has its centre at level-0 pixel (2^ℓ x, 2^ℓ y); grey levels keep the
-/// input's scale (0–255 for u8 input).
+/// input's scale (0–255 for u8 input). Each level carries a border reflected from its
+/// edge (…, 2, 1 | 0, 1, 2, …), as OpenCV's tracker pads its pyramids.
 ///
 /// Build the next frame's pyramid into a second buffer and swap: tracking needs the
 /// previous and the current one, and neither is rebuilt.
@@ -39,6 +55,10 @@ fn layout(
     if width == 0 || height == 0 {
         return Err(KltError::Image(relais_features::ImageError::Empty));
     }
+    let too_large = KltError::Image(relais_features::ImageError::TooLarge);
+    if width.checked_add(2 * PAD).is_none() || height.checked_add(2 * PAD).is_none() {
+        return Err(too_large);
+    }
     let mut out = [Level::default(); MAX_LEVELS];
     let (mut w, mut h, mut offset) = (width, height, 0usize);
     for level in out.iter_mut().take(levels) {
@@ -47,17 +67,16 @@ fn layout(
             width: w,
             height: h,
         };
-        offset = w
-            .checked_mul(h)
+        offset = (w + 2 * PAD)
+            .checked_mul(h + 2 * PAD)
             .and_then(|n| offset.checked_add(n))
-            .ok_or(KltError::Image(relais_features::ImageError::TooLarge))?;
+            .ok_or(too_large)?;
         w = w.div_ceil(2);
         h = h.div_ceil(2);
     }
-    // One row of the level-0 width for the vertical pass of the decimation.
-    let total = offset
-        .checked_add(width)
-        .ok_or(KltError::Image(relais_features::ImageError::TooLarge))?;
+    // Two padded rows of level 0 for the decimation (the vertical pass, then its even and
+    // odd columns).
+    let total = offset.checked_add(2 * (width + 2 * PAD)).ok_or(too_large)?;
     Ok((out, total))
 }
 
@@ -74,9 +93,37 @@ fn reflect(i: isize, n: usize) -> usize {
     j as usize
 }
 
+/// Fills the border of a padded level from its `w × h` interior by reflection.
+fn fill_border(data: &mut [f32], w: usize, h: usize) {
+    let stride = w + 2 * PAD;
+    // Source column of every border column, computed once for all rows.
+    let mut left = [0usize; PAD];
+    let mut right = [0usize; PAD];
+    for i in 1..=PAD {
+        left[i - 1] = PAD + reflect(-(i as isize), w);
+        right[i - 1] = PAD + reflect((w - 1 + i) as isize, w);
+    }
+    for y in 0..h {
+        let row = &mut data[(y + PAD) * stride..(y + PAD + 1) * stride];
+        for i in 1..=PAD {
+            row[PAD - i] = row[left[i - 1]];
+            row[PAD + w - 1 + i] = row[right[i - 1]];
+        }
+    }
+    for i in 1..=PAD {
+        let above = PAD + reflect(-(i as isize), h);
+        data.copy_within(above * stride..(above + 1) * stride, (PAD - i) * stride);
+        let below = PAD + reflect((h - 1 + i) as isize, h);
+        data.copy_within(
+            below * stride..(below + 1) * stride,
+            (PAD + h - 1 + i) * stride,
+        );
+    }
+}
+
 impl<'a> Pyramid<'a> {
     /// The f32 elements a pyramid of `levels` levels over a `width × height` image needs
-    /// (about 4/3 of the image plus one row).
+    /// (about 4/3 of the image with its borders, plus one row).
     ///
     /// # Errors
     /// [`KltError::InvalidLevels`], or an [`KltError::Image`] error for an empty or
@@ -114,31 +161,35 @@ impl<'a> Pyramid<'a> {
                 got: buffer.len(),
             });
         }
-        for y in 0..h {
-            let dst = &mut buffer[y * w..(y + 1) * w];
-            if let Some(src) = image.row(y) {
-                for (d, s) in dst.iter_mut().zip(src) {
-                    *d = (*s).into();
+        let top = lv[levels - 1];
+        let (levels_data, tmp) = buffer.split_at_mut(top.offset + top.len());
+        {
+            let base = &mut levels_data[..lv[0].len()];
+            let stride = lv[0].stride();
+            for y in 0..h {
+                let start = (y + PAD) * stride + PAD;
+                if let Some(src) = image.row(y) {
+                    for (d, s) in base[start..start + w].iter_mut().zip(src) {
+                        *d = (*s).into();
+                    }
                 }
             }
+            fill_border(base, w, h);
         }
-        let (levels_data, tmp) = buffer
-            .split_at_mut(lv[levels - 1].offset + lv[levels - 1].width * lv[levels - 1].height);
-        let tmp = &mut tmp[..w];
         for l in 1..levels {
             let (src, dst) = (lv[l - 1], lv[l]);
             let (below, above) = levels_data.split_at_mut(dst.offset);
-            let src_data = &below[src.offset..src.offset + src.width * src.height];
-            let dst_data = &mut above[..dst.width * dst.height];
+            let src_data = &below[src.offset..src.offset + src.len()];
+            let dst_data = &mut above[..dst.len()];
             pyr_down(
                 src_data,
                 src.width,
-                src.height,
                 dst_data,
                 dst.width,
                 dst.height,
-                &mut tmp[..src.width],
+                &mut tmp[..2 * src.stride()],
             );
+            fill_border(dst_data, dst.width, dst.height);
         }
         Ok(Pyramid {
             data: buffer,
@@ -154,15 +205,25 @@ impl<'a> Pyramid<'a> {
 
     /// Level `l` as an image view (grey levels as f32), or `None` above the top.
     pub fn level(&self, l: usize) -> Option<ImageView<'a, f32>> {
-        if l >= self.count {
-            return None;
-        }
-        let lv = self.levels[l];
+        let lv = *self.levels[..self.count].get(l)?;
+        let start = lv.offset + PAD * lv.stride() + PAD;
         ImageView::new(
-            &self.data[lv.offset..lv.offset + lv.width * lv.height],
+            &self.data[start..lv.offset + lv.len()],
             lv.width,
             lv.height,
-            lv.width,
+            lv.stride(),
+        )
+        .ok()
+    }
+
+    /// Level `l` with its border: pixel (x, y) of the level is (x + PAD, y + PAD) here.
+    pub(crate) fn padded(&self, l: usize) -> Option<ImageView<'a, f32>> {
+        let lv = *self.levels[..self.count].get(l)?;
+        ImageView::new(
+            &self.data[lv.offset..lv.offset + lv.len()],
+            lv.stride(),
+            lv.height + 2 * PAD,
+            lv.stride(),
         )
         .ok()
     }
@@ -171,44 +232,48 @@ impl<'a> Pyramid<'a> {
     pub fn size(&self) -> (usize, usize) {
         (self.levels[0].width, self.levels[0].height)
     }
+
+    /// (width, height) of level `l`.
+    pub(crate) fn level_size(&self, l: usize) -> (usize, usize) {
+        let lv = self.levels[l.min(self.count - 1)];
+        (lv.width, lv.height)
+    }
 }
 
-/// One decimation step: 5×5 binomial smoothing sampled at the even pixels.
-fn pyr_down(
-    src: &[f32],
-    sw: usize,
-    sh: usize,
-    dst: &mut [f32],
-    dw: usize,
-    dh: usize,
-    tmp: &mut [f32],
-) {
-    const K: [f32; 5] = [1.0, 4.0, 6.0, 4.0, 1.0];
+/// One decimation step from a padded level (interior `sw` wide) into the interior of a
+/// padded `dw × dh` level: 5×5 binomial smoothing sampled at the even pixels. The source
+/// border supplies the reflected taps, so no pixel needs a branch.
+fn pyr_down(src: &[f32], sw: usize, dst: &mut [f32], dw: usize, dh: usize, tmp: &mut [f32]) {
+    let ss = sw + 2 * PAD;
+    let ds = dw + 2 * PAD;
+    let (vert, split) = tmp.split_at_mut(ss);
+    // Even and odd columns from PAD − 2 on: output x needs even x, x + 1, x + 2 and odd
+    // x, x + 1 of these, all contiguous, so the horizontal pass vectorises too.
+    let half = (ss - (PAD - 2)) / 2;
+    let (even, odd) = split.split_at_mut(half);
     for y in 0..dh {
-        // Vertical pass over five source rows, whole rows at a time (vectorised).
-        let rows = [-2isize, -1, 0, 1, 2].map(|d| reflect(2 * y as isize + d, sh));
-        let r = rows.map(|ry| &src[ry * sw..(ry + 1) * sw]);
-        for (x, t) in tmp.iter_mut().enumerate() {
-            *t = r[0][x] + r[4][x] + 4.0 * (r[1][x] + r[3][x]) + 6.0 * r[2][x];
+        // Vertical pass over five padded source rows (vectorised), full padded width.
+        let r = [0usize, 1, 2, 3, 4].map(|k| {
+            let ry = PAD + 2 * y + k - 2;
+            &src[ry * ss..(ry + 1) * ss]
+        });
+        let rows = r[0].iter().zip(r[1]).zip(r[2]).zip(r[3]).zip(r[4]);
+        for (t, ((((a, b), c), d), e)) in vert.iter_mut().zip(rows) {
+            *t = a + e + 4.0 * (b + d) + 6.0 * c;
         }
-        let out = &mut dst[y * dw..(y + 1) * dw];
-        // Interior outputs (all five taps inside) without a branch, then the two ends.
-        let lo = 1usize.min(dw);
-        let hi = if sw >= 5 { (sw - 3) / 2 + 1 } else { lo };
-        let hi = hi.clamp(lo, dw);
-        for (o, t) in out[lo..hi]
-            .iter_mut()
-            .zip(tmp[2 * lo - 2..].windows(5).step_by(2))
+        for ((pair, e), o) in vert[PAD - 2..]
+            .chunks_exact(2)
+            .zip(even.iter_mut())
+            .zip(odd.iter_mut())
         {
-            *o = (t[0] + t[4] + 4.0 * (t[1] + t[3]) + 6.0 * t[2]) * (1.0 / 256.0);
+            *e = pair[0];
+            *o = pair[1];
         }
-        for x in (0..lo).chain(hi..dw) {
-            let c = 2 * x;
-            let mut s = 0.0;
-            for (k, d) in K.iter().zip(-2isize..=2) {
-                s += k * tmp[reflect(c as isize + d, sw)];
-            }
-            out[x] = s * (1.0 / 256.0);
+        let out = &mut dst[(y + PAD) * ds + PAD..(y + PAD) * ds + PAD + dw];
+        let (e0, e1, e2) = (&even[..dw], &even[1..dw + 1], &even[2..dw + 2]);
+        let (o0, o1) = (&odd[..dw], &odd[1..dw + 1]);
+        for (((((v, a), b), c), p), q) in out.iter_mut().zip(e0).zip(e1).zip(e2).zip(o0).zip(o1) {
+            *v = (a + c + 4.0 * (p + q) + 6.0 * b) * (1.0 / 256.0);
         }
     }
 }

@@ -13,6 +13,10 @@ use relais_features::ImageView;
 pub const MAX_WINDOW: usize = 31;
 const PATCH: usize = (MAX_WINDOW + 2) * (MAX_WINDOW + 2);
 const WIN: usize = MAX_WINDOW * MAX_WINDOW;
+const PAD_F: f32 = crate::pyramid::PAD as f32;
+/// Update size, pixels of the level, below which a level above 0 stops: its estimate is
+/// doubled and refined on the level below, so more digits there are wasted work.
+const COARSE_EPSILON: f32 = 0.05;
 
 /// The window's geometric model.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -33,7 +37,9 @@ pub struct KltConfig {
     pub window: usize,
     /// Gauss–Newton iterations per level at most (default 30).
     pub max_iterations: u32,
-    /// Stop a level when the update is below this, pixels of that level (default 0.01).
+    /// Stop level 0 when the update is below this, pixels (default 0.01); the levels above
+    /// stop at the larger of this and 0.05 px of their own, since they only seed the
+    /// level below.
     pub epsilon: f32,
     /// Smallest eigenvalue of the window's mean gradient structure tensor, (grey
     /// level / pixel)², below which the point is untrackable (default 0.1, which is
@@ -266,15 +272,20 @@ fn track_point(
     let mut j = [0.0f32; WIN];
     let mut tw = [0.0f32; WIN];
     let mut cubic = [0.0f32; CUBIC_SCRATCH];
+    // The affine and photometric models sample level 0 bicubically throughout; the
+    // translation model iterates bilinearly and ends with one bicubic step (below).
+    let generic = config.photometric || config.motion == Motion::Affine;
     for level in (0..=top).rev() {
-        let (Some(li), Some(lj)) = (prev.level(level), next.level(level)) else {
+        // Padded levels: level pixel (x, y) is at (x + PAD, y + PAD) in these views.
+        let (Some(li), Some(lj)) = (prev.padded(level), next.padded(level)) else {
             return lost(Status::OutOfImage, p);
         };
+        let (lw, lh) = next.level_size(level);
         let scale = (1u32 << level) as f32;
-        let c = [p[0] / scale, p[1] / scale];
+        let c = [p[0] / scale + PAD_F, p[1] / scale + PAD_F];
         // Template with a one-pixel ring, then its derivatives on the window.
         grid(
-            level,
+            level == 0 && generic,
             &li,
             c[0] - half - 1.0,
             c[1] - half - 1.0,
@@ -302,12 +313,18 @@ fn track_point(
             s.d = [2.0 * s.d[0], 2.0 * s.d[1]];
             continue;
         }
-        let generic = config.photometric || config.motion == Motion::Affine;
         let mut prev_step = [0.0f32; 2];
+        // A coarse level only seeds the next one: it stops at COARSE_EPSILON.
+        let eps = if level == 0 {
+            config.epsilon
+        } else {
+            config.epsilon.max(COARSE_EPSILON)
+        };
         for it in 0..config.max_iterations {
             let q = [c[0] + s.d[0], c[1] + s.d[1]];
-            if !within(q[0], q[1], lj.width(), lj.height(), half) {
-                return lost(Status::OutOfImage, [q[0] * scale, q[1] * scale]);
+            let (qx, qy) = (q[0] - PAD_F, q[1] - PAD_F);
+            if !within(qx, qy, lw, lh, half) {
+                return lost(Status::OutOfImage, [qx * scale, qy * scale]);
             }
             let step = if generic {
                 sample_window(level, &lj, q, &s, n, &mut j, &mut cubic);
@@ -316,21 +333,21 @@ fn track_point(
                     None => break,
                 }
             } else {
-                grid(level, &lj, q[0] - half, q[1] - half, n, &mut j, &mut cubic);
-                let [bx, by] = residual_sums(&tw[..m], &j[..m], &gx[..m], &gy[..m]);
+                grid(false, &lj, q[0] - half, q[1] - half, n, &mut j, &mut cubic);
+                let [bx, by] = residual_sums(&tw[..m], &mut j[..m], &gx[..m], &gy[..m]);
                 let dx = (syy * bx - sxy * by) / det;
                 let dy = (sxx * by - sxy * bx) / det;
                 s.d[0] += dx;
                 s.d[1] += dy;
                 [dx, dy]
             };
-            if step[0] * step[0] + step[1] * step[1] < config.epsilon * config.epsilon {
+            if step[0] * step[0] + step[1] * step[1] < eps * eps {
                 break;
             }
             // Oscillation between two positions: settle in the middle.
             if it > 0
-                && libm::fabsf(step[0] + prev_step[0]) < config.epsilon
-                && libm::fabsf(step[1] + prev_step[1]) < config.epsilon
+                && libm::fabsf(step[0] + prev_step[0]) < eps
+                && libm::fabsf(step[1] + prev_step[1]) < eps
             {
                 s.d[0] -= 0.5 * step[0];
                 s.d[1] -= 0.5 * step[1];
@@ -342,20 +359,76 @@ fn track_point(
             s.d = [2.0 * s.d[0], 2.0 * s.d[1]];
         }
     }
-    let at = [p[0] + s.d[0], p[1] + s.d[1]];
+    let mut at = [p[0] + s.d[0], p[1] + s.d[1]];
     if !(within(at[0], at[1], w, h, 0.0)) {
         return lost(Status::OutOfImage, at);
     }
-    // Final comparison at level 0 (tw still holds the level-0 template).
-    let (Some(lj), true) = (next.level(0), at[0].is_finite() && at[1].is_finite()) else {
+    let at_padded = [at[0] + PAD_F, at[1] + PAD_F];
+    let (Some(li), Some(lj)) = (prev.padded(0), next.padded(0)) else {
         return lost(Status::OutOfImage, p);
     };
-    sample_window(0, &lj, at, &s, n, &mut j, &mut cubic);
-    let mut sum = 0.0f32;
-    for (jk, tk) in j[..n * n].iter().zip(&tw[..n * n]) {
-        sum += libm::fabsf(jk - (s.gain * tk + s.bias));
+    let m = n * n;
+    let error = if generic {
+        // Final comparison (tw still holds the level-0 template).
+        sample_window(0, &lj, at_padded, &s, n, &mut j, &mut cubic);
+        let mut sum = 0.0f32;
+        for (jk, tk) in j[..m].iter().zip(&tw[..m]) {
+            sum += libm::fabsf(jk - (s.gain * tk + s.bias));
+        }
+        sum / m as f32
+    } else {
+        // One Gauss–Newton step with bicubic sampling removes the bias of the bilinear
+        // iterations; the template is resampled only when the point is not on a pixel.
+        let c = [p[0] + PAD_F, p[1] + PAD_F];
+        if libm::floorf(p[0]) != p[0] || libm::floorf(p[1]) != p[1] {
+            grid(
+                true,
+                &li,
+                c[0] - half - 1.0,
+                c[1] - half - 1.0,
+                n + 2,
+                &mut t,
+                &mut cubic,
+            );
+            scharr(&t, n, &mut gx, &mut gy);
+            for jy in 0..n {
+                let src = &t[(jy + 1) * (n + 2) + 1..(jy + 1) * (n + 2) + 1 + n];
+                tw[jy * n..(jy + 1) * n].copy_from_slice(src);
+            }
+        }
+        let [sxx, sxy, syy] = tensor_sums(&gx[..m], &gy[..m]);
+        let det = sxx * syy - sxy * sxy;
+        grid(
+            true,
+            &lj,
+            at_padded[0] - half,
+            at_padded[1] - half,
+            n,
+            &mut j,
+            &mut cubic,
+        );
+        let [bx, by] = residual_sums(&tw[..m], &mut j[..m], &gx[..m], &gy[..m]);
+        let (mut dx, mut dy) = (0.0, 0.0);
+        if det > f32::EPSILON {
+            dx = (syy * bx - sxy * by) / det;
+            dy = (sxx * by - sxy * bx) / det;
+        }
+        if dx.is_finite() && dy.is_finite() && dx * dx + dy * dy < 1.0 {
+            at[0] += dx;
+            at[1] += dy;
+        } else {
+            (dx, dy) = (0.0, 0.0);
+        }
+        // j holds T − J before the step; after it, T − J ≈ (T − J) − ∇T·δ.
+        let mut sum = 0.0f32;
+        for ((e, x), y) in j[..m].iter().zip(&gx[..m]).zip(&gy[..m]) {
+            sum += libm::fabsf(e - (x * dx + y * dy));
+        }
+        sum / m as f32
+    };
+    if !(within(at[0], at[1], w, h, 0.0)) {
+        return lost(Status::OutOfImage, at);
     }
-    let error = sum / (n * n) as f32;
     let status = if error <= config.max_residual {
         Status::Tracked
     } else {
@@ -369,10 +442,9 @@ fn track_point(
     }
 }
 
-/// Samples an `n × n` grid from pyramid level `level`: bilinear on the coarse levels,
-/// where only a starting point is needed, bicubic on level 0, where the result is made.
+/// Samples an `n × n` grid, bicubic or bilinear.
 fn grid(
-    level: usize,
+    bicubic: bool,
     img: &ImageView<'_, f32>,
     x0: f32,
     y0: f32,
@@ -380,7 +452,7 @@ fn grid(
     out: &mut [f32],
     scratch: &mut [f32; CUBIC_SCRATCH],
 ) {
-    if level == 0 {
+    if bicubic {
         sample_grid_cubic(img, x0, y0, n, out, scratch);
     } else {
         sample_grid(img, x0, y0, n, out);
@@ -399,7 +471,7 @@ fn sample_window(
 ) {
     let half = (n / 2) as f32;
     if s.a == [0.0; 4] {
-        grid(level, img, q[0] - half, q[1] - half, n, out, scratch);
+        grid(level == 0, img, q[0] - half, q[1] - half, n, out, scratch);
         return;
     }
     for jy in 0..n {
@@ -489,49 +561,33 @@ fn generic_step(
     Some(step)
 }
 
-/// Σ gx², Σ gx gy, Σ gy², lane-parallel (eight accumulators so the reduction vectorises).
+/// Σ gx², Σ gx gy, Σ gy².
 fn tensor_sums(gx: &[f32], gy: &[f32]) -> [f32; 3] {
-    let (mut xx, mut xy, mut yy) = ([0.0f32; 8], [0.0f32; 8], [0.0f32; 8]);
-    let (cx, cy) = (gx.chunks_exact(8), gy.chunks_exact(8));
-    let (rx, ry) = (cx.remainder(), cy.remainder());
-    for (x, y) in cx.zip(cy) {
-        for l in 0..8 {
-            xx[l] += x[l] * x[l];
-            xy[l] += x[l] * y[l];
-            yy[l] += y[l] * y[l];
-        }
-    }
-    let mut out = [xx, xy, yy].map(|v| v.iter().sum::<f32>());
-    for (x, y) in rx.iter().zip(ry) {
-        out[0] += x * x;
-        out[1] += x * y;
-        out[2] += y * y;
-    }
-    out
+    [dot(gx, gx), dot(gx, gy), dot(gy, gy)]
 }
 
-/// Σ gx (T − J) and Σ gy (T − J), lane-parallel.
-fn residual_sums(t: &[f32], j: &[f32], gx: &[f32], gy: &[f32]) -> [f32; 2] {
-    let mut ax = [0.0f32; 8];
-    let mut ay = [0.0f32; 8];
-    let chunks = t
-        .chunks_exact(8)
-        .zip(j.chunks_exact(8))
-        .zip(gx.chunks_exact(8))
-        .zip(gy.chunks_exact(8));
-    for (((t, j), x), y) in chunks {
+/// Σ a·b with eight lane accumulators (a reduction that vectorises).
+fn dot(a: &[f32], b: &[f32]) -> f32 {
+    let mut acc = [0.0f32; 8];
+    let (ca, cb) = (a.chunks_exact(8), b.chunks_exact(8));
+    let tail: f32 = ca
+        .remainder()
+        .iter()
+        .zip(cb.remainder())
+        .map(|(x, y)| x * y)
+        .sum();
+    for (x, y) in ca.zip(cb) {
         for l in 0..8 {
-            let e = t[l] - j[l];
-            ax[l] += x[l] * e;
-            ay[l] += y[l] * e;
+            acc[l] += x[l] * y[l];
         }
     }
-    let mut out = [ax.iter().sum::<f32>(), ay.iter().sum::<f32>()];
-    let tail = t.len() - t.len() % 8;
-    for k in tail..t.len() {
-        let e = t[k] - j[k];
-        out[0] += gx[k] * e;
-        out[1] += gy[k] * e;
+    acc.iter().sum::<f32>() + tail
+}
+
+/// Σ gx (T − J) and Σ gy (T − J); `j` is overwritten with T − J.
+fn residual_sums(t: &[f32], j: &mut [f32], gx: &[f32], gy: &[f32]) -> [f32; 2] {
+    for (e, tk) in j.iter_mut().zip(t) {
+        *e = tk - *e;
     }
-    out
+    [dot(gx, j), dot(gy, j)]
 }

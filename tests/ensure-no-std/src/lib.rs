@@ -88,8 +88,8 @@ pub extern "C" fn relais_surf_count(
 pub extern "C" fn relais_klt_x(
     a: &[u8; 1024],
     b: &[u8; 1024],
-    buf_a: &mut [f32; 1600],
-    buf_b: &mut [f32; 1600],
+    buf_a: &mut [f32; 8192],
+    buf_b: &mut [f32; 8192],
 ) -> f32 {
     let (Ok(va), Ok(vb)) = (
         relais_features::ImageView::new(a, 32, 32, 32),
