@@ -1,5 +1,5 @@
 //! Gaussian image pyramids (Burt & Adelson's 5-tap [1 4 6 4 1]/16 kernel, ×2 decimation,
-//! the edge reflected without repeating it) built into one caller-owned f32 buffer.
+//! edge pixels repeated beyond the border) built into one caller-owned f32 buffer.
 
 use crate::KltError;
 use relais_features::ImageView;
@@ -7,7 +7,7 @@ use relais_features::ImageView;
 /// Most pyramid levels a [`Pyramid`] holds.
 pub const MAX_LEVELS: usize = 8;
 
-/// Border stored around every level (filled by reflection), so windows that reach past
+/// Border stored around every level (the edge repeated), so windows that reach past
 /// the image edge are read like interior ones: half the largest window plus the ring of
 /// the template and the reach of the bicubic taps.
 pub(crate) const PAD: usize = crate::track::MAX_WINDOW / 2 + 4;
@@ -31,8 +31,8 @@ impl Level {
 
 /// An image and its successively halved copies, level 0 the full resolution. Level ℓ
 /// pixel (x, y) has its centre at level-0 pixel (2^ℓ x, 2^ℓ y); grey levels keep the
-/// input's scale (0–255 for u8 input). Each level carries a border reflected from its
-/// edge (…, 2, 1 | 0, 1, 2, …), as OpenCV's tracker pads its pyramids.
+/// input's scale (0–255 for u8 input). Each level carries a border that repeats its edge
+/// pixels, so windows reaching past the edge are read like interior ones.
 ///
 /// Build the next frame's pyramid into a second buffer and swap: tracking needs the
 /// previous and the current one, and neither is rebuilt.
@@ -80,44 +80,22 @@ fn layout(
     Ok((out, total))
 }
 
-/// Index `i` reflected into 0..n without repeating the edge (…, 2, 1, 0, 1, 2, …).
-fn reflect(i: isize, n: usize) -> usize {
-    if n == 1 {
-        return 0;
-    }
-    let period = 2 * (n as isize - 1);
-    let mut j = i.rem_euclid(period);
-    if j >= n as isize {
-        j = period - j;
-    }
-    j as usize
-}
-
-/// Fills the border of a padded level from its `w × h` interior by reflection.
+/// Fills the border of a padded level from its `w × h` interior by repeating the edge
+/// pixels. (A reflected border would hold a mirror image of the texture that moves the
+/// opposite way under translation and drag windows near the edge; a repeated one has no
+/// gradient across the edge and so no say.)
 fn fill_border(data: &mut [f32], w: usize, h: usize) {
     let stride = w + 2 * PAD;
-    // Source column of every border column, computed once for all rows.
-    let mut left = [0usize; PAD];
-    let mut right = [0usize; PAD];
-    for i in 1..=PAD {
-        left[i - 1] = PAD + reflect(-(i as isize), w);
-        right[i - 1] = PAD + reflect((w - 1 + i) as isize, w);
-    }
     for y in 0..h {
         let row = &mut data[(y + PAD) * stride..(y + PAD + 1) * stride];
-        for i in 1..=PAD {
-            row[PAD - i] = row[left[i - 1]];
-            row[PAD + w - 1 + i] = row[right[i - 1]];
-        }
+        let (first, last) = (row[PAD], row[PAD + w - 1]);
+        row[..PAD].fill(first);
+        row[PAD + w..].fill(last);
     }
     for i in 1..=PAD {
-        let above = PAD + reflect(-(i as isize), h);
-        data.copy_within(above * stride..(above + 1) * stride, (PAD - i) * stride);
-        let below = PAD + reflect((h - 1 + i) as isize, h);
-        data.copy_within(
-            below * stride..(below + 1) * stride,
-            (PAD + h - 1 + i) * stride,
-        );
+        data.copy_within(PAD * stride..(PAD + 1) * stride, (PAD - i) * stride);
+        let below = PAD + h - 1;
+        data.copy_within(below * stride..(below + 1) * stride, (below + i) * stride);
     }
 }
 
@@ -280,13 +258,27 @@ fn pyr_down(src: &[f32], sw: usize, dst: &mut [f32], dw: usize, dh: usize, tmp: 
 
 #[cfg(test)]
 mod tests {
-    use super::reflect;
+    use super::{Pyramid, PAD};
+    use relais_features::ImageView;
 
     #[test]
-    fn reflection_does_not_repeat_the_edge() {
-        let got: [usize; 9] = [-3isize, -2, -1, 0, 1, 4, 5, 6, 7].map(|i| reflect(i, 5));
-        assert_eq!(got, [3, 2, 1, 0, 1, 4, 3, 2, 1]);
-        assert_eq!(reflect(-1, 1), 0);
-        assert_eq!(reflect(2, 2), 0);
+    fn the_border_repeats_the_edge_pixels() {
+        let (w, h) = (7usize, 5usize);
+        let img: Vec<u8> = (0..w * h).map(|i| (i * 7 % 251) as u8).collect();
+        let mut buf = vec![0.0; Pyramid::buffer_len(w, h, 2).unwrap()];
+        let p = Pyramid::build(&ImageView::new(&img, w, h, w).unwrap(), 2, &mut buf).unwrap();
+        for l in 0..2 {
+            let inner = p.level(l).unwrap();
+            let padded = p.padded(l).unwrap();
+            let (lw, lh) = (inner.width() as isize, inner.height() as isize);
+            let pad = PAD as isize;
+            for y in -pad..lh + pad {
+                for x in -pad..lw + pad {
+                    let want = inner.get_clamped(x, y);
+                    let got = padded.get((x + pad) as usize, (y + pad) as usize).unwrap();
+                    assert_eq!(got, want, "level {l} ({x}, {y})");
+                }
+            }
+        }
     }
 }
