@@ -110,3 +110,19 @@ pub extern "C" fn relais_klt_x(
         Err(_) => f32::NAN,
     }
 }
+
+/// Predicted error at `x` from a five-sample window (the thesis's size), no allocation.
+#[no_mangle]
+pub extern "C" fn relais_gp_mean(xs: &[[f64; 2]; 5], ys: &[f64; 5], x: &[f64; 2]) -> f64 {
+    use relais_gp_predict::{GaussianProcess, GpConfig, Kernel, KernelKind};
+    let kernel = Kernel::new(KernelKind::Matern52, 1.0, [3.0, 3.0], 0.05);
+    let Ok(mut gp) = GaussianProcess::<5, 2, 1>::new(GpConfig::new(kernel)) else {
+        return f64::NAN;
+    };
+    for (xi, yi) in xs.iter().zip(ys) {
+        if gp.push(*xi, [*yi]).is_err() {
+            return f64::NAN;
+        }
+    }
+    gp.predict(x).map_or(f64::NAN, |p| p.mean[0])
+}

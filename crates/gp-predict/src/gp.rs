@@ -1,0 +1,460 @@
+//! The sliding-window Gaussian process: training window, posterior, prediction
+//! (eq. 5.6–5.7 of the thesis), log marginal likelihood.
+
+use crate::linalg::{cholesky, solve_lower, solve_upper};
+use crate::{GpError, Kernel};
+
+/// The prior mean m subtracted from the outputs before the GP sees them.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum PriorMean<const M: usize> {
+    /// m = 0: far from the data the prediction decays to zero.
+    Zero,
+    /// A fixed m.
+    Constant([f64; M]),
+    /// m = mean of the window's outputs: a biased error (GPS minus vision) is predicted
+    /// as that bias far from the data instead of decaying to zero.
+    WindowMean,
+}
+
+/// How cov(y_i, y_j) is built.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+#[non_exhaustive]
+pub enum CovarianceModel {
+    /// The stationary [`Kernel`] on the inputs (the standard, and the default).
+    Kernel,
+    /// The thesis's eq. 5.8: per output, the empirical autocovariance of the window's
+    /// (prior-mean-subtracted) outputs at the lag between sample indices; the query is
+    /// the next sample in time and its inputs are not used. Lags beyond the window count
+    /// as uncorrelated. Where eq. 5.8's matrix is not positive definite the biased
+    /// autocovariance (÷ n, always positive semi-definite) is used. Kept for comparison;
+    /// it has no hyper-parameters to fit.
+    EmpiricalAutocovariance,
+}
+
+/// Settings of a [`GaussianProcess`].
+#[derive(Debug, Clone, Copy, PartialEq)]
+#[non_exhaustive]
+pub struct GpConfig<const D: usize, const M: usize> {
+    /// Covariance function and observation noise.
+    pub kernel: Kernel<D>,
+    /// Prior mean (default: the window mean).
+    pub prior: PriorMean<M>,
+    /// Added to the kernel diagonal for numerical stability (default 1e-10); raised
+    /// tenfold, up to 1e-4 of the mean diagonal, while the matrix is not positive
+    /// definite.
+    pub jitter: f64,
+    /// Covariance model (default the kernel).
+    pub model: CovarianceModel,
+}
+
+impl<const D: usize, const M: usize> GpConfig<D, M> {
+    /// Settings with the window-mean prior, jitter 1e-10 and the kernel model.
+    pub fn new(kernel: Kernel<D>) -> Self {
+        GpConfig {
+            kernel,
+            prior: PriorMean::WindowMean,
+            jitter: 1e-10,
+            model: CovarianceModel::Kernel,
+        }
+    }
+
+    fn validate(&self) -> Result<(), GpError> {
+        self.kernel.validate()?;
+        if let PriorMean::Constant(m) = self.prior {
+            if m.iter().any(|v| !v.is_finite()) {
+                return Err(GpError::NonFinite);
+            }
+        }
+        if self.jitter.is_finite() && self.jitter >= 0.0 {
+            Ok(())
+        } else {
+            Err(GpError::InvalidKernel)
+        }
+    }
+}
+
+/// A prediction for one query: per output, the mean and standard deviations.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Prediction<const M: usize> {
+    /// Predictive mean (prior mean included).
+    pub mean: [f64; M],
+    /// Standard deviation of a new observation (observation noise included).
+    pub std: [f64; M],
+    /// Standard deviation of the latent function (no observation noise).
+    pub std_latent: [f64; M],
+}
+
+/// Gaussian-process regression over a sliding window of the `N` most recent samples
+/// (x ∈ R^D, y ∈ R^M); every output is an independent GP with the same covariance.
+///
+/// ```
+/// use relais_gp_predict::{GaussianProcess, GpConfig, Kernel, KernelKind};
+/// let kernel = Kernel::new(KernelKind::SquaredExponential, 1.0, [2.0], 0.01);
+/// let mut gp = GaussianProcess::<5, 1, 1>::new(GpConfig::new(kernel))?;
+/// for x in [0.0, 1.0, 2.0, 3.0, 4.0, 5.0] {
+///     gp.push([x], [0.5 * x])?; // the oldest sample drops out at the sixth
+/// }
+/// assert_eq!(gp.len(), 5);
+/// let p = gp.predict(&[4.5])?;
+/// assert!((p.mean[0] - 2.25).abs() < 0.05 && p.std[0] < 0.2);
+/// # Ok::<(), relais_gp_predict::GpError>(())
+/// ```
+#[derive(Debug, Clone)]
+pub struct GaussianProcess<const N: usize, const D: usize, const M: usize> {
+    config: GpConfig<D, M>,
+    xs: [[f64; D]; N],
+    ys: [[f64; M]; N],
+    /// Index of the oldest sample.
+    head: usize,
+    len: usize,
+}
+
+/// The factorised posterior of a window (stationary kernel): reusable for many queries.
+#[derive(Debug, Clone)]
+pub struct Posterior<const N: usize, const D: usize, const M: usize> {
+    kernel: Kernel<D>,
+    pub(crate) xs: [[f64; D]; N],
+    pub(crate) n: usize,
+    /// Lower Cholesky factor of K + (σ_w² + jitter) I.
+    pub(crate) chol: [[f64; N]; N],
+    /// K⁻¹ (y_m − m_m) per output.
+    pub(crate) alpha: [[f64; N]; M],
+    prior: [f64; M],
+    log_marginal_likelihood: f64,
+    jitter: f64,
+}
+
+impl<const N: usize, const D: usize, const M: usize> GaussianProcess<N, D, M> {
+    /// An empty window.
+    ///
+    /// # Errors
+    /// [`GpError::InvalidKernel`], [`GpError::NonFinite`] for a bad constant prior.
+    pub fn new(config: GpConfig<D, M>) -> Result<Self, GpError> {
+        config.validate()?;
+        Ok(GaussianProcess {
+            config,
+            xs: [[0.0; D]; N],
+            ys: [[0.0; M]; N],
+            head: 0,
+            len: 0,
+        })
+    }
+
+    /// The settings.
+    pub fn config(&self) -> &GpConfig<D, M> {
+        &self.config
+    }
+
+    /// Replaces the kernel (after fitting elsewhere, say).
+    ///
+    /// # Errors
+    /// [`GpError::InvalidKernel`].
+    pub fn set_kernel(&mut self, kernel: Kernel<D>) -> Result<(), GpError> {
+        kernel.validate()?;
+        self.config.kernel = kernel;
+        Ok(())
+    }
+
+    /// Adds a sample; when the window is full the oldest one drops out.
+    ///
+    /// # Errors
+    /// [`GpError::NonFinite`]; the window is unchanged.
+    pub fn push(&mut self, x: [f64; D], y: [f64; M]) -> Result<(), GpError> {
+        if x.iter().chain(&y).any(|v| !v.is_finite()) {
+            return Err(GpError::NonFinite);
+        }
+        if N == 0 {
+            return Ok(());
+        }
+        let slot = (self.head + self.len) % N;
+        self.xs[slot] = x;
+        self.ys[slot] = y;
+        if self.len < N {
+            self.len += 1;
+        } else {
+            self.head = (self.head + 1) % N;
+        }
+        Ok(())
+    }
+
+    /// Samples held.
+    pub fn len(&self) -> usize {
+        self.len
+    }
+
+    /// Whether no sample is held.
+    pub fn is_empty(&self) -> bool {
+        self.len == 0
+    }
+
+    /// Forgets every sample.
+    pub fn clear(&mut self) {
+        self.len = 0;
+        self.head = 0;
+    }
+
+    /// The samples, oldest first.
+    pub fn samples(&self) -> impl Iterator<Item = (&[f64; D], &[f64; M])> {
+        (0..self.len).map(move |i| {
+            let k = (self.head + i) % N;
+            (&self.xs[k], &self.ys[k])
+        })
+    }
+
+    /// The window in time order.
+    fn ordered(&self) -> ([[f64; D]; N], [[f64; M]; N]) {
+        let mut xs = [[0.0; D]; N];
+        let mut ys = [[0.0; M]; N];
+        for (i, (x, y)) in self.samples().enumerate() {
+            xs[i] = *x;
+            ys[i] = *y;
+        }
+        (xs, ys)
+    }
+
+    fn prior_mean(&self) -> [f64; M] {
+        match self.config.prior {
+            PriorMean::Zero => [0.0; M],
+            PriorMean::Constant(m) => m,
+            PriorMean::WindowMean => {
+                let mut m = [0.0; M];
+                for (_, y) in self.samples() {
+                    for (a, v) in m.iter_mut().zip(y) {
+                        *a += v;
+                    }
+                }
+                m.map(|v| v / self.len.max(1) as f64)
+            }
+        }
+    }
+
+    /// Factorises the window under the stationary kernel.
+    ///
+    /// # Errors
+    /// [`GpError::Empty`], [`GpError::Singular`], [`GpError::NotFittable`] for the
+    /// empirical model (it has no posterior over inputs: use [`Self::predict`]).
+    pub fn posterior(&self) -> Result<Posterior<N, D, M>, GpError> {
+        if self.config.model != CovarianceModel::Kernel {
+            return Err(GpError::NotFittable);
+        }
+        posterior_with(self, &self.config.kernel)
+    }
+
+    /// Predictive mean and standard deviations at `x` (eq. 5.6–5.7).
+    ///
+    /// # Errors
+    /// [`GpError::Empty`], [`GpError::NonFinite`], [`GpError::Singular`],
+    /// [`GpError::Overflow`].
+    pub fn predict(&self, x: &[f64; D]) -> Result<Prediction<M>, GpError> {
+        if x.iter().any(|v| !v.is_finite()) {
+            return Err(GpError::NonFinite);
+        }
+        match self.config.model {
+            CovarianceModel::Kernel => self.posterior()?.predict(x),
+            CovarianceModel::EmpiricalAutocovariance => self.predict_empirical(),
+        }
+    }
+
+    /// log p(y | X, θ), summed over the outputs.
+    ///
+    /// # Errors
+    /// As [`Self::posterior`].
+    pub fn log_marginal_likelihood(&self) -> Result<f64, GpError> {
+        Ok(self.posterior()?.log_marginal_likelihood())
+    }
+
+    /// Eq. 5.8: per output a Toeplitz covariance from the window's autocovariance.
+    fn predict_empirical(&self) -> Result<Prediction<M>, GpError> {
+        let n = self.len;
+        if n == 0 {
+            return Err(GpError::Empty);
+        }
+        let (_, ys) = self.ordered();
+        let prior = self.prior_mean();
+        let noise = self.config.kernel.noise;
+        let mut out = Prediction {
+            mean: prior,
+            std: [0.0; M],
+            std_latent: [0.0; M],
+        };
+        for m in 0..M {
+            let centred: [f64; N] =
+                core::array::from_fn(|i| if i < n { ys[i][m] - prior[m] } else { 0.0 });
+            // Eq. 5.8 normalises lag ℓ by n − ℓ; that Toeplitz matrix need not be positive
+            // definite. When it is not (even with jitter), the biased estimate (÷ n),
+            // which always is, takes its place.
+            let autocov = |lag: usize, biased: bool| -> f64 {
+                if lag >= n {
+                    return 0.0;
+                }
+                let mut s = 0.0;
+                for k in 0..n - lag {
+                    s += centred[k] * centred[k + lag];
+                }
+                s / if biased { n } else { n - lag } as f64
+            };
+            let build = |biased: bool| {
+                let mut k = [[0.0; N]; N];
+                for i in 0..n {
+                    for j in 0..n {
+                        k[i][j] = autocov(i.abs_diff(j), biased);
+                    }
+                    k[i][i] += noise;
+                }
+                k
+            };
+            let mut k = build(false);
+            let mut biased = false;
+            if factor_with_jitter(&mut k, n, self.config.jitter).is_err() {
+                biased = true;
+                k = build(true);
+                factor_with_jitter(&mut k, n, self.config.jitter.max(1e-12))?;
+            }
+            let c = |lag: usize| autocov(lag, biased);
+            let mut alpha = centred;
+            solve_lower(&k, n, &mut alpha);
+            solve_upper(&k, n, &mut alpha);
+            let mut kappa: [f64; N] = core::array::from_fn(|i| if i < n { c(n - i) } else { 0.0 });
+            let mean: f64 = (0..n).map(|i| kappa[i] * alpha[i]).sum();
+            solve_lower(&k, n, &mut kappa);
+            let v2: f64 = kappa[..n].iter().map(|v| v * v).sum();
+            let latent = (c(0) - v2).max(0.0);
+            out.mean[m] += mean;
+            out.std_latent[m] = libm::sqrt(latent);
+            out.std[m] = libm::sqrt(latent + noise);
+        }
+        finite(out)
+    }
+}
+
+/// The prediction, or [`GpError::Overflow`] when any part of it is not finite.
+fn finite<const M: usize>(p: Prediction<M>) -> Result<Prediction<M>, GpError> {
+    if p.mean
+        .iter()
+        .chain(&p.std)
+        .chain(&p.std_latent)
+        .all(|v| v.is_finite())
+    {
+        Ok(p)
+    } else {
+        Err(GpError::Overflow)
+    }
+}
+
+/// Cholesky of the leading block with the jitter raised while it fails; returns the
+/// jitter used.
+pub(crate) fn factor_with_jitter<const N: usize>(
+    k: &mut [[f64; N]; N],
+    n: usize,
+    jitter: f64,
+) -> Result<f64, GpError> {
+    let original = *k;
+    let mean_diag = (0..n).map(|i| k[i][i].abs()).sum::<f64>() / n.max(1) as f64;
+    let ceiling = 1e-4 * mean_diag.max(f64::MIN_POSITIVE);
+    let mut j = jitter;
+    loop {
+        *k = original;
+        for i in 0..n {
+            k[i][i] += j;
+        }
+        if cholesky(k, n) {
+            return Ok(j);
+        }
+        if j >= ceiling {
+            return Err(GpError::Singular);
+        }
+        j = (j * 10.0)
+            .max(1e-12 * mean_diag.max(f64::MIN_POSITIVE))
+            .min(ceiling);
+    }
+}
+
+/// The posterior of `gp`'s window under `kernel`.
+pub(crate) fn posterior_with<const N: usize, const D: usize, const M: usize>(
+    gp: &GaussianProcess<N, D, M>,
+    kernel: &Kernel<D>,
+) -> Result<Posterior<N, D, M>, GpError> {
+    let n = gp.len;
+    if n == 0 {
+        return Err(GpError::Empty);
+    }
+    let (xs, ys) = gp.ordered();
+    let prior = gp.prior_mean();
+    let mut k = [[0.0; N]; N];
+    for i in 0..n {
+        for j in 0..=i {
+            let v = kernel.eval(&xs[i], &xs[j]);
+            k[i][j] = v;
+            k[j][i] = v;
+        }
+        k[i][i] += kernel.noise;
+    }
+    let jitter = factor_with_jitter(&mut k, n, gp.config.jitter)?;
+    let mut alpha = [[0.0; N]; M];
+    let mut lml = 0.0;
+    let log_det: f64 = (0..n).map(|i| libm::log(k[i][i])).sum();
+    for m in 0..M {
+        let mut a: [f64; N] =
+            core::array::from_fn(|i| if i < n { ys[i][m] - prior[m] } else { 0.0 });
+        let centred = a;
+        solve_lower(&k, n, &mut a);
+        solve_upper(&k, n, &mut a);
+        let fit: f64 = (0..n).map(|i| centred[i] * a[i]).sum();
+        lml += -0.5 * fit - log_det - 0.5 * n as f64 * libm::log(2.0 * core::f64::consts::PI);
+        alpha[m] = a;
+    }
+    if !lml.is_finite() || alpha.iter().flatten().any(|v| !v.is_finite()) {
+        return Err(GpError::Overflow);
+    }
+    Ok(Posterior {
+        kernel: *kernel,
+        xs,
+        n,
+        chol: k,
+        alpha,
+        prior,
+        log_marginal_likelihood: lml,
+        jitter,
+    })
+}
+
+impl<const N: usize, const D: usize, const M: usize> Posterior<N, D, M> {
+    /// Predictive mean and standard deviations at `x`.
+    ///
+    /// # Errors
+    /// [`GpError::NonFinite`], [`GpError::Overflow`].
+    pub fn predict(&self, x: &[f64; D]) -> Result<Prediction<M>, GpError> {
+        if x.iter().any(|v| !v.is_finite()) {
+            return Err(GpError::NonFinite);
+        }
+        let n = self.n;
+        let mut kappa = [0.0; N];
+        for i in 0..n {
+            kappa[i] = self.kernel.eval(x, &self.xs[i]);
+        }
+        let mut mean = self.prior;
+        for (m, a) in mean.iter_mut().zip(&self.alpha) {
+            *m += (0..n).map(|i| kappa[i] * a[i]).sum::<f64>();
+        }
+        solve_lower(&self.chol, n, &mut kappa);
+        let v2: f64 = kappa[..n].iter().map(|v| v * v).sum();
+        let latent = (self.kernel.eval(x, x) - v2).max(0.0);
+        let s_latent = libm::sqrt(latent);
+        let s = libm::sqrt(latent + self.kernel.noise);
+        finite(Prediction {
+            mean,
+            std: [s; M],
+            std_latent: [s_latent; M],
+        })
+    }
+
+    /// log p(y | X, θ), summed over the outputs.
+    pub fn log_marginal_likelihood(&self) -> f64 {
+        self.log_marginal_likelihood
+    }
+
+    /// The jitter that made the kernel matrix factorisable.
+    pub fn jitter(&self) -> f64 {
+        self.jitter
+    }
+}
