@@ -2,6 +2,7 @@
 
 mod features;
 mod geo;
+mod gp;
 mod pose;
 mod track;
 
@@ -29,6 +30,9 @@ enum Command {
     /// Track points from image A to image B (pyramidal Lucas–Kanade): one JSON array of
     /// {"x", "y", "status": tracked|out_of_image|low_texture|large_residual|fb_mismatch, "error"}.
     Track(track::TrackArgs),
+    /// Gaussian-process regression (the assistance-error predictor) on JSON samples.
+    #[command(subcommand)]
+    Gp(gp::GpCommand),
 }
 
 fn main() -> ExitCode {
@@ -38,5 +42,6 @@ fn main() -> ExitCode {
         Command::Pose(command) => pose::run(&command),
         Command::Features(command) => features::run(&command),
         Command::Track(args) => track::run(&args),
+        Command::Gp(command) => gp::run(&command),
     }
 }
