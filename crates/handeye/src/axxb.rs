@@ -1,0 +1,225 @@
+//! AX = XB hand-eye calibration from pose pairs: Park & Martin (1994) and Tsai & Lenz
+//! (1989), with OpenCV's `calibrateHandEye` conventions so results compare directly.
+//!
+//! Inputs per station i: the gripper (hand, IMU, robot flange) pose in the base frame,
+//! T_bg_i, and the target (calibration object, world) pose in the camera frame, T_ct_i.
+//! Every pair i < j gives a gripper motion A = T_bg_j⁻¹ T_bg_i and a camera motion
+//! B = T_ct_j T_ct_i⁻¹ with A X = X B, X = T_gc the camera pose in the gripper frame.
+
+use crate::so3::{cube, distance_deg, exp, log, square};
+use crate::CalibError;
+use nalgebra::{Isometry3, Matrix3, Rotation3, Translation3, UnitQuaternion, Vector3};
+
+/// A rigid transform: x' = R x + t.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Rigid {
+    /// Rotation.
+    pub r: Rotation3<f64>,
+    /// Translation, metres.
+    pub t: Vector3<f64>,
+}
+
+impl Rigid {
+    fn inverse(&self) -> Rigid {
+        let ri = self.r.inverse();
+        Rigid {
+            r: ri,
+            t: -(ri * self.t),
+        }
+    }
+
+    fn then(&self, other: &Rigid) -> Rigid {
+        // self ∘ other: x ↦ self(other(x)).
+        Rigid {
+            r: self.r * other.r,
+            t: self.r * other.t + self.t,
+        }
+    }
+
+    /// As an nalgebra isometry.
+    pub fn to_isometry(&self) -> Isometry3<f64> {
+        Isometry3::from_parts(
+            Translation3::from(self.t),
+            UnitQuaternion::from_rotation_matrix(&self.r),
+        )
+    }
+}
+
+/// The solver.
+#[derive(Debug, Clone, Copy, PartialEq)]
+#[non_exhaustive]
+pub enum HandEyeMethod {
+    /// Park & Martin: rotation from the log-map least squares (Kabsch on the motion axes),
+    /// translation by linear least squares.
+    Park,
+    /// Tsai & Lenz: rotation from the modified Rodrigues vectors, translation by linear
+    /// least squares. Motion pairs rotating by less than `min_pair_deg` are skipped (their
+    /// axes are noise); 0 keeps every pair.
+    Tsai {
+        /// Smallest relative rotation of a pair used, degrees.
+        min_pair_deg: f64,
+    },
+}
+
+/// A hand-eye result with its residuals over the motion pairs used.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct HandEye {
+    /// X: the camera pose in the gripper frame (OpenCV's cam2gripper).
+    pub cam2gripper: Rigid,
+    /// RMS over the pairs of the angle between A X and X B, degrees.
+    pub residual_rot_deg: f64,
+    /// RMS over the pairs of the distance between the translations of A X and X B, metres.
+    pub residual_t_m: f64,
+    /// Motion pairs used.
+    pub pairs: usize,
+}
+
+fn validate(poses: &[Rigid]) -> Result<(), CalibError> {
+    for p in poses {
+        if p.t
+            .iter()
+            .chain(p.r.matrix().iter())
+            .any(|v| !v.is_finite())
+        {
+            return Err(CalibError::InvalidInput);
+        }
+        crate::so3::checked(p.r.matrix())?;
+    }
+    Ok(())
+}
+
+/// The motion pairs (A, B) of stations i < j.
+fn pairs<'a>(
+    gripper2base: &'a [Rigid],
+    target2cam: &'a [Rigid],
+) -> impl Iterator<Item = (Rigid, Rigid)> + 'a {
+    let n = gripper2base.len();
+    (0..n).flat_map(move |i| {
+        (i + 1..n).map(move |j| {
+            let a = gripper2base[j].inverse().then(&gripper2base[i]);
+            let b = target2cam[j].then(&target2cam[i].inverse());
+            (a, b)
+        })
+    })
+}
+
+/// Solves A X = X B (see the module docs for the frames).
+///
+/// # Errors
+/// [`CalibError::NotEnoughData`] below 3 stations, [`CalibError::LengthMismatch`],
+/// [`CalibError::InvalidInput`], [`CalibError::Degenerate`] when the motion axes do not
+/// span two directions (the rotation is then not unique) or the translation system is
+/// singular.
+pub fn hand_eye(
+    gripper2base: &[Rigid],
+    target2cam: &[Rigid],
+    method: HandEyeMethod,
+) -> Result<HandEye, CalibError> {
+    if gripper2base.len() != target2cam.len() {
+        return Err(CalibError::LengthMismatch);
+    }
+    if gripper2base.len() < 3 {
+        return Err(CalibError::NotEnoughData {
+            got: gripper2base.len(),
+            needed: 3,
+        });
+    }
+    validate(gripper2base)?;
+    validate(target2cam)?;
+    let keep = |a: &Rigid| match method {
+        HandEyeMethod::Park => true,
+        HandEyeMethod::Tsai { min_pair_deg } => crate::so3::angle_deg(&a.r) >= min_pair_deg,
+    };
+    let r = match method {
+        HandEyeMethod::Park => park_rotation(gripper2base, target2cam)?,
+        HandEyeMethod::Tsai { .. } => tsai_rotation(gripper2base, target2cam, &keep)?,
+    };
+    // Translation: (R_A − I) t_X = R_X t_B − t_A, normal equations over the pairs.
+    let mut n = Matrix3::zeros();
+    let mut rhs = Vector3::zeros();
+    let mut count = 0usize;
+    for (a, b) in pairs(gripper2base, target2cam).filter(|(a, _)| keep(a)) {
+        let c = a.r.matrix() - Matrix3::identity();
+        n += c.transpose() * c;
+        rhs += c.transpose() * (r * b.t - a.t);
+        count += 1;
+    }
+    let t = n
+        .try_inverse()
+        .filter(|_| n.determinant().abs() > 1e-12 * cube(n.norm()).max(1e-300))
+        .ok_or(CalibError::Degenerate)?
+        * rhs;
+    let x = Rigid { r, t };
+    let (mut sr, mut st) = (0.0, 0.0);
+    for (a, b) in pairs(gripper2base, target2cam).filter(|(a, _)| keep(a)) {
+        let (ax, xb) = (a.then(&x), x.then(&b));
+        sr += square(distance_deg(&ax.r, &xb.r));
+        st += (ax.t - xb.t).norm_squared();
+    }
+    let k = count.max(1) as f64;
+    Ok(HandEye {
+        cam2gripper: x,
+        residual_rot_deg: libm::sqrt(sr / k),
+        residual_t_m: libm::sqrt(st / k),
+        pairs: count,
+    })
+}
+
+/// Park & Martin: α = log R_A = R_X log R_B = R_X β; R_X maximises Σ αᵀ R β (Kabsch).
+fn park_rotation(g: &[Rigid], c: &[Rigid]) -> Result<Rotation3<f64>, CalibError> {
+    let mut m = Matrix3::zeros();
+    for (a, b) in pairs(g, c) {
+        m += log(&b.r) * log(&a.r).transpose();
+    }
+    // M = Σ β αᵀ = U S Vᵀ gives R_X = V Uᵀ (det fixed): the projection of Mᵀ.
+    crate::so3::project(&m.transpose())
+}
+
+/// Tsai & Lenz: P = 2 sin(θ/2) n for both motions; skew(P_A + P_B) P′ = P_B − P_A;
+/// P_X = 2 P′ / √(1 + |P′|²).
+fn tsai_rotation(
+    g: &[Rigid],
+    c: &[Rigid],
+    keep: &impl Fn(&Rigid) -> bool,
+) -> Result<Rotation3<f64>, CalibError> {
+    let modified = |r: &Rotation3<f64>| {
+        let w = log(r);
+        let theta = w.norm();
+        if theta < 1e-300 {
+            Vector3::zeros()
+        } else {
+            w * (2.0 * libm::sin(0.5 * theta) / theta)
+        }
+    };
+    let mut n = Matrix3::zeros();
+    let mut rhs = Vector3::zeros();
+    let mut count = 0;
+    for (a, b) in pairs(g, c).filter(|(a, _)| keep(a)) {
+        let (pa, pb) = (modified(&a.r), modified(&b.r));
+        let s = (pa + pb).cross_matrix();
+        n += s.transpose() * s;
+        rhs += s.transpose() * (pb - pa);
+        count += 1;
+    }
+    if count < 2 {
+        return Err(CalibError::NotEnoughData {
+            got: count,
+            needed: 2,
+        });
+    }
+    let det = n.determinant();
+    if !(det.abs() > 1e-12 * cube(n.norm()).max(1e-300)) {
+        return Err(CalibError::Degenerate);
+    }
+    let p = n.try_inverse().ok_or(CalibError::Degenerate)? * rhs;
+    let px = p * (2.0 / libm::sqrt(1.0 + p.norm_squared()));
+    // |P_X| = 2 sin(θ/2).
+    let s = (0.5 * px.norm()).min(1.0);
+    let theta = 2.0 * libm::asin(s);
+    if px.norm() < 1e-300 {
+        return Ok(Rotation3::identity());
+    }
+    // The convention above solves for the rotation with A X = X B; Tsai's P′ relation
+    // holds for R_X mapping camera-motion axes onto gripper-motion axes.
+    Ok(exp(&(px.normalize() * theta)))
+}

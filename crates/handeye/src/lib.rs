@@ -1,0 +1,21 @@
+#![doc = include_str!("../README.md")]
+#![cfg_attr(not(any(test, feature = "std")), no_std)]
+#![forbid(unsafe_code)]
+#![warn(missing_docs)]
+#![cfg_attr(
+    not(test),
+    warn(clippy::unwrap_used, clippy::expect_used, clippy::panic)
+)]
+
+mod axxb;
+mod error;
+mod gps;
+mod imu_camera;
+pub mod so3;
+
+pub use axxb::{hand_eye, HandEye, HandEyeMethod, Rigid};
+pub use error::CalibError;
+pub use gps::{register_thesis, register_umeyama, register_umeyama_2d, rotation_of, Registration};
+pub use imu_camera::{
+    imu_camera_gravity, imu_camera_thesis, theta_gw, ImuCamera, OnlineRgw, OrientationPair,
+};

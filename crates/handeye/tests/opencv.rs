@@ -1,0 +1,81 @@
+//! Hand-eye against OpenCV's calibrateHandEye (fixtures/handeye/make_vectors.py).
+
+use nalgebra::{Matrix3, Rotation3, Vector3};
+use relais_handeye::so3::distance_deg;
+use relais_handeye::{hand_eye, HandEyeMethod, Rigid};
+use serde_json::Value;
+
+fn mat(v: &Value) -> Matrix3<f64> {
+    let r: Vec<Vec<f64>> = v
+        .as_array()
+        .expect("rows")
+        .iter()
+        .map(|row| {
+            row.as_array()
+                .expect("row")
+                .iter()
+                .map(|x| x.as_f64().expect("num"))
+                .collect()
+        })
+        .collect();
+    Matrix3::from_fn(|i, j| r[i][j])
+}
+
+fn vec3(v: &Value) -> Vector3<f64> {
+    let a: Vec<f64> = v
+        .as_array()
+        .expect("vec")
+        .iter()
+        .map(|x| x.as_f64().expect("num"))
+        .collect();
+    Vector3::new(a[0], a[1], a[2])
+}
+
+fn rigids(c: &Value, r: &str, t: &str) -> Vec<Rigid> {
+    c[r].as_array()
+        .expect("R")
+        .iter()
+        .zip(c[t].as_array().expect("t"))
+        .map(|(r, t)| Rigid {
+            r: Rotation3::from_matrix_unchecked(mat(r)),
+            t: vec3(t),
+        })
+        .collect()
+}
+
+#[test]
+fn park_equals_opencv_and_every_method_is_exact_without_noise() {
+    let path = concat!(
+        env!("CARGO_MANIFEST_DIR"),
+        "/../../fixtures/handeye/opencv_vectors.json"
+    );
+    let v: Value =
+        serde_json::from_str(&std::fs::read_to_string(path).expect("vectors")).expect("JSON");
+    for c in v["cases"].as_array().expect("cases") {
+        let g = rigids(c, "R_gripper2base", "t_gripper2base");
+        let t = rigids(c, "R_target2cam", "t_target2cam");
+        let noise = c["noise_deg"].as_f64().expect("noise");
+        let truth = Rotation3::from_matrix_unchecked(mat(&c["R_true"]));
+        let t_true = vec3(&c["t_true"]);
+        let park = hand_eye(&g, &t, HandEyeMethod::Park).expect("park");
+        let cv_park = Rotation3::from_matrix_unchecked(mat(&c["park"]["R"]));
+        let d = distance_deg(&park.cam2gripper.r, &cv_park);
+        assert!(d < 1e-9, "noise {noise}: Park vs OpenCV PARK {d}°");
+        assert!((park.cam2gripper.t - vec3(&c["park"]["t"])).norm() < 1e-9);
+        let tsai = hand_eye(&g, &t, HandEyeMethod::Tsai { min_pair_deg: 0.0 }).expect("tsai");
+        if noise == 0.0 {
+            for (name, r) in [("park", &park), ("tsai", &tsai)] {
+                let e = distance_deg(&r.cam2gripper.r, &truth);
+                assert!(e < 1e-9, "{name} noise-free: {e}°");
+                assert!((r.cam2gripper.t - t_true).norm() < 1e-9, "{name} t");
+                assert!(r.residual_rot_deg < 1e-9);
+            }
+            let cv_tsai = Rotation3::from_matrix_unchecked(mat(&c["tsai"]["R"]));
+            assert!(distance_deg(&tsai.cam2gripper.r, &cv_tsai) < 1e-7);
+        } else {
+            // Near the truth at the noise level.
+            assert!(distance_deg(&park.cam2gripper.r, &truth) < 3.0 * noise);
+            assert!(distance_deg(&tsai.cam2gripper.r, &truth) < 3.0 * noise);
+        }
+    }
+}
