@@ -157,6 +157,10 @@ pub fn hand_eye(
         st += (ax.t - xb.t).norm_squared();
     }
     let k = count.max(1) as f64;
+    if !(t.iter().all(|v| v.is_finite()) && sr.is_finite() && st.is_finite()) {
+        // Inputs so large that the result overflows.
+        return Err(CalibError::InvalidInput);
+    }
     Ok(HandEye {
         cam2gripper: x,
         residual_rot_deg: libm::sqrt(sr / k),
@@ -165,14 +169,68 @@ pub fn hand_eye(
     })
 }
 
+/// Pairs whose rotation is this close to π (radians) have an axis of undefined sign.
+const NEAR_PI: f64 = 1e-4;
+
+/// The rotation vectors of a motion pair, with the sign of a half-turn's axis (which log
+/// cannot know) chosen to agree with `reference` (α ≈ R_X β) when one is given.
+fn aligned_logs(
+    a: &Rigid,
+    b: &Rigid,
+    reference: Option<&Rotation3<f64>>,
+) -> (Vector3<f64>, Vector3<f64>) {
+    let (mut alpha, beta) = (log(&a.r), log(&b.r));
+    if let Some(r) = reference {
+        if alpha.norm() > core::f64::consts::PI - NEAR_PI && alpha.dot(&(r * beta)) < 0.0 {
+            alpha = -alpha;
+        }
+    }
+    (alpha, beta)
+}
+
+fn is_half_turn(a: &Rigid) -> bool {
+    log(&a.r).norm() > core::f64::consts::PI - NEAR_PI
+}
+
+/// Solves for R_X twice when half-turns are present: first without them (their axis
+/// signs are unknown), then with all pairs, their signs aligned to the first estimate.
+fn two_pass(
+    g: &[Rigid],
+    c: &[Rigid],
+    keep: &impl Fn(&Rigid) -> bool,
+    solve: impl Fn(
+        &mut dyn Iterator<Item = (Vector3<f64>, Vector3<f64>)>,
+    ) -> Result<Rotation3<f64>, CalibError>,
+) -> Result<Rotation3<f64>, CalibError> {
+    let any_half = pairs(g, c)
+        .filter(|(a, _)| keep(a))
+        .any(|(a, _)| is_half_turn(&a));
+    let first = solve(
+        &mut pairs(g, c)
+            .filter(|(a, _)| keep(a) && !(any_half && is_half_turn(a)))
+            .map(|(a, b)| aligned_logs(&a, &b, None)),
+    );
+    if !any_half {
+        return first;
+    }
+    let reference = first.ok();
+    solve(
+        &mut pairs(g, c)
+            .filter(|(a, _)| keep(a))
+            .map(|(a, b)| aligned_logs(&a, &b, reference.as_ref())),
+    )
+}
+
 /// Park & Martin: α = log R_A = R_X log R_B = R_X β; R_X maximises Σ αᵀ R β (Kabsch).
 fn park_rotation(g: &[Rigid], c: &[Rigid]) -> Result<Rotation3<f64>, CalibError> {
-    let mut m = Matrix3::zeros();
-    for (a, b) in pairs(g, c) {
-        m += log(&b.r) * log(&a.r).transpose();
-    }
-    // M = Σ β αᵀ = U S Vᵀ gives R_X = V Uᵀ (det fixed): the projection of Mᵀ.
-    crate::so3::project(&m.transpose())
+    two_pass(g, c, &|_| true, |logs| {
+        let mut m = Matrix3::zeros();
+        for (alpha, beta) in logs {
+            m += beta * alpha.transpose();
+        }
+        // M = Σ β αᵀ = U S Vᵀ gives R_X = V Uᵀ (det fixed): the projection of Mᵀ.
+        crate::so3::project(&m.transpose())
+    })
 }
 
 /// Tsai & Lenz: P = 2 sin(θ/2) n for both motions; skew(P_A + P_B) P′ = P_B − P_A;
@@ -182,8 +240,7 @@ fn tsai_rotation(
     c: &[Rigid],
     keep: &impl Fn(&Rigid) -> bool,
 ) -> Result<Rotation3<f64>, CalibError> {
-    let modified = |r: &Rotation3<f64>| {
-        let w = log(r);
+    let modified = |w: Vector3<f64>| {
         let theta = w.norm();
         if theta < 1e-300 {
             Vector3::zeros()
@@ -191,35 +248,33 @@ fn tsai_rotation(
             w * (2.0 * libm::sin(0.5 * theta) / theta)
         }
     };
-    let mut n = Matrix3::zeros();
-    let mut rhs = Vector3::zeros();
-    let mut count = 0;
-    for (a, b) in pairs(g, c).filter(|(a, _)| keep(a)) {
-        let (pa, pb) = (modified(&a.r), modified(&b.r));
-        let s = (pa + pb).cross_matrix();
-        n += s.transpose() * s;
-        rhs += s.transpose() * (pb - pa);
-        count += 1;
-    }
-    if count < 2 {
-        return Err(CalibError::NotEnoughData {
-            got: count,
-            needed: 2,
-        });
-    }
-    let det = n.determinant();
-    if !(det.abs() > 1e-12 * cube(n.norm()).max(1e-300)) {
-        return Err(CalibError::Degenerate);
-    }
-    let p = n.try_inverse().ok_or(CalibError::Degenerate)? * rhs;
-    let px = p * (2.0 / libm::sqrt(1.0 + p.norm_squared()));
-    // |P_X| = 2 sin(θ/2).
-    let s = (0.5 * px.norm()).min(1.0);
-    let theta = 2.0 * libm::asin(s);
-    if px.norm() < 1e-300 {
-        return Ok(Rotation3::identity());
-    }
-    // The convention above solves for the rotation with A X = X B; Tsai's P′ relation
-    // holds for R_X mapping camera-motion axes onto gripper-motion axes.
-    Ok(exp(&(px.normalize() * theta)))
+    two_pass(g, c, keep, |logs| {
+        let mut n = Matrix3::zeros();
+        let mut rhs = Vector3::zeros();
+        let mut count = 0;
+        for (alpha, beta) in logs {
+            let (pa, pb) = (modified(alpha), modified(beta));
+            let s = (pa + pb).cross_matrix();
+            n += s.transpose() * s;
+            rhs += s.transpose() * (pb - pa);
+            count += 1;
+        }
+        if count < 2 {
+            return Err(CalibError::NotEnoughData {
+                got: count,
+                needed: 2,
+            });
+        }
+        if !(n.determinant().abs() > 1e-12 * cube(n.norm()).max(1e-300)) {
+            return Err(CalibError::Degenerate);
+        }
+        let p = n.try_inverse().ok_or(CalibError::Degenerate)? * rhs;
+        let px = p * (2.0 / libm::sqrt(1.0 + p.norm_squared()));
+        if px.norm() < 1e-300 {
+            return Ok(Rotation3::identity());
+        }
+        // |P_X| = 2 sin(θ/2).
+        let theta = 2.0 * libm::asin((0.5 * px.norm()).min(1.0));
+        Ok(exp(&(px.normalize() * theta)))
+    })
 }

@@ -13,7 +13,8 @@ pub enum CalibError {
     },
     /// The two input lists differ in length.
     LengthMismatch,
-    /// An input is NaN, infinite, or a matrix that is not a rotation.
+    /// An input is NaN, infinite, a matrix that is not a rotation, or so large that the
+    /// result overflows.
     InvalidInput,
     /// The motions do not constrain the solution: all rotation axes (or vertical
     /// directions) parallel or coplanar as the method requires, no rotation at all, or

@@ -38,6 +38,25 @@ fn check3(gps: &[Vector3<f64>], cam: &[Vector3<f64>], needed: usize) -> Result<(
     Ok(())
 }
 
+/// The registration, or [`CalibError::InvalidInput`] when inputs so large that it
+/// overflows made any part of it non-finite.
+fn finite(
+    reg: Registration<Matrix3<f64>, Vector3<f64>>,
+) -> Result<Registration<Matrix3<f64>, Vector3<f64>>, CalibError> {
+    let ok = reg
+        .r
+        .iter()
+        .chain(reg.t.iter())
+        .chain(reg.rms.iter())
+        .all(|v| v.is_finite())
+        && reg.scale.is_finite();
+    if ok {
+        Ok(reg)
+    } else {
+        Err(CalibError::InvalidInput)
+    }
+}
+
 fn mean3(p: &[Vector3<f64>]) -> Vector3<f64> {
     p.iter().sum::<Vector3<f64>>() / p.len() as f64
 }
@@ -120,13 +139,12 @@ fn finish_cayley(
     let inv = (Matrix3::identity() - s)
         .try_inverse()
         .ok_or(CalibError::Degenerate)?;
-    let r = (Matrix3::identity() + s) * inv;
-    if r.iter().any(|v| !v.is_finite()) {
-        return Err(CalibError::Degenerate);
-    }
+    // Orthonormal in exact arithmetic; re-projected so rounding (large ‖Ω‖, near 180°)
+    // cannot leave a matrix that is not a rotation.
+    let r = *crate::so3::project(&((Matrix3::identity() + s) * inv))?.matrix();
     let t = mean3(cam) - r * mean3(gps);
     let rms = rms3(gps, cam, 1.0, &r, &t);
-    Ok(Registration {
+    finite(Registration {
         r,
         t,
         scale: 1.0,
@@ -167,7 +185,7 @@ pub fn register_umeyama(
     }
     let sign = (u * v_t).determinant().signum();
     let fix = Matrix3::from_diagonal(&Vector3::new(1.0, 1.0, sign));
-    let r = u * fix * v_t;
+    let r = *crate::so3::project(&(u * fix * v_t))?.matrix();
     let scale = if with_scale {
         (d[0] + d[1] + sign * d[2]) / var
     } else {
@@ -175,7 +193,7 @@ pub fn register_umeyama(
     };
     let t = mc - scale * r * mg;
     let rms = rms3(gps, cam, scale, &r, &t);
-    Ok(Registration { r, t, scale, rms })
+    finite(Registration { r, t, scale, rms })
 }
 
 /// [`register_umeyama`] in the plane (the thesis uses GPS in 2-D): closed form,
@@ -230,12 +248,17 @@ pub fn register_umeyama_2d(
         let e = c - (scale * r * g + t);
         sq += e.component_mul(&e);
     }
-    Ok(Registration {
+    let reg = Registration {
         r,
         t,
         scale,
         rms: (sq / n).map(libm::sqrt),
-    })
+    };
+    if reg.t.iter().chain(reg.rms.iter()).all(|v| v.is_finite()) && scale.is_finite() {
+        Ok(reg)
+    } else {
+        Err(CalibError::InvalidInput)
+    }
 }
 
 /// A 3-D registration's rotation as a rotation type (its matrix is orthonormal with

@@ -121,6 +121,9 @@ fn finish(pairs: &[OrientationPair], r_ci: Rotation3<f64>) -> Result<ImuCamera, 
     for p in pairs {
         sq += square(distance_deg(&p.r_cw, &(r_ci * p.r_ig * r_gw)));
     }
+    if !(sq.is_finite() && theta.is_finite() && spread.is_finite()) {
+        return Err(CalibError::InvalidInput);
+    }
     Ok(ImuCamera {
         r_ci,
         r_gw,

@@ -126,3 +126,18 @@ pub extern "C" fn relais_gp_mean(xs: &[[f64; 2]; 5], ys: &[f64; 5], x: &[f64; 2]
     }
     gp.predict(x).map_or(f64::NAN, |p| p.mean[0])
 }
+
+/// Hand-eye rotation angle (degrees) from four stations given as rotation vectors and
+/// translations, no allocation.
+#[no_mangle]
+pub extern "C" fn relais_hand_eye_angle(gripper: &[[f64; 6]; 4], target: &[[f64; 6]; 4]) -> f64 {
+    use nalgebra::Rotation3;
+    use relais_handeye::{hand_eye, HandEyeMethod, Rigid};
+    let rigid = |v: &[f64; 6]| Rigid {
+        r: Rotation3::from_scaled_axis(Vector3::new(v[0], v[1], v[2])),
+        t: Vector3::new(v[3], v[4], v[5]),
+    };
+    let g = [rigid(&gripper[0]), rigid(&gripper[1]), rigid(&gripper[2]), rigid(&gripper[3])];
+    let t = [rigid(&target[0]), rigid(&target[1]), rigid(&target[2]), rigid(&target[3])];
+    hand_eye(&g, &t, HandEyeMethod::Park).map_or(f64::NAN, |x| x.cam2gripper.r.angle())
+}
