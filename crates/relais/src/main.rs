@@ -1,5 +1,6 @@
 //! `relais`: the command-line tool of the relais workspace.
 
+mod calib;
 mod features;
 mod geo;
 mod gp;
@@ -33,6 +34,9 @@ enum Command {
     /// Gaussian-process regression (the assistance-error predictor) on JSON samples.
     #[command(subcommand)]
     Gp(gp::GpCommand),
+    /// Sensor calibrations: hand-eye, IMU ↔ camera rotation, GPS ↔ camera registration.
+    #[command(subcommand)]
+    Calib(calib::CalibCommand),
 }
 
 fn main() -> ExitCode {
@@ -43,5 +47,6 @@ fn main() -> ExitCode {
         Command::Features(command) => features::run(&command),
         Command::Track(args) => track::run(&args),
         Command::Gp(command) => gp::run(&command),
+        Command::Calib(command) => calib::run(&command),
     }
 }
