@@ -45,6 +45,9 @@ impl Rigid {
     }
 }
 
+/// The pair filter OpenCV 5's `CALIB_HAND_EYE_TSAI` applies, degrees.
+pub const TSAI_OPENCV_RANGE_DEG: (f64, f64) = (17.25, 116.4);
+
 /// The solver.
 #[derive(Debug, Clone, Copy, PartialEq)]
 #[non_exhaustive]
@@ -53,11 +56,13 @@ pub enum HandEyeMethod {
     /// translation by linear least squares.
     Park,
     /// Tsai & Lenz: rotation from the modified Rodrigues vectors, translation by linear
-    /// least squares. Motion pairs rotating by less than `min_pair_deg` are skipped (their
-    /// axes are noise); 0 keeps every pair.
+    /// least squares. Only motion pairs whose gripper rotation lies in `pair_range_deg`
+    /// are used: small motions have noise for axes, and the linear system degrades for
+    /// large ones. (0, 180) keeps every pair; [`TSAI_OPENCV_RANGE_DEG`] is OpenCV 5's
+    /// choice.
     Tsai {
-        /// Smallest relative rotation of a pair used, degrees.
-        min_pair_deg: f64,
+        /// Smallest and largest relative rotation of a pair used, degrees.
+        pair_range_deg: (f64, f64),
     },
 }
 
@@ -128,7 +133,10 @@ pub fn hand_eye(
     validate(target2cam)?;
     let keep = |a: &Rigid| match method {
         HandEyeMethod::Park => true,
-        HandEyeMethod::Tsai { min_pair_deg } => crate::so3::angle_deg(&a.r) >= min_pair_deg,
+        HandEyeMethod::Tsai { pair_range_deg } => {
+            let angle = crate::so3::angle_deg(&a.r);
+            angle >= pair_range_deg.0 && angle <= pair_range_deg.1
+        }
     };
     let r = match method {
         HandEyeMethod::Park => park_rotation(gripper2base, target2cam)?,

@@ -13,7 +13,7 @@ mod gps;
 mod imu_camera;
 pub mod so3;
 
-pub use axxb::{hand_eye, HandEye, HandEyeMethod, Rigid};
+pub use axxb::{hand_eye, HandEye, HandEyeMethod, Rigid, TSAI_OPENCV_RANGE_DEG};
 pub use error::CalibError;
 pub use gps::{register_thesis, register_umeyama, register_umeyama_2d, rotation_of, Registration};
 pub use imu_camera::{

@@ -165,7 +165,9 @@ fn hand_eye_survives_motions_of_exactly_180_degrees() {
     let (g, c) = stations(&x, &motions);
     for method in [
         HandEyeMethod::Park,
-        HandEyeMethod::Tsai { min_pair_deg: 0.0 },
+        HandEyeMethod::Tsai {
+            pair_range_deg: (0.0, 180.0),
+        },
     ] {
         let r = hand_eye(&g, &c, method).unwrap();
         assert!(

@@ -2,7 +2,7 @@
 
 use nalgebra::{Matrix3, Rotation3, Vector3};
 use relais_handeye::so3::distance_deg;
-use relais_handeye::{hand_eye, HandEyeMethod, Rigid};
+use relais_handeye::{hand_eye, HandEyeMethod, Rigid, TSAI_OPENCV_RANGE_DEG};
 use serde_json::Value;
 
 fn mat(v: &Value) -> Matrix3<f64> {
@@ -44,7 +44,7 @@ fn rigids(c: &Value, r: &str, t: &str) -> Vec<Rigid> {
 }
 
 #[test]
-fn park_equals_opencv_and_every_method_is_exact_without_noise() {
+fn park_and_filtered_tsai_equal_opencv_and_every_method_is_exact_without_noise() {
     let path = concat!(
         env!("CARGO_MANIFEST_DIR"),
         "/../../fixtures/handeye/opencv_vectors.json"
@@ -62,7 +62,14 @@ fn park_equals_opencv_and_every_method_is_exact_without_noise() {
         let d = distance_deg(&park.cam2gripper.r, &cv_park);
         assert!(d < 1e-9, "noise {noise}: Park vs OpenCV PARK {d}°");
         assert!((park.cam2gripper.t - vec3(&c["park"]["t"])).norm() < 1e-9);
-        let tsai = hand_eye(&g, &t, HandEyeMethod::Tsai { min_pair_deg: 0.0 }).expect("tsai");
+        let tsai = hand_eye(
+            &g,
+            &t,
+            HandEyeMethod::Tsai {
+                pair_range_deg: (0.0, 180.0),
+            },
+        )
+        .expect("tsai");
         if noise == 0.0 {
             for (name, r) in [("park", &park), ("tsai", &tsai)] {
                 let e = distance_deg(&r.cam2gripper.r, &truth);
@@ -73,6 +80,25 @@ fn park_equals_opencv_and_every_method_is_exact_without_noise() {
             let cv_tsai = Rotation3::from_matrix_unchecked(mat(&c["tsai"]["R"]));
             assert!(distance_deg(&tsai.cam2gripper.r, &cv_tsai) < 1e-7);
         } else {
+            // OpenCV's TSAI with its pair filter, on the same noisy pairs.
+            let f = hand_eye(
+                &g,
+                &t,
+                HandEyeMethod::Tsai {
+                    pair_range_deg: TSAI_OPENCV_RANGE_DEG,
+                },
+            )
+            .expect("filtered tsai");
+            let cv_tsai = Rotation3::from_matrix_unchecked(mat(&c["tsai"]["R"]));
+            let d = distance_deg(&f.cam2gripper.r, &cv_tsai);
+            assert!(
+                d < 1e-9,
+                "noise {noise}: Tsai with OpenCV's filter vs TSAI {d}°"
+            );
+            assert!(
+                (f.cam2gripper.t - vec3(&c["tsai"]["t"])).norm() < 1e-9,
+                "Tsai t"
+            );
             // Near the truth at the noise level.
             assert!(distance_deg(&park.cam2gripper.r, &truth) < 3.0 * noise);
             assert!(distance_deg(&tsai.cam2gripper.r, &truth) < 3.0 * noise);

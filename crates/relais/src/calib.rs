@@ -30,7 +30,7 @@ pub(crate) enum CalibCommand {
 pub(crate) enum HandeyeSolver {
     /// Park & Martin (equal to OpenCV's PARK).
     Park,
-    /// Tsai & Lenz.
+    /// Tsai & Lenz with OpenCV 5's pair filter (17.25° to 116.4°): equal to its TSAI.
     Tsai,
 }
 
@@ -172,7 +172,9 @@ fn handeye(args: &HandeyeArgs) -> Result<Value, String> {
         .collect();
     let method = match args.method {
         HandeyeSolver::Park => HandEyeMethod::Park,
-        HandeyeSolver::Tsai => HandEyeMethod::Tsai { min_pair_deg: 0.0 },
+        HandeyeSolver::Tsai => HandEyeMethod::Tsai {
+            pair_range_deg: relais_handeye::TSAI_OPENCV_RANGE_DEG,
+        },
     };
     let x = hand_eye(&g, &c, method).map_err(|e| e.to_string())?;
     Ok(json!({
