@@ -82,7 +82,15 @@ fn geodesic_optimum(
 fn main() {
     let mut rng = Rng::new(42);
     let trials = 300;
-    let names = ["thesis", "gravity", "Park", "Tsai", "geodesic optimum"];
+    let names = [
+        "thesis",
+        "gravity",
+        "Park",
+        "Tsai (OpenCV's pair filter)",
+        "Horaud",
+        "Andreff",
+        "geodesic optimum",
+    ];
     let mut errors: Vec<Vec<f64>> = vec![Vec::new(); names.len()];
     let mut online_before = Vec::new();
     let mut online_after = Vec::new();
@@ -133,10 +141,20 @@ fn main() {
             },
         )
         .map(|x| x.cam2gripper.r.inverse());
+        let horaud = hand_eye(&g, &c, HandEyeMethod::Horaud).map(|x| x.cam2gripper.r.inverse());
+        let andreff = hand_eye(&g, &c, HandEyeMethod::Andreff).map(|x| x.cam2gripper.r.inverse());
         let optimum = geodesic_optimum(&pairs, thesis.r_ci, thesis.theta_gw_deg.to_radians());
-        for (k, r) in [Ok(thesis.r_ci), Ok(gravity.r_ci), park, tsai, Ok(optimum)]
-            .into_iter()
-            .enumerate()
+        for (k, r) in [
+            Ok(thesis.r_ci),
+            Ok(gravity.r_ci),
+            park,
+            tsai,
+            horaud,
+            andreff,
+            Ok(optimum),
+        ]
+        .into_iter()
+        .enumerate()
         {
             if let Ok(r) = r {
                 errors[k].push(distance_deg(&r, &r_ci));
@@ -171,7 +189,7 @@ fn main() {
         let mean = v.iter().sum::<f64>() / v.len() as f64;
         (mean, v[v.len() / 2], v[v.len() * 9 / 10])
     };
-    let optimum_mean = stats(&mut errors[4].clone()).0;
+    let optimum_mean = stats(&mut errors[6].clone()).0;
     println!("| method | mean R_CI error | median | 90th percentile | mean / optimum's |");
     println!("|---|---:|---:|---:|---:|");
     for (name, e) in names.iter().zip(errors.iter_mut()) {

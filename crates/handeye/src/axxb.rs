@@ -64,6 +64,12 @@ pub enum HandEyeMethod {
         /// Smallest and largest relative rotation of a pair used, degrees.
         pair_range_deg: (f64, f64),
     },
+    /// Horaud & Dornaika (1995): the unit quaternion minimising Σ ‖q_A q_X − q_X q_B‖²
+    /// (smallest eigenvector of a 4 × 4 matrix), translation by linear least squares.
+    Horaud,
+    /// Andreff, Horaud & Espiau (2001): vec(R_X) as the null vector of the stacked
+    /// I − R_B ⊗ R_A, projected onto SO(3); translation by linear least squares.
+    Andreff,
 }
 
 /// A hand-eye result with its residuals over the motion pairs used.
@@ -132,7 +138,7 @@ pub fn hand_eye(
     validate(gripper2base)?;
     validate(target2cam)?;
     let keep = |a: &Rigid| match method {
-        HandEyeMethod::Park => true,
+        HandEyeMethod::Park | HandEyeMethod::Horaud | HandEyeMethod::Andreff => true,
         HandEyeMethod::Tsai { pair_range_deg } => {
             let angle = crate::so3::angle_deg(&a.r);
             angle >= pair_range_deg.0 && angle <= pair_range_deg.1
@@ -141,6 +147,8 @@ pub fn hand_eye(
     let r = match method {
         HandEyeMethod::Park => park_rotation(gripper2base, target2cam)?,
         HandEyeMethod::Tsai { .. } => tsai_rotation(gripper2base, target2cam, &keep)?,
+        HandEyeMethod::Horaud => horaud_rotation(gripper2base, target2cam)?,
+        HandEyeMethod::Andreff => andreff_rotation(gripper2base, target2cam)?,
     };
     // Translation: (R_A − I) t_X = R_X t_B − t_A, normal equations over the pairs.
     let mut n = Matrix3::zeros();
@@ -285,4 +293,83 @@ fn tsai_rotation(
         let theta = 2.0 * libm::asin((0.5 * px.norm()).min(1.0));
         Ok(exp(&(px.normalize() * theta)))
     })
+}
+
+/// The unit quaternion (w, x, y, z) of rotation vector `w`, w ≥ 0 (θ ≤ π).
+fn quaternion(w: &Vector3<f64>) -> nalgebra::Vector4<f64> {
+    let theta = w.norm();
+    if theta < 1e-300 {
+        return nalgebra::Vector4::new(1.0, 0.0, 0.0, 0.0);
+    }
+    let v = w * (libm::sin(0.5 * theta) / theta);
+    nalgebra::Vector4::new(libm::cos(0.5 * theta), v.x, v.y, v.z)
+}
+
+/// Horaud & Dornaika: q_A ⊗ q_X = q_X ⊗ q_B is (L(q_A) − R(q_B)) q_X = 0.
+fn horaud_rotation(g: &[Rigid], c: &[Rigid]) -> Result<Rotation3<f64>, CalibError> {
+    two_pass(g, c, &|_| true, |logs| {
+        let mut m = nalgebra::Matrix4::<f64>::zeros();
+        for (alpha, beta) in logs {
+            let (p, q) = (quaternion(&alpha), quaternion(&beta));
+            #[rustfmt::skip]
+            let l = nalgebra::Matrix4::new(
+                p[0], -p[1], -p[2], -p[3],
+                p[1], p[0], -p[3], p[2],
+                p[2], p[3], p[0], -p[1],
+                p[3], -p[2], p[1], p[0],
+            );
+            #[rustfmt::skip]
+            let r = nalgebra::Matrix4::new(
+                q[0], -q[1], -q[2], -q[3],
+                q[1], q[0], q[3], -q[2],
+                q[2], -q[3], q[0], q[1],
+                q[3], q[2], -q[1], q[0],
+            );
+            let d = l - r;
+            m += d.transpose() * d;
+        }
+        let eig = m.symmetric_eigen();
+        let mut order = [0usize, 1, 2, 3];
+        order.sort_unstable_by(|&a, &b| eig.eigenvalues[a].total_cmp(&eig.eigenvalues[b]));
+        let (lo, next) = (eig.eigenvalues[order[0]], eig.eigenvalues[order[1]]);
+        if !(next - lo > 1e-12 * eig.eigenvalues[order[3]].abs().max(1e-300)) {
+            return Err(CalibError::Degenerate);
+        }
+        let v = eig.eigenvectors.column(order[0]);
+        let q = nalgebra::Quaternion::new(v[0], v[1], v[2], v[3]);
+        Ok(UnitQuaternion::from_quaternion(q).to_rotation_matrix())
+    })
+}
+
+/// Andreff: R_A R_X R_Bᵀ = R_X, so (I − R_B ⊗ R_A) vec(R_X) = 0 (column-major vec).
+fn andreff_rotation(g: &[Rigid], c: &[Rigid]) -> Result<Rotation3<f64>, CalibError> {
+    let mut n = nalgebra::SMatrix::<f64, 9, 9>::zeros();
+    for (a, b) in pairs(g, c) {
+        let (ra, rb) = (a.r.matrix(), b.r.matrix());
+        let mut k = nalgebra::SMatrix::<f64, 9, 9>::identity();
+        for j in 0..3 {
+            for l in 0..3 {
+                for i in 0..3 {
+                    for kk in 0..3 {
+                        k[(3 * j + i, 3 * l + kk)] -= rb[(j, l)] * ra[(i, kk)];
+                    }
+                }
+            }
+        }
+        n += k.transpose() * k;
+    }
+    let eig = n.symmetric_eigen();
+    let mut order: [usize; 9] = core::array::from_fn(|i| i);
+    order.sort_unstable_by(|&a, &b| eig.eigenvalues[a].total_cmp(&eig.eigenvalues[b]));
+    let (lo, next) = (eig.eigenvalues[order[0]], eig.eigenvalues[order[1]]);
+    if !(next - lo > 1e-12 * eig.eigenvalues[order[8]].abs().max(1e-300)) {
+        return Err(CalibError::Degenerate);
+    }
+    let v = eig.eigenvectors.column(order[0]);
+    let mut m = Matrix3::from_fn(|i, j| v[3 * j + i]);
+    // The null vector has an arbitrary scale and sign: det R_X = +1.
+    if m.determinant() < 0.0 {
+        m = -m;
+    }
+    crate::so3::project(&m)
 }

@@ -168,6 +168,8 @@ fn hand_eye_survives_motions_of_exactly_180_degrees() {
         HandEyeMethod::Tsai {
             pair_range_deg: (0.0, 180.0),
         },
+        HandEyeMethod::Horaud,
+        HandEyeMethod::Andreff,
     ] {
         let r = hand_eye(&g, &c, method).unwrap();
         assert!(

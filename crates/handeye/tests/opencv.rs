@@ -70,6 +70,30 @@ fn park_and_filtered_tsai_equal_opencv_and_every_method_is_exact_without_noise()
             },
         )
         .expect("tsai");
+        let horaud = hand_eye(&g, &t, HandEyeMethod::Horaud).expect("horaud");
+        let andreff = hand_eye(&g, &t, HandEyeMethod::Andreff).expect("andreff");
+        // Horaud equals OpenCV's HORAUD on every set, noisy ones included.
+        let cv = Rotation3::from_matrix_unchecked(mat(&c["horaud"]["R"]));
+        let d = distance_deg(&horaud.cam2gripper.r, &cv);
+        assert!(d < 1e-9, "noise {noise}: Horaud vs OpenCV HORAUD {d}°");
+        assert!((horaud.cam2gripper.t - vec3(&c["horaud"]["t"])).norm() < 1e-9);
+        // Andreff: OpenCV solves rotation and translation jointly, we solve the rotation
+        // alone; equal without noise, equally far from the truth with it.
+        let cv = Rotation3::from_matrix_unchecked(mat(&c["andreff"]["R"]));
+        if noise == 0.0 {
+            assert!(distance_deg(&andreff.cam2gripper.r, &cv) < 1e-9);
+            assert!(distance_deg(&andreff.cam2gripper.r, &truth) < 1e-9);
+            assert!((andreff.cam2gripper.t - t_true).norm() < 1e-9);
+        } else {
+            let (ours, theirs) = (
+                distance_deg(&andreff.cam2gripper.r, &truth),
+                distance_deg(&cv, &truth),
+            );
+            assert!(
+                ours < 1.25 * theirs + 0.01,
+                "Andreff {ours}° vs OpenCV's {theirs}°"
+            );
+        }
         if noise == 0.0 {
             for (name, r) in [("park", &park), ("tsai", &tsai)] {
                 let e = distance_deg(&r.cam2gripper.r, &truth);

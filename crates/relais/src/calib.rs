@@ -32,6 +32,10 @@ pub(crate) enum HandeyeSolver {
     Park,
     /// Tsai & Lenz with OpenCV 5's pair filter (17.25° to 116.4°): equal to its TSAI.
     Tsai,
+    /// Horaud & Dornaika (quaternion eigenvector; equal to OpenCV's HORAUD).
+    Horaud,
+    /// Andreff et al. (Kronecker null space).
+    Andreff,
 }
 
 /// Arguments of `relais calib handeye`.
@@ -175,6 +179,8 @@ fn handeye(args: &HandeyeArgs) -> Result<Value, String> {
         HandeyeSolver::Tsai => HandEyeMethod::Tsai {
             pair_range_deg: relais_handeye::TSAI_OPENCV_RANGE_DEG,
         },
+        HandeyeSolver::Horaud => HandEyeMethod::Horaud,
+        HandeyeSolver::Andreff => HandEyeMethod::Andreff,
     };
     let x = hand_eye(&g, &c, method).map_err(|e| e.to_string())?;
     Ok(json!({
