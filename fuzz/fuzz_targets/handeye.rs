@@ -29,7 +29,12 @@ fuzz_target!(|data: &[u8]| {
     };
     let g: Vec<Rigid> = (0..5).map(rigid).collect();
     let c: Vec<Rigid> = (5..10).map(rigid).collect();
-    for method in [HandEyeMethod::Park, HandEyeMethod::Tsai { min_pair_deg: 0.0 }] {
+    for method in [
+        HandEyeMethod::Park,
+        HandEyeMethod::Tsai { pair_range_deg: (0.0, 180.0) },
+        HandEyeMethod::Horaud,
+        HandEyeMethod::Andreff,
+    ] {
         if let Ok(x) = hand_eye(&g, &c, method) {
             assert!(is_rotation(x.cam2gripper.r.matrix()));
             assert!(all_finite(x.cam2gripper.t.as_slice()));
