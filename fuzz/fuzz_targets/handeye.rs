@@ -34,6 +34,7 @@ fuzz_target!(|data: &[u8]| {
         HandEyeMethod::Tsai { pair_range_deg: (0.0, 180.0) },
         HandEyeMethod::Horaud,
         HandEyeMethod::Andreff,
+        HandEyeMethod::Daniilidis,
     ] {
         if let Ok(x) = hand_eye(&g, &c, method) {
             assert!(is_rotation(x.cam2gripper.r.matrix()));

@@ -89,6 +89,7 @@ fn main() {
         "Tsai (OpenCV's pair filter)",
         "Horaud",
         "Andreff",
+        "Daniilidis",
         "geodesic optimum",
     ];
     let mut errors: Vec<Vec<f64>> = vec![Vec::new(); names.len()];
@@ -143,6 +144,8 @@ fn main() {
         .map(|x| x.cam2gripper.r.inverse());
         let horaud = hand_eye(&g, &c, HandEyeMethod::Horaud).map(|x| x.cam2gripper.r.inverse());
         let andreff = hand_eye(&g, &c, HandEyeMethod::Andreff).map(|x| x.cam2gripper.r.inverse());
+        let daniilidis =
+            hand_eye(&g, &c, HandEyeMethod::Daniilidis).map(|x| x.cam2gripper.r.inverse());
         let optimum = geodesic_optimum(&pairs, thesis.r_ci, thesis.theta_gw_deg.to_radians());
         for (k, r) in [
             Ok(thesis.r_ci),
@@ -151,6 +154,7 @@ fn main() {
             tsai,
             horaud,
             andreff,
+            daniilidis,
             Ok(optimum),
         ]
         .into_iter()
@@ -189,7 +193,7 @@ fn main() {
         let mean = v.iter().sum::<f64>() / v.len() as f64;
         (mean, v[v.len() / 2], v[v.len() * 9 / 10])
     };
-    let optimum_mean = stats(&mut errors[6].clone()).0;
+    let optimum_mean = stats(&mut errors[7].clone()).0;
     println!("| method | mean R_CI error | median | 90th percentile | mean / optimum's |");
     println!("|---|---:|---:|---:|---:|");
     for (name, e) in names.iter().zip(errors.iter_mut()) {

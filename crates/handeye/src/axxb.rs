@@ -70,6 +70,9 @@ pub enum HandEyeMethod {
     /// Andreff, Horaud & Espiau (2001): vec(R_X) as the null vector of the stacked
     /// I − R_B ⊗ R_A, projected onto SO(3); translation by linear least squares.
     Andreff,
+    /// Daniilidis (1999): rotation and translation at once from dual quaternions (the
+    /// two-dimensional null space of the stacked motion constraints).
+    Daniilidis,
 }
 
 /// A hand-eye result with its residuals over the motion pairs used.
@@ -138,7 +141,10 @@ pub fn hand_eye(
     validate(gripper2base)?;
     validate(target2cam)?;
     let keep = |a: &Rigid| match method {
-        HandEyeMethod::Park | HandEyeMethod::Horaud | HandEyeMethod::Andreff => true,
+        HandEyeMethod::Park
+        | HandEyeMethod::Horaud
+        | HandEyeMethod::Andreff
+        | HandEyeMethod::Daniilidis => true,
         HandEyeMethod::Tsai { pair_range_deg } => {
             let angle = crate::so3::angle_deg(&a.r);
             angle >= pair_range_deg.0 && angle <= pair_range_deg.1
@@ -149,40 +155,67 @@ pub fn hand_eye(
         HandEyeMethod::Tsai { .. } => tsai_rotation(gripper2base, target2cam, &keep)?,
         HandEyeMethod::Horaud => horaud_rotation(gripper2base, target2cam)?,
         HandEyeMethod::Andreff => andreff_rotation(gripper2base, target2cam)?,
+        HandEyeMethod::Daniilidis => {
+            let x = daniilidis(gripper2base, target2cam)?;
+            return finite(with_residuals(gripper2base, target2cam, x, &keep));
+        }
     };
     // Translation: (R_A − I) t_X = R_X t_B − t_A, normal equations over the pairs.
     let mut n = Matrix3::zeros();
     let mut rhs = Vector3::zeros();
-    let mut count = 0usize;
     for (a, b) in pairs(gripper2base, target2cam).filter(|(a, _)| keep(a)) {
         let c = a.r.matrix() - Matrix3::identity();
         n += c.transpose() * c;
         rhs += c.transpose() * (r * b.t - a.t);
-        count += 1;
     }
     let t = n
         .try_inverse()
         .filter(|_| n.determinant().abs() > 1e-12 * cube(n.norm()).max(1e-300))
         .ok_or(CalibError::Degenerate)?
         * rhs;
-    let x = Rigid { r, t };
-    let (mut sr, mut st) = (0.0, 0.0);
+    finite(with_residuals(
+        gripper2base,
+        target2cam,
+        Rigid { r, t },
+        &keep,
+    ))
+}
+
+/// The result, or [`CalibError::InvalidInput`] when inputs so large that it overflows
+/// left any part of it non-finite.
+fn finite(h: HandEye) -> Result<HandEye, CalibError> {
+    let x = &h.cam2gripper;
+    let ok = x.t.iter().chain(x.r.matrix().iter()).all(|v| v.is_finite())
+        && h.residual_rot_deg.is_finite()
+        && h.residual_t_m.is_finite();
+    if ok {
+        Ok(h)
+    } else {
+        Err(CalibError::InvalidInput)
+    }
+}
+
+/// X with its residuals over the pairs `keep` selects.
+fn with_residuals(
+    gripper2base: &[Rigid],
+    target2cam: &[Rigid],
+    x: Rigid,
+    keep: &impl Fn(&Rigid) -> bool,
+) -> HandEye {
+    let (mut sr, mut st, mut count) = (0.0, 0.0, 0usize);
     for (a, b) in pairs(gripper2base, target2cam).filter(|(a, _)| keep(a)) {
         let (ax, xb) = (a.then(&x), x.then(&b));
         sr += square(distance_deg(&ax.r, &xb.r));
         st += (ax.t - xb.t).norm_squared();
+        count += 1;
     }
     let k = count.max(1) as f64;
-    if !(t.iter().all(|v| v.is_finite()) && sr.is_finite() && st.is_finite()) {
-        // Inputs so large that the result overflows.
-        return Err(CalibError::InvalidInput);
-    }
-    Ok(HandEye {
+    HandEye {
         cam2gripper: x,
         residual_rot_deg: libm::sqrt(sr / k),
         residual_t_m: libm::sqrt(st / k),
         pairs: count,
-    })
+    }
 }
 
 /// Pairs whose rotation is this close to π (radians) have an axis of undefined sign.
@@ -372,4 +405,92 @@ fn andreff_rotation(g: &[Rigid], c: &[Rigid]) -> Result<Rotation3<f64>, CalibErr
         m = -m;
     }
     crate::so3::project(&m)
+}
+
+/// Quaternion product (w, x, y, z).
+fn qmul(p: &nalgebra::Vector4<f64>, q: &nalgebra::Vector4<f64>) -> nalgebra::Vector4<f64> {
+    let (pv, qv) = (
+        Vector3::new(p[1], p[2], p[3]),
+        Vector3::new(q[1], q[2], q[3]),
+    );
+    let w = p[0] * q[0] - pv.dot(&qv);
+    let v = qv * p[0] + pv * q[0] + pv.cross(&qv);
+    nalgebra::Vector4::new(w, v.x, v.y, v.z)
+}
+
+/// Daniilidis: with ǎ = a + ε a′ (a′ = ½ t_A a) and likewise b̌, ǎ q̌ = q̌ b̌ gives per pair
+/// six linear equations in (q, q′); the solution is the combination of the two smallest
+/// right singular vectors with |q| = 1 and q·q′ = 0.
+fn daniilidis(g: &[Rigid], c: &[Rigid]) -> Result<Rigid, CalibError> {
+    // Half-turns have an axis of unknown sign: align them to Park's rotation.
+    let reference = park_rotation(g, c).ok();
+    let mut m = nalgebra::SMatrix::<f64, 8, 8>::zeros();
+    for (a, b) in pairs(g, c) {
+        let (alpha, beta) = aligned_logs(&a, &b, reference.as_ref());
+        let (qa, qb) = (quaternion(&alpha), quaternion(&beta));
+        let pure = |t: &Vector3<f64>| nalgebra::Vector4::new(0.0, t.x, t.y, t.z);
+        let (da, db) = (qmul(&pure(&a.t), &qa) * 0.5, qmul(&pure(&b.t), &qb) * 0.5);
+        let v = |q: &nalgebra::Vector4<f64>| Vector3::new(q[1], q[2], q[3]);
+        let mut s = nalgebra::SMatrix::<f64, 6, 8>::zeros();
+        let (d0, x0) = (v(&qa) - v(&qb), (v(&qa) + v(&qb)).cross_matrix());
+        let (d1, x1) = (v(&da) - v(&db), (v(&da) + v(&db)).cross_matrix());
+        s.fixed_view_mut::<3, 1>(0, 0).copy_from(&d0);
+        s.fixed_view_mut::<3, 3>(0, 1).copy_from(&x0);
+        s.fixed_view_mut::<3, 1>(3, 0).copy_from(&d1);
+        s.fixed_view_mut::<3, 3>(3, 1).copy_from(&x1);
+        s.fixed_view_mut::<3, 1>(3, 4).copy_from(&d0);
+        s.fixed_view_mut::<3, 3>(3, 5).copy_from(&x0);
+        m += s.transpose() * s;
+    }
+    let eig = m.symmetric_eigen();
+    let mut order: [usize; 8] = core::array::from_fn(|i| i);
+    order.sort_unstable_by(|&a, &b| eig.eigenvalues[a].total_cmp(&eig.eigenvalues[b]));
+    let top = eig.eigenvalues[order[7]].abs().max(1e-300);
+    if !(eig.eigenvalues[order[2]] - eig.eigenvalues[order[1]] > 1e-12 * top) {
+        return Err(CalibError::Degenerate);
+    }
+    let split = |k: usize| {
+        let col = eig.eigenvectors.column(order[k]);
+        (
+            nalgebra::Vector4::new(col[0], col[1], col[2], col[3]),
+            nalgebra::Vector4::new(col[4], col[5], col[6], col[7]),
+        )
+    };
+    let ((u1, v1), (u2, v2)) = (split(0), split(1));
+    // q·q′ = 0 is the homogeneous quadratic A λ1² + B λ1 λ2 + C λ2² = 0; solve it for
+    // the ratio whose leading coefficient is the larger (a root may be at infinity).
+    let (ca, cb, cc) = (u1.dot(&v1), u1.dot(&v2) + u2.dot(&v1), u2.dot(&v2));
+    let roots = |lead: f64, mid: f64, last: f64| -> [f64; 2] {
+        let disc = libm::sqrt((mid * mid - 4.0 * lead * last).max(0.0));
+        [(-mid + disc) / (2.0 * lead), (-mid - disc) / (2.0 * lead)]
+    };
+    let candidates: [(f64, f64); 2] = if ca.abs() >= cc.abs() && ca.abs() > 1e-300 {
+        let r = roots(ca, cb, cc);
+        [(r[0], 1.0), (r[1], 1.0)]
+    } else if cc.abs() > 1e-300 {
+        let r = roots(cc, cb, ca);
+        [(1.0, r[0]), (1.0, r[1])]
+    } else {
+        [(1.0, 0.0), (0.0, 1.0)]
+    };
+    // Of the two, the one whose q has the larger norm per unit λ; then |q| = 1.
+    let norm2 = |(l1, l2): (f64, f64)| (u1 * l1 + u2 * l2).norm_squared() / (l1 * l1 + l2 * l2);
+    let (l1, l2) = if norm2(candidates[0]) >= norm2(candidates[1]) {
+        candidates[0]
+    } else {
+        candidates[1]
+    };
+    let scale = 1.0 / (u1 * l1 + u2 * l2).norm().max(1e-300);
+    let (l1, l2) = (l1 * scale, l2 * scale);
+    let q = u1 * l1 + u2 * l2;
+    let qd = v1 * l1 + v2 * l2;
+    let conj = nalgebra::Vector4::new(q[0], -q[1], -q[2], -q[3]);
+    let t4 = qmul(&qd, &conj) * 2.0;
+    let r = UnitQuaternion::from_quaternion(nalgebra::Quaternion::new(q[0], q[1], q[2], q[3]))
+        .to_rotation_matrix();
+    let t = Vector3::new(t4[1], t4[2], t4[3]);
+    if !(t.iter().all(|v| v.is_finite()) && r.matrix().iter().all(|v| v.is_finite())) {
+        return Err(CalibError::InvalidInput);
+    }
+    Ok(Rigid { r, t })
 }

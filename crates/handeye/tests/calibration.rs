@@ -170,6 +170,7 @@ fn hand_eye_survives_motions_of_exactly_180_degrees() {
         },
         HandEyeMethod::Horaud,
         HandEyeMethod::Andreff,
+        HandEyeMethod::Daniilidis,
     ] {
         let r = hand_eye(&g, &c, method).unwrap();
         assert!(
@@ -291,5 +292,35 @@ proptest! {
             prop_assert!(distance_deg(&r.cam2gripper.r, &x.r) < 1e-7);
             prop_assert!((r.cam2gripper.t - x.t).norm() < 1e-7);
         }
+    }
+}
+
+#[test]
+fn pure_rotations_are_solved_by_every_method() {
+    // No translation anywhere (the IMU/camera case as AX = XB): the dual-quaternion null
+    // space is then exactly two-dimensional with a root of the constraint at infinity.
+    let x = Rigid {
+        r: Rotation3::from_euler_angles(-0.4, 0.9, 0.2),
+        t: Vector3::zeros(),
+    };
+    let z = Vector3::zeros();
+    let motions = [
+        (Vector3::new(1.0, 0.0, 0.0), 0.0, z),
+        (Vector3::new(1.0, 0.2, 0.0), 40.0, z),
+        (Vector3::new(0.0, 1.0, 0.3), 70.0, z),
+        (Vector3::new(0.0, 0.3, 1.0), 90.0, z),
+    ];
+    let (g, c) = stations(&x, &motions);
+    let g: Vec<Rigid> = g.iter().map(|p| Rigid { r: p.r, t: z }).collect();
+    let c: Vec<Rigid> = c.iter().map(|p| Rigid { r: p.r, t: z }).collect();
+    for method in [
+        HandEyeMethod::Park,
+        HandEyeMethod::Horaud,
+        HandEyeMethod::Andreff,
+        HandEyeMethod::Daniilidis,
+    ] {
+        let r = hand_eye(&g, &c, method).unwrap();
+        assert!(distance_deg(&r.cam2gripper.r, &x.r) < 1e-9, "{method:?}");
+        assert!(r.cam2gripper.t.norm() < 1e-9, "{method:?}");
     }
 }

@@ -72,6 +72,14 @@ fn park_and_filtered_tsai_equal_opencv_and_every_method_is_exact_without_noise()
         .expect("tsai");
         let horaud = hand_eye(&g, &t, HandEyeMethod::Horaud).expect("horaud");
         let andreff = hand_eye(&g, &t, HandEyeMethod::Andreff).expect("andreff");
+        let dq = hand_eye(&g, &t, HandEyeMethod::Daniilidis).expect("daniilidis");
+        let cv = Rotation3::from_matrix_unchecked(mat(&c["daniilidis"]["R"]));
+        let d = distance_deg(&dq.cam2gripper.r, &cv);
+        assert!(
+            d < 1e-9,
+            "noise {noise}: Daniilidis vs OpenCV DANIILIDIS {d}°"
+        );
+        assert!((dq.cam2gripper.t - vec3(&c["daniilidis"]["t"])).norm() < 1e-9);
         // Horaud equals OpenCV's HORAUD on every set, noisy ones included.
         let cv = Rotation3::from_matrix_unchecked(mat(&c["horaud"]["R"]));
         let d = distance_deg(&horaud.cam2gripper.r, &cv);

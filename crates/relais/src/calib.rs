@@ -36,6 +36,8 @@ pub(crate) enum HandeyeSolver {
     Horaud,
     /// Andreff et al. (Kronecker null space).
     Andreff,
+    /// Daniilidis (dual quaternions; equal to OpenCV's DANIILIDIS).
+    Daniilidis,
 }
 
 /// Arguments of `relais calib handeye`.
@@ -181,6 +183,7 @@ fn handeye(args: &HandeyeArgs) -> Result<Value, String> {
         },
         HandeyeSolver::Horaud => HandEyeMethod::Horaud,
         HandeyeSolver::Andreff => HandEyeMethod::Andreff,
+        HandeyeSolver::Daniilidis => HandEyeMethod::Daniilidis,
     };
     let x = hand_eye(&g, &c, method).map_err(|e| e.to_string())?;
     Ok(json!({
