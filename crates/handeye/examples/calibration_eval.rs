@@ -90,6 +90,7 @@ fn main() {
         "Horaud",
         "Andreff",
         "Daniilidis",
+        "Shah (robot-world, OpenCV's SHAH)",
         "geodesic optimum",
     ];
     let mut errors: Vec<Vec<f64>> = vec![Vec::new(); names.len()];
@@ -146,6 +147,21 @@ fn main() {
         let andreff = hand_eye(&g, &c, HandEyeMethod::Andreff).map(|x| x.cam2gripper.r.inverse());
         let daniilidis =
             hand_eye(&g, &c, HandEyeMethod::Daniilidis).map(|x| x.cam2gripper.r.inverse());
+        let world2cam: Vec<Rigid> = pairs
+            .iter()
+            .map(|p| Rigid {
+                r: p.r_cw,
+                t: Vector3::zeros(),
+            })
+            .collect();
+        let base2imu: Vec<Rigid> = pairs
+            .iter()
+            .map(|p| Rigid {
+                r: p.r_ig,
+                t: Vector3::zeros(),
+            })
+            .collect();
+        let shah = relais_handeye::robot_world_shah(&world2cam, &base2imu).map(|rw| rw.z.r);
         let optimum = geodesic_optimum(&pairs, thesis.r_ci, thesis.theta_gw_deg.to_radians());
         for (k, r) in [
             Ok(thesis.r_ci),
@@ -155,6 +171,7 @@ fn main() {
             horaud,
             andreff,
             daniilidis,
+            shah,
             Ok(optimum),
         ]
         .into_iter()
@@ -193,7 +210,7 @@ fn main() {
         let mean = v.iter().sum::<f64>() / v.len() as f64;
         (mean, v[v.len() / 2], v[v.len() * 9 / 10])
     };
-    let optimum_mean = stats(&mut errors[7].clone()).0;
+    let optimum_mean = stats(&mut errors[8].clone()).0;
     println!("| method | mean R_CI error | median | 90th percentile | mean / optimum's |");
     println!("|---|---:|---:|---:|---:|");
     for (name, e) in names.iter().zip(errors.iter_mut()) {

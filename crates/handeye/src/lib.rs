@@ -11,6 +11,7 @@ mod axxb;
 mod error;
 mod gps;
 mod imu_camera;
+mod robot_world;
 pub mod so3;
 
 pub use axxb::{hand_eye, HandEye, HandEyeMethod, Rigid, TSAI_OPENCV_RANGE_DEG};
@@ -19,3 +20,4 @@ pub use gps::{register_thesis, register_umeyama, register_umeyama_2d, rotation_o
 pub use imu_camera::{
     imu_camera_gravity, imu_camera_thesis, theta_gw, ImuCamera, OnlineRgw, OrientationPair,
 };
+pub use robot_world::{robot_world_shah, RobotWorld};

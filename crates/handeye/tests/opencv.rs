@@ -137,3 +137,40 @@ fn park_and_filtered_tsai_equal_opencv_and_every_method_is_exact_without_noise()
         }
     }
 }
+
+#[test]
+fn shah_equals_opencv_robot_world_and_is_exact_without_noise() {
+    use relais_handeye::robot_world_shah;
+    let path = concat!(
+        env!("CARGO_MANIFEST_DIR"),
+        "/../../fixtures/handeye/opencv_vectors.json"
+    );
+    let v: Value =
+        serde_json::from_str(&std::fs::read_to_string(path).expect("vectors")).expect("JSON");
+    for c in v["robot_world"].as_array().expect("robot_world") {
+        let a = rigids(c, "R_world2cam", "t_world2cam");
+        let b = rigids(c, "R_base2gripper", "t_base2gripper");
+        let noise = c["noise_deg"].as_f64().expect("noise");
+        let rw = robot_world_shah(&a, &b).expect("shah");
+        let (rx, rz) = (
+            Rotation3::from_matrix_unchecked(mat(&c["R_X"])),
+            Rotation3::from_matrix_unchecked(mat(&c["R_Z"])),
+        );
+        let cv_x = Rotation3::from_matrix_unchecked(mat(&c["shah"]["R_base2world"]));
+        let cv_z = Rotation3::from_matrix_unchecked(mat(&c["shah"]["R_gripper2cam"]));
+        let (dx, dz) = (distance_deg(&rw.x.r, &cv_x), distance_deg(&rw.z.r, &cv_z));
+        assert!(
+            dx < 1e-9 && dz < 1e-9,
+            "noise {noise}: Shah vs OpenCV SHAH {dx}°, {dz}°"
+        );
+        assert!((rw.x.t - vec3(&c["shah"]["t_base2world"])).norm() < 1e-9);
+        assert!((rw.z.t - vec3(&c["shah"]["t_gripper2cam"])).norm() < 1e-9);
+        if noise == 0.0 {
+            assert!(distance_deg(&rw.x.r, &rx) < 1e-9 && distance_deg(&rw.z.r, &rz) < 1e-9);
+            assert!(
+                (rw.x.t - vec3(&c["t_X"])).norm() < 1e-9
+                    && (rw.z.t - vec3(&c["t_Z"])).norm() < 1e-9
+            );
+        }
+    }
+}

@@ -17,7 +17,8 @@ pub(crate) enum CalibCommand {
     /// [R...], "t_gripper2base": [[3]...], "R_target2cam": [R...], "t_target2cam": [[3]...]};
     /// output {"R_cam2gripper": R, "t_cam2gripper": [3], "residual_rot_deg", "residual_t_m"}.
     Handeye(HandeyeArgs),
-    /// IMU ↔ camera rotation: input {"R_CW": [R...], "R_IG": [R...]}; output {"R_CI": R,
+    /// IMU ↔ camera rotation (methods thesis, gravity, shah): input {"R_CW": [R...],
+    /// "R_IG": [R...]}; output {"R_CI": R,
     /// "R_GW": R, "theta_GW_deg", "theta_spread_deg", "residual_deg"}.
     ImuCamera(ImuCameraArgs),
     /// GPS ↔ camera registration: input {"p_gps": [[x, y(, z)]...], "p_cam": [[...]...]};
@@ -57,6 +58,9 @@ pub(crate) enum ImuSolver {
     Thesis,
     /// Optimal rotation for the same vertical directions (gravity alignment).
     Gravity,
+    /// Shah's robot-world / hand-eye closed form (equal to OpenCV's SHAH); R_GW is then a
+    /// general rotation, reported as it is.
+    Shah,
 }
 
 /// Arguments of `relais calib imu-camera`.
@@ -210,9 +214,23 @@ fn imu_camera(args: &ImuCameraArgs) -> Result<Value, String> {
         .zip(ig)
         .map(|(r_cw, r_ig)| OrientationPair { r_cw, r_ig })
         .collect();
+    if args.method == ImuSolver::Shah {
+        let zero = Vector3::zeros();
+        let a: Vec<Rigid> = pairs.iter().map(|p| Rigid { r: p.r_cw, t: zero }).collect();
+        let b: Vec<Rigid> = pairs.iter().map(|p| Rigid { r: p.r_ig, t: zero }).collect();
+        let rw = relais_handeye::robot_world_shah(&a, &b).map_err(|e| e.to_string())?;
+        let r_gw = rw.x.r.inverse();
+        let m = r_gw.matrix();
+        return Ok(json!({
+            "R_CI": rows3(rw.z.r.matrix()),
+            "R_GW": rows3(m),
+            "theta_GW_deg": (m[(1, 0)] - m[(0, 1)]).atan2(m[(0, 0)] + m[(1, 1)]).to_degrees(),
+            "residual_deg": rw.residual_rot_deg,
+        }));
+    }
     let c = match args.method {
         ImuSolver::Thesis => imu_camera_thesis(&pairs),
-        ImuSolver::Gravity => imu_camera_gravity(&pairs),
+        ImuSolver::Gravity | ImuSolver::Shah => imu_camera_gravity(&pairs),
     }
     .map_err(|e| e.to_string())?;
     Ok(json!({

@@ -104,7 +104,7 @@ fn imu_camera_and_gps_camera_recover_known_calibrations() {
         );
         ig.push(r);
     }
-    for method in ["thesis", "gravity"] {
+    for method in ["thesis", "gravity", "shah"] {
         let input = json!({"R_CW": cw, "R_IG": ig});
         let (code, stdout, stderr) = relais_stdin(
             &["calib", "imu-camera", "-", "--method", method],
