@@ -20,4 +20,4 @@ pub use gps::{register_thesis, register_umeyama, register_umeyama_2d, rotation_o
 pub use imu_camera::{
     imu_camera_gravity, imu_camera_thesis, theta_gw, ImuCamera, OnlineRgw, OrientationPair,
 };
-pub use robot_world::{robot_world_shah, RobotWorld};
+pub use robot_world::{robot_world_li, robot_world_shah, RobotWorld};

@@ -108,10 +108,75 @@ pub fn robot_world_shah(a: &[Rigid], b: &[Rigid]) -> Result<RobotWorld, CalibErr
         r: rz,
         t: Vector3::new(sol[3], sol[4], sol[5]),
     };
+    finish(a, b, x, z)
+}
+
+/// Li, Wang & Wu (2010): rotations and translations of A X = Z B at once, as the linear
+/// least-squares solution of (row-major vec)
+/// (R_A ⊗ I) vec R_X − (I ⊗ R_Bᵀ) vec R_Z = 0 and (I ⊗ t_Bᵀ) vec R_Z − R_A t_X + t_Z = t_A,
+/// the rotations then projected onto SO(3) and the translations kept.
+///
+/// # Errors
+/// As [`robot_world_shah`].
+pub fn robot_world_li(a: &[Rigid], b: &[Rigid]) -> Result<RobotWorld, CalibError> {
+    if a.len() != b.len() {
+        return Err(CalibError::LengthMismatch);
+    }
+    if a.len() < 3 {
+        return Err(CalibError::NotEnoughData {
+            got: a.len(),
+            needed: 3,
+        });
+    }
+    for p in a.iter().chain(b) {
+        crate::so3::checked(p.r.matrix())?;
+        if p.t.iter().any(|v| !v.is_finite()) {
+            return Err(CalibError::InvalidInput);
+        }
+    }
+    let mut n = SMatrix::<f64, 24, 24>::zeros();
+    let mut rhs = SMatrix::<f64, 24, 1>::zeros();
+    for (pa, pb) in a.iter().zip(b) {
+        let (ra, rb) = (pa.r.matrix(), pb.r.matrix());
+        let mut m = SMatrix::<f64, 12, 24>::zeros();
+        let mut d = SMatrix::<f64, 12, 1>::zeros();
+        for i in 0..3 {
+            for j in 0..3 {
+                for k in 0..3 {
+                    // (R_A ⊗ I)[(3i + k, 3j + k)] = R_A[i, j]
+                    m[(3 * i + k, 3 * j + k)] += ra[(i, j)];
+                    // (I ⊗ R_Bᵀ)[(3i + j, 3i + k)] = R_B[k, j]
+                    m[(3 * i + j, 9 + 3 * i + k)] -= rb[(k, j)];
+                }
+                // (I ⊗ t_Bᵀ)[(i, 3i + j)] = t_B[j]
+                m[(9 + i, 9 + 3 * i + j)] += pb.t[j];
+                m[(9 + i, 18 + j)] -= ra[(i, j)];
+            }
+            m[(9 + i, 21 + i)] += 1.0;
+            d[9 + i] = pa.t[i];
+        }
+        n += m.transpose() * m;
+        rhs += m.transpose() * d;
+    }
+    let chol = n.cholesky().ok_or(CalibError::Degenerate)?;
+    let w = chol.solve(&rhs);
+    let mx = Matrix3::from_fn(|i, j| w[3 * i + j]);
+    let mz = Matrix3::from_fn(|i, j| w[9 + 3 * i + j]);
+    let x = Rigid {
+        r: project(&mx)?,
+        t: Vector3::new(w[18], w[19], w[20]),
+    };
+    let z = Rigid {
+        r: project(&mz)?,
+        t: Vector3::new(w[21], w[22], w[23]),
+    };
+    finish(a, b, x, z)
+}
+
+fn finish(a: &[Rigid], b: &[Rigid], x: Rigid, z: Rigid) -> Result<RobotWorld, CalibError> {
     let (mut sr, mut st) = (0.0, 0.0);
     for (pa, pb) in a.iter().zip(b) {
-        let (ax_r, zb_r) = (pa.r * x.r, z.r * pb.r);
-        let d = crate::so3::distance_deg(&ax_r, &zb_r);
+        let d = crate::so3::distance_deg(&(pa.r * x.r), &(z.r * pb.r));
         sr += d * d;
         st += ((pa.r * x.t + pa.t) - (z.r * pb.t + z.t)).norm_squared();
     }

@@ -139,7 +139,7 @@ fn park_and_filtered_tsai_equal_opencv_and_every_method_is_exact_without_noise()
 }
 
 #[test]
-fn shah_equals_opencv_robot_world_and_is_exact_without_noise() {
+fn shah_and_li_equal_opencv_robot_world_and_are_exact_without_noise() {
     use relais_handeye::robot_world_shah;
     let path = concat!(
         env!("CARGO_MANIFEST_DIR"),
@@ -165,6 +165,16 @@ fn shah_equals_opencv_robot_world_and_is_exact_without_noise() {
         );
         assert!((rw.x.t - vec3(&c["shah"]["t_base2world"])).norm() < 1e-9);
         assert!((rw.z.t - vec3(&c["shah"]["t_gripper2cam"])).norm() < 1e-9);
+        let li = relais_handeye::robot_world_li(&a, &b).expect("li");
+        let cv_x = Rotation3::from_matrix_unchecked(mat(&c["li"]["R_base2world"]));
+        let cv_z = Rotation3::from_matrix_unchecked(mat(&c["li"]["R_gripper2cam"]));
+        let (dx, dz) = (distance_deg(&li.x.r, &cv_x), distance_deg(&li.z.r, &cv_z));
+        assert!(
+            dx < 1e-9 && dz < 1e-9,
+            "noise {noise}: Li vs OpenCV LI {dx}°, {dz}°"
+        );
+        assert!((li.x.t - vec3(&c["li"]["t_base2world"])).norm() < 1e-9);
+        assert!((li.z.t - vec3(&c["li"]["t_gripper2cam"])).norm() < 1e-9);
         if noise == 0.0 {
             assert!(distance_deg(&rw.x.r, &rx) < 1e-9 && distance_deg(&rw.z.r, &rz) < 1e-9);
             assert!(

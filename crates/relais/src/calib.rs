@@ -17,8 +17,9 @@ pub(crate) enum CalibCommand {
     /// [R...], "t_gripper2base": [[3]...], "R_target2cam": [R...], "t_target2cam": [[3]...]};
     /// output {"R_cam2gripper": R, "t_cam2gripper": [3], "residual_rot_deg", "residual_t_m"}.
     Handeye(HandeyeArgs),
-    /// IMU ↔ camera rotation (methods thesis, gravity, shah): input {"R_CW": [R...],
-    /// "R_IG": [R...]}; output {"R_CI": R,
+    /// IMU ↔ camera rotation (methods thesis, gravity, shah, li): input {"R_CW": [R...],
+    /// "R_IG": [R...], "t_CW": [[3]...], "t_IG": [[3]...] (optional; li needs them)};
+    /// output {"R_CI": R,
     /// "R_GW": R, "theta_GW_deg", "theta_spread_deg", "residual_deg"}.
     ImuCamera(ImuCameraArgs),
     /// GPS ↔ camera registration: input {"p_gps": [[x, y(, z)]...], "p_cam": [[...]...]};
@@ -61,6 +62,8 @@ pub(crate) enum ImuSolver {
     /// Shah's robot-world / hand-eye closed form (equal to OpenCV's SHAH); R_GW is then a
     /// general rotation, reported as it is.
     Shah,
+    /// Li, Wang & Wu's simultaneous linear solution (equal to OpenCV's LI).
+    Li,
 }
 
 /// Arguments of `relais calib imu-camera`.
@@ -214,11 +217,42 @@ fn imu_camera(args: &ImuCameraArgs) -> Result<Value, String> {
         .zip(ig)
         .map(|(r_cw, r_ig)| OrientationPair { r_cw, r_ig })
         .collect();
-    if args.method == ImuSolver::Shah {
-        let zero = Vector3::zeros();
-        let a: Vec<Rigid> = pairs.iter().map(|p| Rigid { r: p.r_cw, t: zero }).collect();
-        let b: Vec<Rigid> = pairs.iter().map(|p| Rigid { r: p.r_ig, t: zero }).collect();
-        let rw = relais_handeye::robot_world_shah(&a, &b).map_err(|e| e.to_string())?;
+    if matches!(args.method, ImuSolver::Shah | ImuSolver::Li) {
+        // Translations are optional (zero when absent); Li's method needs them.
+        let optional = |name: &str| -> Result<Vec<Vector3<f64>>, String> {
+            if v.get(name).is_some() {
+                let t = list(&v, name, vec3)?;
+                if t.len() != pairs.len() {
+                    return Err(format!("\"{name}\" needs one entry per observation"));
+                }
+                Ok(t)
+            } else {
+                Ok(vec![Vector3::zeros(); pairs.len()])
+            }
+        };
+        let (t_cw, t_ig) = (optional("t_CW")?, optional("t_IG")?);
+        if args.method == ImuSolver::Li && t_cw.iter().chain(&t_ig).all(|t| t.norm() == 0.0) {
+            return Err(
+                "Li's method needs translations (\"t_CW\", \"t_IG\"): rotations alone fix no scale"
+                    .into(),
+            );
+        }
+        let a: Vec<Rigid> = pairs
+            .iter()
+            .zip(&t_cw)
+            .map(|(p, t)| Rigid { r: p.r_cw, t: *t })
+            .collect();
+        let b: Vec<Rigid> = pairs
+            .iter()
+            .zip(&t_ig)
+            .map(|(p, t)| Rigid { r: p.r_ig, t: *t })
+            .collect();
+        let rw = if args.method == ImuSolver::Shah {
+            relais_handeye::robot_world_shah(&a, &b)
+        } else {
+            relais_handeye::robot_world_li(&a, &b)
+        }
+        .map_err(|e| e.to_string())?;
         let r_gw = rw.x.r.inverse();
         let m = r_gw.matrix();
         return Ok(json!({
@@ -230,7 +264,7 @@ fn imu_camera(args: &ImuCameraArgs) -> Result<Value, String> {
     }
     let c = match args.method {
         ImuSolver::Thesis => imu_camera_thesis(&pairs),
-        ImuSolver::Gravity | ImuSolver::Shah => imu_camera_gravity(&pairs),
+        ImuSolver::Gravity | ImuSolver::Shah | ImuSolver::Li => imu_camera_gravity(&pairs),
     }
     .map_err(|e| e.to_string())?;
     Ok(json!({

@@ -118,6 +118,12 @@ fn imu_camera_and_gps_camera_recover_known_calibrations() {
         );
         assert!(out["residual_deg"].as_f64().expect("res") < 1e-9);
     }
+    let (code, _, stderr) = relais_stdin(
+        &["calib", "imu-camera", "-", "--method", "li"],
+        &json!({"R_CW": cw, "R_IG": ig}).to_string(),
+    );
+    assert_eq!(code, Some(1));
+    assert!(stderr.contains("needs translations"), "{stderr}");
     // A 2-D track turned by 30° and moved.
     let (c, s) = (30f64.to_radians().cos(), 30f64.to_radians().sin());
     let gps: Vec<[f64; 2]> = (0..8)
