@@ -7,10 +7,10 @@
 #![allow(clippy::unwrap_used, clippy::expect_used)]
 
 use nalgebra::{Rotation3, Vector3};
-use relais_handeye::so3::{distance_deg, exp, log};
+use relais_handeye::so3::distance_deg;
 use relais_handeye::{
-    hand_eye, imu_camera_gravity, imu_camera_thesis, HandEyeMethod, OnlineRgw, OrientationPair,
-    Rigid,
+    hand_eye, imu_camera_gravity, imu_camera_thesis, refine_imu_camera, theta_gw, HandEyeMethod,
+    ImuCamera, OnlineRgw, OrientationPair, Rigid,
 };
 use relais_test_support::Rng;
 
@@ -26,57 +26,23 @@ fn rz(t: f64) -> Rotation3<f64> {
     Rotation3::from_axis_angle(&Vector3::z_axis(), t)
 }
 
-/// The geodesic least-squares optimum over (R_CI, θ_GW): Gauss–Newton with numeric
-/// Jacobians from a starting estimate.
-fn geodesic_optimum(
-    pairs: &[OrientationPair],
-    start: Rotation3<f64>,
-    theta0: f64,
-) -> Rotation3<f64> {
-    let residuals = |r: &Rotation3<f64>, t: f64| -> Vec<f64> {
-        pairs
-            .iter()
-            .flat_map(|p| {
-                let e = log(&(p.r_cw.inverse() * (r * p.r_ig * rz(t))));
-                [e.x, e.y, e.z]
-            })
-            .collect()
-    };
-    let (mut r, mut t) = (start, theta0);
-    for _ in 0..20 {
-        let f0 = residuals(&r, t);
-        let h = 1e-7;
-        let mut jac = vec![[0.0; 4]; f0.len()];
-        for k in 0..4 {
-            let (rk, tk) = if k < 3 {
-                let mut d = Vector3::zeros();
-                d[k] = h;
-                (exp(&d) * r, t)
-            } else {
-                (r, t + h)
-            };
-            let fk = residuals(&rk, tk);
-            for (row, (a, b)) in jac.iter_mut().zip(fk.iter().zip(&f0)) {
-                row[k] = (a - b) / h;
-            }
-        }
-        let mut jtj = nalgebra::Matrix4::<f64>::zeros();
-        let mut jtf = nalgebra::Vector4::<f64>::zeros();
-        for (row, f) in jac.iter().zip(&f0) {
-            let j = nalgebra::Vector4::from(*row);
-            jtj += j * j.transpose();
-            jtf += j * *f;
-        }
-        let Some(step) = jtj.try_inverse().map(|m| -(m * jtf)) else {
-            break;
-        };
-        r = exp(&Vector3::new(step[0], step[1], step[2])) * r;
-        t += step[3];
-        if step.norm() < 1e-12 {
-            break;
-        }
+/// An R_CI estimate refined to the geodesic optimum over (R_CI, θ_GW), θ started from the
+/// circular mean of the per-pair angles.
+fn refined(pairs: &[OrientationPair], r_ci: Rotation3<f64>) -> Rotation3<f64> {
+    let (mut s, mut c) = (0.0, 0.0);
+    for p in pairs {
+        let t = theta_gw(p, &r_ci);
+        s += t.sin();
+        c += t.cos();
     }
-    r
+    let start = ImuCamera {
+        r_ci,
+        r_gw: rz(s.atan2(c)),
+        theta_gw_deg: s.atan2(c).to_degrees(),
+        theta_spread_deg: 0.0,
+        residual_deg: 0.0,
+    };
+    refine_imu_camera(pairs, &start, 20).map_or(r_ci, |r| r.r_ci)
 }
 
 fn main() {
@@ -91,9 +57,10 @@ fn main() {
         "Andreff",
         "Daniilidis",
         "Shah (robot-world, OpenCV's SHAH)",
-        "geodesic optimum",
     ];
     let mut errors: Vec<Vec<f64>> = vec![Vec::new(); names.len()];
+    let mut refined_errors: Vec<Vec<f64>> = vec![Vec::new(); names.len()];
+    let mut optimum_errors: Vec<f64> = Vec::new();
     let mut online_before = Vec::new();
     let mut online_after = Vec::new();
     for _ in 0..trials {
@@ -162,7 +129,8 @@ fn main() {
             })
             .collect();
         let shah = relais_handeye::robot_world_shah(&world2cam, &base2imu).map(|rw| rw.z.r);
-        let optimum = geodesic_optimum(&pairs, thesis.r_ci, thesis.theta_gw_deg.to_radians());
+        let optimum = refined(&pairs, thesis.r_ci);
+        optimum_errors.push(distance_deg(&optimum, &r_ci));
         for (k, r) in [
             Ok(thesis.r_ci),
             Ok(gravity.r_ci),
@@ -172,13 +140,13 @@ fn main() {
             andreff,
             daniilidis,
             shah,
-            Ok(optimum),
         ]
         .into_iter()
         .enumerate()
         {
             if let Ok(r) = r {
                 errors[k].push(distance_deg(&r, &r_ci));
+                refined_errors[k].push(distance_deg(&refined(&pairs, r), &r_ci));
             }
         }
         // Online R_GW: a heading that drifts by up to ±8° near the building.
@@ -210,16 +178,27 @@ fn main() {
         let mean = v.iter().sum::<f64>() / v.len() as f64;
         (mean, v[v.len() / 2], v[v.len() * 9 / 10])
     };
-    let optimum_mean = stats(&mut errors[8].clone()).0;
-    println!("| method | mean R_CI error | median | 90th percentile | mean / optimum's |");
-    println!("|---|---:|---:|---:|---:|");
-    for (name, e) in names.iter().zip(errors.iter_mut()) {
+    let (optimum_mean, optimum_median, optimum_p90) = stats(&mut optimum_errors);
+    println!(
+        "| method | mean R_CI error | median | 90th percentile | mean / optimum's | refined: mean | refined / optimum's |"
+    );
+    println!("|---|---:|---:|---:|---:|---:|---:|");
+    for ((name, e), f) in names
+        .iter()
+        .zip(errors.iter_mut())
+        .zip(refined_errors.iter_mut())
+    {
         let (mean, median, p90) = stats(e);
+        let (fmean, _, _) = stats(f);
         println!(
-            "| {name} | {mean:.3}° | {median:.3}° | {p90:.3}° | {:.2} |",
-            mean / optimum_mean
+            "| {name} | {mean:.3}° | {median:.3}° | {p90:.3}° | {:.2} | {fmean:.3}° | {:.2} |",
+            mean / optimum_mean,
+            fmean / optimum_mean
         );
     }
+    println!(
+        "| geodesic optimum | {optimum_mean:.3}° | {optimum_median:.3}° | {optimum_p90:.3}° | 1.00 | | |"
+    );
     let (b, bm, _) = stats(&mut online_before);
     let (a, am, _) = stats(&mut online_after);
     println!();

@@ -103,6 +103,14 @@ fn validate(poses: &[Rigid]) -> Result<(), CalibError> {
 }
 
 /// The motion pairs (A, B) of stations i < j.
+pub(crate) fn motion_pairs<'a>(
+    gripper2base: &'a [Rigid],
+    target2cam: &'a [Rigid],
+) -> impl Iterator<Item = (Rigid, Rigid)> + 'a {
+    pairs(gripper2base, target2cam)
+}
+
+/// The motion pairs (A, B) of stations i < j.
 fn pairs<'a>(
     gripper2base: &'a [Rigid],
     target2cam: &'a [Rigid],
@@ -178,6 +186,33 @@ pub fn hand_eye(
         target2cam,
         Rigid { r, t },
         &keep,
+    ))
+}
+
+/// X with the rotation `r` and the translation solved for it by linear least squares
+/// over every pair, with residuals.
+pub(crate) fn with_translation(
+    gripper2base: &[Rigid],
+    target2cam: &[Rigid],
+    r: Rotation3<f64>,
+) -> Result<HandEye, CalibError> {
+    let mut n = Matrix3::zeros();
+    let mut rhs = Vector3::zeros();
+    for (a, b) in pairs(gripper2base, target2cam) {
+        let c = a.r.matrix() - Matrix3::identity();
+        n += c.transpose() * c;
+        rhs += c.transpose() * (r * b.t - a.t);
+    }
+    let t = n
+        .try_inverse()
+        .filter(|_| n.determinant().abs() > 1e-12 * cube(n.norm()).max(1e-300))
+        .ok_or(CalibError::Degenerate)?
+        * rhs;
+    finite(with_residuals(
+        gripper2base,
+        target2cam,
+        Rigid { r, t },
+        &|_| true,
     ))
 }
 

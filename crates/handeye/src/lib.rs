@@ -11,6 +11,7 @@ mod axxb;
 mod error;
 mod gps;
 mod imu_camera;
+mod refine;
 mod robot_world;
 pub mod so3;
 
@@ -20,4 +21,5 @@ pub use gps::{register_thesis, register_umeyama, register_umeyama_2d, rotation_o
 pub use imu_camera::{
     imu_camera_gravity, imu_camera_thesis, theta_gw, ImuCamera, OnlineRgw, OrientationPair,
 };
+pub use refine::{refine_hand_eye, refine_imu_camera};
 pub use robot_world::{robot_world_li, robot_world_shah, RobotWorld};

@@ -324,3 +324,71 @@ fn pure_rotations_are_solved_by_every_method() {
         assert!(r.cam2gripper.t.norm() < 1e-9, "{method:?}");
     }
 }
+
+#[test]
+fn geodesic_refinement_lowers_the_residual_and_keeps_exact_solutions() {
+    use relais_handeye::{refine_hand_eye, refine_imu_camera};
+    // IMU/camera: noisy observations, refined from the thesis's estimate.
+    let r_ci = Rotation3::from_euler_angles(1.4, -0.2, 0.7);
+    let mut pairs = orientation_pairs(&r_ci, &rz(37.0));
+    let exact = imu_camera_thesis(&pairs).unwrap();
+    let kept = refine_imu_camera(&pairs, &exact, 10).unwrap();
+    assert!(distance_deg(&kept.r_ci, &r_ci) < 1e-9 && (kept.theta_gw_deg - 37.0).abs() < 1e-9);
+    for (k, p) in pairs.iter_mut().enumerate() {
+        let wobble = Rotation3::from_euler_angles(0.01 * (k as f64).sin(), -0.008 * k as f64, 0.02);
+        p.r_ig = wobble * p.r_ig;
+    }
+    let start = imu_camera_thesis(&pairs).unwrap();
+    let better = refine_imu_camera(&pairs, &start, 20).unwrap();
+    assert!(
+        better.residual_deg <= start.residual_deg + 1e-12,
+        "{better:?} vs {start:?}"
+    );
+    // Hand-eye: the same for a noisy Tsai start.
+    let x = Rigid {
+        r: Rotation3::from_euler_angles(-0.4, 0.9, 0.2),
+        t: Vector3::new(0.05, -0.02, 0.1),
+    };
+    let motions = [
+        (Vector3::new(1.0, 0.0, 0.0), 0.0, Vector3::zeros()),
+        (
+            Vector3::new(1.0, 0.2, 0.0),
+            40.0,
+            Vector3::new(0.1, 0.0, 0.0),
+        ),
+        (
+            Vector3::new(0.0, 1.0, 0.3),
+            70.0,
+            Vector3::new(0.0, 0.2, 0.0),
+        ),
+        (
+            Vector3::new(0.0, 0.3, 1.0),
+            90.0,
+            Vector3::new(0.0, 0.0, 0.3),
+        ),
+        (
+            Vector3::new(1.0, 1.0, 0.0),
+            120.0,
+            Vector3::new(0.1, 0.1, 0.0),
+        ),
+    ];
+    let (g, mut c) = stations(&x, &motions);
+    let tsai = HandEyeMethod::Tsai {
+        pair_range_deg: (0.0, 180.0),
+    };
+    let exact = hand_eye(&g, &c, tsai).unwrap();
+    let kept = refine_hand_eye(&g, &c, &exact, 10).unwrap();
+    assert!(
+        distance_deg(&kept.cam2gripper.r, &x.r) < 1e-9 && (kept.cam2gripper.t - x.t).norm() < 1e-9
+    );
+    for (k, p) in c.iter_mut().enumerate() {
+        p.r =
+            Rotation3::from_euler_angles(0.004 * k as f64, -0.006, 0.003 * (k as f64).cos()) * p.r;
+    }
+    let start = hand_eye(&g, &c, tsai).unwrap();
+    let better = refine_hand_eye(&g, &c, &start, 20).unwrap();
+    assert!(
+        better.residual_rot_deg <= start.residual_rot_deg + 1e-12,
+        "{better:?} vs {start:?}"
+    );
+}

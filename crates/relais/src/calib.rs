@@ -50,6 +50,10 @@ pub(crate) struct HandeyeArgs {
     /// Solver.
     #[arg(long, value_enum, default_value_t = HandeyeSolver::Park)]
     method: HandeyeSolver,
+    /// Refine the rotation to the geodesic least-squares optimum (Gauss–Newton on SO(3))
+    /// after the closed form.
+    #[arg(long)]
+    refine: bool,
 }
 
 /// IMU/camera solver.
@@ -74,6 +78,9 @@ pub(crate) struct ImuCameraArgs {
     /// Solver.
     #[arg(long, value_enum, default_value_t = ImuSolver::Thesis)]
     method: ImuSolver,
+    /// Refine R_CI and θ_GW to the geodesic least-squares optimum (thesis and gravity).
+    #[arg(long)]
+    refine: bool,
 }
 
 /// GPS/camera solver.
@@ -192,7 +199,10 @@ fn handeye(args: &HandeyeArgs) -> Result<Value, String> {
         HandeyeSolver::Andreff => HandEyeMethod::Andreff,
         HandeyeSolver::Daniilidis => HandEyeMethod::Daniilidis,
     };
-    let x = hand_eye(&g, &c, method).map_err(|e| e.to_string())?;
+    let mut x = hand_eye(&g, &c, method).map_err(|e| e.to_string())?;
+    if args.refine {
+        x = relais_handeye::refine_hand_eye(&g, &c, &x, 20).map_err(|e| e.to_string())?;
+    }
     Ok(json!({
         "R_cam2gripper": rows3(x.cam2gripper.r.matrix()),
         "t_cam2gripper": x.cam2gripper.t.as_slice(),
@@ -262,11 +272,14 @@ fn imu_camera(args: &ImuCameraArgs) -> Result<Value, String> {
             "residual_deg": rw.residual_rot_deg,
         }));
     }
-    let c = match args.method {
+    let mut c = match args.method {
         ImuSolver::Thesis => imu_camera_thesis(&pairs),
         ImuSolver::Gravity | ImuSolver::Shah | ImuSolver::Li => imu_camera_gravity(&pairs),
     }
     .map_err(|e| e.to_string())?;
+    if args.refine {
+        c = relais_handeye::refine_imu_camera(&pairs, &c, 20).map_err(|e| e.to_string())?;
+    }
     Ok(json!({
         "R_CI": rows3(c.r_ci.matrix()),
         "R_GW": rows3(c.r_gw.matrix()),

@@ -107,7 +107,7 @@ fn imu_camera_and_gps_camera_recover_known_calibrations() {
     for method in ["thesis", "gravity", "shah"] {
         let input = json!({"R_CW": cw, "R_IG": ig});
         let (code, stdout, stderr) = relais_stdin(
-            &["calib", "imu-camera", "-", "--method", method],
+            &["calib", "imu-camera", "-", "--method", method, "--refine"],
             &input.to_string(),
         );
         assert_eq!(code, Some(0), "{stderr}");
