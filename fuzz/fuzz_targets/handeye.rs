@@ -35,10 +35,14 @@ fuzz_target!(|data: &[u8]| {
         HandEyeMethod::Horaud,
         HandEyeMethod::Andreff,
         HandEyeMethod::Daniilidis,
+        HandEyeMethod::AxisAlignment,
     ] {
         if let Ok(x) = hand_eye(&g, &c, method) {
             assert!(is_rotation(x.cam2gripper.r.matrix()));
             assert!(all_finite(x.cam2gripper.t.as_slice()));
+            if let Ok(r) = relais_handeye::refine_hand_eye(&g, &c, &x, 3) {
+                assert!(is_rotation(r.cam2gripper.r.matrix()));
+            }
         }
     }
     let pairs: Vec<OrientationPair> = (0..5)

@@ -57,6 +57,7 @@ fn main() {
         "Andreff",
         "Daniilidis",
         "Shah (robot-world, OpenCV's SHAH)",
+        "axis alignment (Horn / Davenport)",
     ];
     let mut errors: Vec<Vec<f64>> = vec![Vec::new(); names.len()];
     let mut refined_errors: Vec<Vec<f64>> = vec![Vec::new(); names.len()];
@@ -129,6 +130,8 @@ fn main() {
             })
             .collect();
         let shah = relais_handeye::robot_world_shah(&world2cam, &base2imu).map(|rw| rw.z.r);
+        let axes =
+            hand_eye(&g, &c, HandEyeMethod::AxisAlignment).map(|x| x.cam2gripper.r.inverse());
         let optimum = refined(&pairs, thesis.r_ci);
         optimum_errors.push(distance_deg(&optimum, &r_ci));
         for (k, r) in [
@@ -140,6 +143,7 @@ fn main() {
             andreff,
             daniilidis,
             shah,
+            axes,
         ]
         .into_iter()
         .enumerate()

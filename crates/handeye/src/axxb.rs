@@ -73,6 +73,10 @@ pub enum HandEyeMethod {
     /// Daniilidis (1999): rotation and translation at once from dual quaternions (the
     /// two-dimensional null space of the stacked motion constraints).
     Daniilidis,
+    /// Vector alignment as for gravity (Horn's closed form, equivalent to Davenport's
+    /// q-method): the rotation that best maps the unit motion axes of the camera onto
+    /// those of the gripper, every pair weighted alike; translation by least squares.
+    AxisAlignment,
 }
 
 /// A hand-eye result with its residuals over the motion pairs used.
@@ -152,7 +156,8 @@ pub fn hand_eye(
         HandEyeMethod::Park
         | HandEyeMethod::Horaud
         | HandEyeMethod::Andreff
-        | HandEyeMethod::Daniilidis => true,
+        | HandEyeMethod::Daniilidis
+        | HandEyeMethod::AxisAlignment => true,
         HandEyeMethod::Tsai { pair_range_deg } => {
             let angle = crate::so3::angle_deg(&a.r);
             angle >= pair_range_deg.0 && angle <= pair_range_deg.1
@@ -163,6 +168,7 @@ pub fn hand_eye(
         HandEyeMethod::Tsai { .. } => tsai_rotation(gripper2base, target2cam, &keep)?,
         HandEyeMethod::Horaud => horaud_rotation(gripper2base, target2cam)?,
         HandEyeMethod::Andreff => andreff_rotation(gripper2base, target2cam)?,
+        HandEyeMethod::AxisAlignment => axis_rotation(gripper2base, target2cam)?,
         HandEyeMethod::Daniilidis => {
             let x = daniilidis(gripper2base, target2cam)?;
             return finite(with_residuals(gripper2base, target2cam, x, &keep));
@@ -313,6 +319,21 @@ fn park_rotation(g: &[Rigid], c: &[Rigid]) -> Result<Rotation3<f64>, CalibError>
             m += beta * alpha.transpose();
         }
         // M = Σ β αᵀ = U S Vᵀ gives R_X = V Uᵀ (det fixed): the projection of Mᵀ.
+        crate::so3::project(&m.transpose())
+    })
+}
+
+/// Unit-axis alignment: R_X maximises Σ n_Aᵀ R n_B over the unit axes (pairs that barely
+/// rotate have no axis and are skipped).
+fn axis_rotation(g: &[Rigid], c: &[Rigid]) -> Result<Rotation3<f64>, CalibError> {
+    two_pass(g, c, &|_| true, |logs| {
+        let mut m = Matrix3::zeros();
+        for (alpha, beta) in logs {
+            let (la, lb) = (alpha.norm(), beta.norm());
+            if la > 1e-9 && lb > 1e-9 {
+                m += (beta / lb) * (alpha / la).transpose();
+            }
+        }
         crate::so3::project(&m.transpose())
     })
 }

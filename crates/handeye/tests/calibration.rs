@@ -318,6 +318,7 @@ fn pure_rotations_are_solved_by_every_method() {
         HandEyeMethod::Horaud,
         HandEyeMethod::Andreff,
         HandEyeMethod::Daniilidis,
+        HandEyeMethod::AxisAlignment,
     ] {
         let r = hand_eye(&g, &c, method).unwrap();
         assert!(distance_deg(&r.cam2gripper.r, &x.r) < 1e-9, "{method:?}");

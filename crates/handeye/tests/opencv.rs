@@ -72,6 +72,13 @@ fn park_and_filtered_tsai_equal_opencv_and_every_method_is_exact_without_noise()
         .expect("tsai");
         let horaud = hand_eye(&g, &t, HandEyeMethod::Horaud).expect("horaud");
         let andreff = hand_eye(&g, &t, HandEyeMethod::Andreff).expect("andreff");
+        let axes = hand_eye(&g, &t, HandEyeMethod::AxisAlignment).expect("axes");
+        if noise == 0.0 {
+            assert!(distance_deg(&axes.cam2gripper.r, &truth) < 1e-9);
+            assert!((axes.cam2gripper.t - t_true).norm() < 1e-9);
+        } else {
+            assert!(distance_deg(&axes.cam2gripper.r, &truth) < 3.0 * noise);
+        }
         let dq = hand_eye(&g, &t, HandEyeMethod::Daniilidis).expect("daniilidis");
         let cv = Rotation3::from_matrix_unchecked(mat(&c["daniilidis"]["R"]));
         let d = distance_deg(&dq.cam2gripper.r, &cv);

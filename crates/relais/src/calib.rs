@@ -40,6 +40,8 @@ pub(crate) enum HandeyeSolver {
     Andreff,
     /// Daniilidis (dual quaternions; equal to OpenCV's DANIILIDIS).
     Daniilidis,
+    /// Gravity-style vector alignment (Horn / Davenport q-method) of the unit motion axes.
+    Gravity,
 }
 
 /// Arguments of `relais calib handeye`.
@@ -198,6 +200,7 @@ fn handeye(args: &HandeyeArgs) -> Result<Value, String> {
         HandeyeSolver::Horaud => HandEyeMethod::Horaud,
         HandeyeSolver::Andreff => HandEyeMethod::Andreff,
         HandeyeSolver::Daniilidis => HandEyeMethod::Daniilidis,
+        HandeyeSolver::Gravity => HandEyeMethod::AxisAlignment,
     };
     let mut x = hand_eye(&g, &c, method).map_err(|e| e.to_string())?;
     if args.refine {
