@@ -12,7 +12,7 @@ use std::process::ExitCode;
 /// `relais calib` subcommands. Rotations are nested 3×3 arrays of rows, metres, degrees
 /// where named.
 #[derive(Debug, Subcommand)]
-pub(crate) enum CalibCommand {
+pub enum CalibCommand {
     /// AX = XB hand-eye with OpenCV's calibrateHandEye names: input {"R_gripper2base":
     /// [R...], "t_gripper2base": [[3]...], "R_target2cam": [R...], "t_target2cam": [[3]...]};
     /// output {"R_cam2gripper": R, "t_cam2gripper": [3], "residual_rot_deg", "residual_t_m"}.
@@ -29,7 +29,7 @@ pub(crate) enum CalibCommand {
 
 /// Hand-eye solver.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, ValueEnum)]
-pub(crate) enum HandeyeSolver {
+pub enum HandeyeSolver {
     /// Park & Martin (equal to OpenCV's PARK).
     Park,
     /// Tsai & Lenz with OpenCV 5's pair filter (17.25° to 116.4°): equal to its TSAI.
@@ -46,7 +46,7 @@ pub(crate) enum HandeyeSolver {
 
 /// Arguments of `relais calib handeye`.
 #[derive(Debug, Args)]
-pub(crate) struct HandeyeArgs {
+pub struct HandeyeArgs {
     /// JSON input file, or "-".
     file: String,
     /// Solver.
@@ -60,7 +60,7 @@ pub(crate) struct HandeyeArgs {
 
 /// IMU/camera solver.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, ValueEnum)]
-pub(crate) enum ImuSolver {
+pub enum ImuSolver {
     /// The thesis's linear least squares on the vertical, projected onto SO(3).
     Thesis,
     /// Optimal rotation for the same vertical directions (gravity alignment).
@@ -74,7 +74,7 @@ pub(crate) enum ImuSolver {
 
 /// Arguments of `relais calib imu-camera`.
 #[derive(Debug, Args)]
-pub(crate) struct ImuCameraArgs {
+pub struct ImuCameraArgs {
     /// JSON input file, or "-".
     file: String,
     /// Solver.
@@ -87,7 +87,7 @@ pub(crate) struct ImuCameraArgs {
 
 /// GPS/camera solver.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, ValueEnum)]
-pub(crate) enum GpsSolver {
+pub enum GpsSolver {
     /// Normalised difference vectors + Cayley (the thesis, eq. 4.28–4.34).
     Thesis,
     /// Least-squares optimum (Umeyama).
@@ -96,7 +96,7 @@ pub(crate) enum GpsSolver {
 
 /// Arguments of `relais calib gps-camera`.
 #[derive(Debug, Args)]
-pub(crate) struct GpsCameraArgs {
+pub struct GpsCameraArgs {
     /// JSON input file, or "-".
     file: String,
     /// Solver.
@@ -107,13 +107,16 @@ pub(crate) struct GpsCameraArgs {
     scale: bool,
 }
 
-fn read(file: &str) -> Result<Value, String> {
-    let text = if file == "-" {
-        std::io::read_to_string(std::io::stdin()).map_err(|e| format!("standard input: {e}"))?
+fn read(file: &str) -> Result<String, String> {
+    if file == "-" {
+        std::io::read_to_string(std::io::stdin()).map_err(|e| format!("standard input: {e}"))
     } else {
-        std::fs::read_to_string(file).map_err(|e| format!("{file}: {e}"))?
-    };
-    serde_json::from_str(&text).map_err(|e| format!("{file}: {e}"))
+        std::fs::read_to_string(file).map_err(|e| format!("{file}: {e}"))
+    }
+}
+
+fn parse(text: &str) -> Result<Value, String> {
+    serde_json::from_str(text).map_err(|e| e.to_string())
 }
 
 fn numbers(v: &Value, what: &str) -> Result<Vec<f64>, String> {
@@ -173,8 +176,12 @@ fn rows3(m: &Matrix3<f64>) -> Value {
         .collect::<Vec<_>>())
 }
 
-fn handeye(args: &HandeyeArgs) -> Result<Value, String> {
-    let v = read(&args.file)?;
+/// `relais calib handeye` on the JSON text of its input.
+///
+/// # Errors
+/// A message for malformed input or a calibration error.
+pub fn handeye_json(text: &str, method: HandeyeSolver, refine: bool) -> Result<Value, String> {
+    let v = parse(text)?;
     let rg = list(&v, "R_gripper2base", rotation)?;
     let tg = list(&v, "t_gripper2base", vec3)?;
     let rc = list(&v, "R_target2cam", rotation)?;
@@ -192,7 +199,7 @@ fn handeye(args: &HandeyeArgs) -> Result<Value, String> {
         .zip(tc)
         .map(|(r, t)| Rigid { r, t })
         .collect();
-    let method = match args.method {
+    let method = match method {
         HandeyeSolver::Park => HandEyeMethod::Park,
         HandeyeSolver::Tsai => HandEyeMethod::Tsai {
             pair_range_deg: relais_handeye::TSAI_OPENCV_RANGE_DEG,
@@ -203,7 +210,7 @@ fn handeye(args: &HandeyeArgs) -> Result<Value, String> {
         HandeyeSolver::Gravity => HandEyeMethod::AxisAlignment,
     };
     let mut x = hand_eye(&g, &c, method).map_err(|e| e.to_string())?;
-    if args.refine {
+    if refine {
         x = relais_handeye::refine_hand_eye(&g, &c, &x, 20).map_err(|e| e.to_string())?;
     }
     Ok(json!({
@@ -214,8 +221,12 @@ fn handeye(args: &HandeyeArgs) -> Result<Value, String> {
     }))
 }
 
-fn imu_camera(args: &ImuCameraArgs) -> Result<Value, String> {
-    let v = read(&args.file)?;
+/// `relais calib imu-camera` on the JSON text of its input.
+///
+/// # Errors
+/// A message for malformed input or a calibration error.
+pub fn imu_camera_json(text: &str, method: ImuSolver, refine: bool) -> Result<Value, String> {
+    let v = parse(text)?;
     let cw = list(&v, "R_CW", rotation)?;
     let ig = list(&v, "R_IG", rotation)?;
     if cw.len() != ig.len() {
@@ -230,7 +241,7 @@ fn imu_camera(args: &ImuCameraArgs) -> Result<Value, String> {
         .zip(ig)
         .map(|(r_cw, r_ig)| OrientationPair { r_cw, r_ig })
         .collect();
-    if matches!(args.method, ImuSolver::Shah | ImuSolver::Li) {
+    if matches!(method, ImuSolver::Shah | ImuSolver::Li) {
         // Translations are optional (zero when absent); Li's method needs them.
         let optional = |name: &str| -> Result<Vec<Vector3<f64>>, String> {
             if v.get(name).is_some() {
@@ -244,7 +255,7 @@ fn imu_camera(args: &ImuCameraArgs) -> Result<Value, String> {
             }
         };
         let (t_cw, t_ig) = (optional("t_CW")?, optional("t_IG")?);
-        if args.method == ImuSolver::Li && t_cw.iter().chain(&t_ig).all(|t| t.norm() == 0.0) {
+        if method == ImuSolver::Li && t_cw.iter().chain(&t_ig).all(|t| t.norm() == 0.0) {
             return Err(
                 "Li's method needs translations (\"t_CW\", \"t_IG\"): rotations alone fix no scale"
                     .into(),
@@ -260,7 +271,7 @@ fn imu_camera(args: &ImuCameraArgs) -> Result<Value, String> {
             .zip(&t_ig)
             .map(|(p, t)| Rigid { r: p.r_ig, t: *t })
             .collect();
-        let rw = if args.method == ImuSolver::Shah {
+        let rw = if method == ImuSolver::Shah {
             relais_handeye::robot_world_shah(&a, &b)
         } else {
             relais_handeye::robot_world_li(&a, &b)
@@ -275,12 +286,12 @@ fn imu_camera(args: &ImuCameraArgs) -> Result<Value, String> {
             "residual_deg": rw.residual_rot_deg,
         }));
     }
-    let mut c = match args.method {
+    let mut c = match method {
         ImuSolver::Thesis => imu_camera_thesis(&pairs),
         ImuSolver::Gravity | ImuSolver::Shah | ImuSolver::Li => imu_camera_gravity(&pairs),
     }
     .map_err(|e| e.to_string())?;
-    if args.refine {
+    if refine {
         c = relais_handeye::refine_imu_camera(&pairs, &c, 20).map_err(|e| e.to_string())?;
     }
     Ok(json!({
@@ -292,21 +303,25 @@ fn imu_camera(args: &ImuCameraArgs) -> Result<Value, String> {
     }))
 }
 
-fn gps_camera(args: &GpsCameraArgs) -> Result<Value, String> {
-    let v = read(&args.file)?;
+/// `relais calib gps-camera` on the JSON text of its input.
+///
+/// # Errors
+/// A message for malformed input or a registration error.
+pub fn gps_camera_json(text: &str, method: GpsSolver, scale: bool) -> Result<Value, String> {
+    let v = parse(text)?;
     let gps = list(&v, "p_gps", numbers)?;
     let cam = list(&v, "p_cam", numbers)?;
     let dim = gps.first().map_or(0, Vec::len);
     if !(dim == 2 || dim == 3) || gps.iter().chain(&cam).any(|p| p.len() != dim) {
         return Err("every point needs the same 2 or 3 coordinates".into());
     }
-    if args.scale && args.method == GpsSolver::Thesis {
+    if scale && method == GpsSolver::Thesis {
         return Err("--scale needs --method umeyama (the thesis's method has no scale)".into());
     }
-    if dim == 2 && args.method == GpsSolver::Umeyama {
+    if dim == 2 && method == GpsSolver::Umeyama {
         let g: Vec<Vector2<f64>> = gps.iter().map(|p| Vector2::new(p[0], p[1])).collect();
         let c: Vec<Vector2<f64>> = cam.iter().map(|p| Vector2::new(p[0], p[1])).collect();
-        let r = register_umeyama_2d(&g, &c, args.scale).map_err(|e| e.to_string())?;
+        let r = register_umeyama_2d(&g, &c, scale).map_err(|e| e.to_string())?;
         return Ok(json!({
             "R": [[r.r[(0, 0)], r.r[(0, 1)]], [r.r[(1, 0)], r.r[(1, 1)]]],
             "t": r.t.as_slice(), "scale": r.scale, "rms_m": r.rms.as_slice(),
@@ -315,9 +330,9 @@ fn gps_camera(args: &GpsCameraArgs) -> Result<Value, String> {
     let lift = |p: &Vec<f64>| Vector3::new(p[0], p[1], if dim == 3 { p[2] } else { 0.0 });
     let g: Vec<Vector3<f64>> = gps.iter().map(lift).collect();
     let c: Vec<Vector3<f64>> = cam.iter().map(lift).collect();
-    let r = match args.method {
+    let r = match method {
         GpsSolver::Thesis => register_thesis(&g, &c),
-        GpsSolver::Umeyama => register_umeyama(&g, &c, args.scale),
+        GpsSolver::Umeyama => register_umeyama(&g, &c, scale),
     }
     .map_err(|e| e.to_string())?;
     if dim == 2 {
@@ -330,11 +345,20 @@ fn gps_camera(args: &GpsCameraArgs) -> Result<Value, String> {
 }
 
 /// Runs `relais calib`.
-pub(crate) fn run(command: &CalibCommand) -> ExitCode {
+pub fn run(command: &CalibCommand) -> ExitCode {
     let (name, result) = match command {
-        CalibCommand::Handeye(a) => ("handeye", handeye(a)),
-        CalibCommand::ImuCamera(a) => ("imu-camera", imu_camera(a)),
-        CalibCommand::GpsCamera(a) => ("gps-camera", gps_camera(a)),
+        CalibCommand::Handeye(a) => (
+            "handeye",
+            read(&a.file).and_then(|t| handeye_json(&t, a.method, a.refine)),
+        ),
+        CalibCommand::ImuCamera(a) => (
+            "imu-camera",
+            read(&a.file).and_then(|t| imu_camera_json(&t, a.method, a.refine)),
+        ),
+        CalibCommand::GpsCamera(a) => (
+            "gps-camera",
+            read(&a.file).and_then(|t| gps_camera_json(&t, a.method, a.scale)),
+        ),
     };
     match result {
         Ok(v) => {

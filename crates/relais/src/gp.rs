@@ -15,7 +15,7 @@ const MAX_N: usize = 64;
 
 /// `relais gp` subcommands.
 #[derive(Debug, Subcommand)]
-pub(crate) enum GpCommand {
+pub enum GpCommand {
     /// Predict at query points from training samples with a fixed kernel. Input (FILE or
     /// "-"): {"kernel": {"type": "se"|"matern12"|"matern32"|"matern52", "variance": c,
     /// "length_scales": [..], "noise": σw², "jitter": 1e-10}, "prior_mean":
@@ -27,7 +27,7 @@ pub(crate) enum GpCommand {
 
 /// Arguments of `relais gp predict`.
 #[derive(Debug, Args)]
-pub(crate) struct PredictArgs {
+pub struct PredictArgs {
     /// JSON input file, or "-" for standard input.
     file: String,
 }
@@ -71,7 +71,15 @@ fn run_inner(args: &PredictArgs) -> Result<Value, String> {
     } else {
         std::fs::read_to_string(&args.file).map_err(|e| format!("{}: {e}", args.file))?
     };
-    let v: Value = serde_json::from_str(&text).map_err(|e| format!("{}: {e}", args.file))?;
+    predict_json(&text).map_err(|e| format!("{}: {e}", args.file))
+}
+
+/// `relais gp predict` on the JSON text of its input: the output object, or the message.
+///
+/// # Errors
+/// A message for malformed JSON, missing or inconsistent fields, or a GP error.
+pub fn predict_json(text: &str) -> Result<Value, String> {
+    let v: Value = serde_json::from_str(text).map_err(|e| e.to_string())?;
     let k = v.get("kernel").ok_or("\"kernel\" is missing")?;
     let kind = match k["type"].as_str() {
         Some("se") => KernelKind::SquaredExponential,
@@ -178,7 +186,7 @@ fn run_inner(args: &PredictArgs) -> Result<Value, String> {
 }
 
 /// Runs `relais gp`.
-pub(crate) fn run(command: &GpCommand) -> ExitCode {
+pub fn run(command: &GpCommand) -> ExitCode {
     let GpCommand::Predict(args) = command;
     match run_inner(args) {
         Ok(v) => {

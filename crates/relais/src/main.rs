@@ -1,13 +1,12 @@
 //! `relais`: the command-line tool of the relais workspace.
 
-mod calib;
 mod features;
 mod geo;
-mod gp;
 mod pose;
 mod track;
 
 use clap::{Parser, Subcommand};
+use relais::{calib, gp};
 use std::process::ExitCode;
 
 /// relais: camera pose from natural features, with GPS and IMU taking over when vision fails.

@@ -1,0 +1,6 @@
+//! The library side of the `relais` command-line tool: the JSON commands as functions
+//! (text in, JSON value or message out), so they can be tested and fuzzed without a
+//! process. The binary (`src/main.rs`) adds the argument parsing and the files.
+
+pub mod calib;
+pub mod gp;
