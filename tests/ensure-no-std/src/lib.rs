@@ -141,3 +141,13 @@ pub extern "C" fn relais_hand_eye_angle(gripper: &[[f64; 6]; 4], target: &[[f64;
     let t = [rigid(&target[0]), rigid(&target[1]), rigid(&target[2]), rigid(&target[3])];
     hand_eye(&g, &t, HandEyeMethod::Park).map_or(f64::NAN, |x| x.cam2gripper.r.angle())
 }
+
+/// Sentences framed from a byte buffer (a sensor hub's UART ring), no allocation.
+#[no_mangle]
+pub extern "C" fn relais_nmea_count(bytes: &[u8; 512]) -> u64 {
+    let mut framer = relais_nmea::Framer::<160>::new();
+    for &b in bytes.iter() {
+        let _ = framer.push(b);
+    }
+    framer.stats().accepted
+}

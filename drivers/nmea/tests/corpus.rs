@@ -1,0 +1,86 @@
+//! gpsd's NMEA regression logs (../shared/corpus/nmea, not in this repository) through the
+//! framer: every line pynmea2 accepts with its checksum check is a sentence here, in
+//! order (fixtures/nmea/pynmea2_accepts.py lists them by line number).
+
+use relais_nmea::{Framed, Framer};
+use std::path::PathBuf;
+
+fn corpus() -> Option<PathBuf> {
+    let dir = PathBuf::from(concat!(
+        env!("CARGO_MANIFEST_DIR"),
+        "/../../../shared/corpus/nmea"
+    ));
+    dir.is_dir().then_some(dir)
+}
+
+#[test]
+fn every_sentence_pynmea2_accepts_is_framed() {
+    let Some(dir) = corpus() else {
+        eprintln!("SKIPPED: ../shared/corpus/nmea is absent on this machine");
+        return;
+    };
+    let path = concat!(
+        env!("CARGO_MANIFEST_DIR"),
+        "/../../fixtures/nmea/pynmea2_accepts.json"
+    );
+    let oracle: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(path).expect("oracle")).expect("JSON");
+    let logs = oracle["logs"].as_object().expect("logs");
+    assert!(logs.len() >= 10);
+    for (name, entry) in logs {
+        let bytes = std::fs::read(dir.join(name)).expect("log");
+        let lines: Vec<&[u8]> = bytes.split(|&b| b == b'\n').collect();
+        let expected: Vec<String> = entry["accepted"]
+            .as_array()
+            .expect("accepted")
+            .iter()
+            .map(|n| {
+                let line = lines[n.as_u64().expect("line number") as usize];
+                let line = line.strip_suffix(b"\r").unwrap_or(line);
+                // pynmea2 skips leading white space before the start character.
+                String::from_utf8(line.to_vec())
+                    .expect("ASCII")
+                    .trim_start()
+                    .to_string()
+            })
+            .collect();
+        // gpsd's '#' header lines are the log format's comments, not receiver output.
+        let mut stream = Vec::with_capacity(bytes.len());
+        for line in &lines {
+            if !line.starts_with(b"#") {
+                stream.extend_from_slice(line);
+                stream.push(b'\n');
+            }
+        }
+        let mut framer = Framer::<160>::new();
+        let mut ours = Vec::new();
+        for &b in &stream {
+            if let Some(Framed::Sentence(s)) = framer.push(b) {
+                ours.push(s.to_string());
+            }
+        }
+        // pynmea2's sentences, in order, are a subsequence of ours.
+        let mut it = ours.iter();
+        for e in &expected {
+            assert!(it.any(|o| o == e), "{name}: pynmea2's {e:?} not framed");
+        }
+        let stats = framer.stats();
+        eprintln!(
+            "{name}: {} framed ({} by pynmea2), rejected {:?}",
+            ours.len(),
+            expected.len(),
+            stats
+        );
+        if name == "isync.log" {
+            // The injected collision "$GPGSV,…,0$PTNTA,…*18": pynmea2 drops the whole line;
+            // here the GSV cut short is the one rejection, and the PTNTA sentence behind it
+            // (its checksum is right) is recovered.
+            assert_eq!((stats.truncated, stats.rejected()), (1, 1), "{stats:?}");
+            assert_eq!(ours.len(), expected.len() + 1);
+            assert!(ours.iter().any(|s| s.starts_with("$PTNTA,20160203131539")));
+        } else {
+            assert_eq!(stats.rejected(), 0, "{name}: {stats:?}");
+            assert_eq!(ours.len(), expected.len(), "{name}");
+        }
+    }
+}

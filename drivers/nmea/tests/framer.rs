@@ -1,0 +1,132 @@
+//! Framing rules on constructed streams, and recovery from random corruption.
+
+use proptest::prelude::*;
+use relais_nmea::{Framed, Framer, Rejection};
+
+fn frame(bytes: &[u8]) -> (Vec<String>, Vec<Rejection>) {
+    let mut framer = Framer::<160>::new();
+    let (mut good, mut bad) = (Vec::new(), Vec::new());
+    for &b in bytes {
+        match framer.push(b) {
+            Some(Framed::Sentence(s)) => good.push(s.to_string()),
+            Some(Framed::Rejected(r)) => bad.push(r),
+            None => {}
+        }
+    }
+    (good, bad)
+}
+
+/// A sentence with its checksum, uppercase or lowercase hex.
+fn sentence(body: &str, lower: bool) -> String {
+    let sum = body.bytes().fold(0u8, |a, b| a ^ b);
+    if lower {
+        format!("${body}*{sum:02x}")
+    } else {
+        format!("${body}*{sum:02X}")
+    }
+}
+
+#[test]
+fn line_ends_hex_case_and_checksums() {
+    let a = sentence(
+        "GPGGA,123519,4807.038,N,01131.000,E,1,08,0.9,545.4,M,46.9,M,,",
+        false,
+    );
+    let b = sentence("GPHDT,274.07,T", true);
+    let stream = format!("{a}\r\n{b}\n{a}\n");
+    let (good, bad) = frame(stream.as_bytes());
+    assert_eq!(good, [a.clone(), b.clone(), a.clone()]);
+    assert!(bad.is_empty());
+    // A wrong checksum, a missing one, a non-hex one.
+    let wrong = a
+        .replace("*", "*0")
+        .chars()
+        .take(a.len())
+        .collect::<String>();
+    let (good, bad) = frame(format!("{wrong}\n$GPHDT,274.07,T\n$GPHDT,1,T*zz\n{b}\n").as_bytes());
+    assert_eq!(good, [b.clone()]);
+    assert_eq!(
+        bad,
+        [
+            Rejection::BadChecksum,
+            Rejection::MissingChecksum,
+            Rejection::MissingChecksum
+        ]
+    );
+}
+
+#[test]
+fn a_cut_sentence_never_swallows_the_next_and_length_is_bounded() {
+    let b = sentence("GPHDT,274.07,T", false);
+    let (good, bad) = frame(format!("$GPGGA,123519,4807.0{b}\r\n").as_bytes());
+    assert_eq!(good, [b.clone()]);
+    assert_eq!(bad, [Rejection::Truncated]);
+    let long = sentence(&format!("GPTXT,{}", "x".repeat(200)), false);
+    let (good, bad) = frame(format!("{long}\n{b}\n").as_bytes());
+    assert_eq!(good, [b.clone()]);
+    assert_eq!(bad, [Rejection::TooLong]);
+    // 91 characters, as Trimble's GGA, pass the default bound.
+    let trimble = sentence(&format!("GPGGA,{}", "1".repeat(81)), false);
+    assert_eq!(trimble.len(), 91);
+    assert_eq!(frame(format!("{trimble}\n").as_bytes()).0, [trimble]);
+    // Control bytes inside a line.
+    let (good, bad) = frame(b"$GPHDT,27\x004.07,T*03\n");
+    assert!(good.is_empty());
+    assert_eq!(bad, [Rejection::InvalidByte]);
+}
+
+fn stream(n: usize) -> (Vec<u8>, Vec<(usize, usize, String)>) {
+    // n sentences with garbage between some; the byte range of each sentence line.
+    let mut bytes = Vec::new();
+    let mut spans = Vec::new();
+    for i in 0..n {
+        if i % 3 == 0 {
+            bytes.extend_from_slice(b"noise ");
+        }
+        let s = sentence(
+            &format!(
+                "GPGGA,{:06},4807.{:03},N,01131.000,E,1,08,0.9,545.4,M,46.9,M,,",
+                i,
+                i % 1000
+            ),
+            i % 2 == 0,
+        );
+        let start = bytes.len();
+        bytes.extend_from_slice(s.as_bytes());
+        bytes.extend_from_slice(if i % 4 == 0 { b"\n" } else { b"\r\n" });
+        spans.push((start, bytes.len(), s));
+    }
+    (bytes, spans)
+}
+
+proptest! {
+    #![proptest_config(ProptestConfig::with_cases(200))]
+    /// Random flips, insertions and deletions: every sentence whose bytes (line end
+    /// included) and the byte before it were untouched is recovered.
+    #[test]
+    fn corruption_loses_only_what_it_touches(edits in proptest::collection::vec((0usize..4000, 0u8..3, any::<u8>()), 0..12)) {
+        let (clean, spans) = stream(60);
+        let mut touched = vec![false; clean.len() + 1];
+        // Apply edits from the end so earlier positions stay valid.
+        let mut edits: Vec<_> = edits.into_iter().map(|(p, k, v)| (p % clean.len(), k, v)).collect();
+        edits.sort_by(|a, b| b.0.cmp(&a.0));
+        let mut bytes = clean.clone();
+        for &(p, kind, v) in &edits {
+            touched[p] = true;
+            match kind {
+                0 => bytes[p] ^= v | 1,
+                1 => bytes.insert(p, v),
+                _ => { bytes.remove(p); }
+            }
+        }
+        let (good, _) = frame(&bytes);
+        for (start, end, s) in &spans {
+            // Untouched: its bytes, and the byte just before (an edit there can be a new
+            // start character, legitimately cutting the line).
+            let lo = start.saturating_sub(1);
+            if !touched[lo..*end].iter().any(|t| *t) {
+                prop_assert!(good.contains(s), "lost {}", s);
+            }
+        }
+    }
+}

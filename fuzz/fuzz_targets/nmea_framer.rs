@@ -1,0 +1,33 @@
+//! Arbitrary bytes into the NMEA framer: no panic; every sentence starts with `$` or `!`,
+//! fits the bound, is printable ASCII and carries a checksum that verifies; the counters
+//! add up.
+#![no_main]
+
+use libfuzzer_sys::fuzz_target;
+use relais_nmea::{Framed, Framer};
+
+fuzz_target!(|data: &[u8]| {
+    let mut framer = Framer::<96>::new();
+    let mut framed = 0u64;
+    let mut rejected = 0u64;
+    for &b in data {
+        match framer.push(b) {
+            Some(Framed::Sentence(s)) => {
+                framed += 1;
+                let bytes = s.as_bytes();
+                assert!(bytes[0] == b'$' || bytes[0] == b'!');
+                assert!(bytes.len() <= 96 && bytes.iter().all(|c| (0x20..0x7f).contains(c)));
+                let n = bytes.len();
+                assert_eq!(bytes[n - 3], b'*');
+                let sum = bytes[1..n - 3].iter().fold(0u8, |a, c| a ^ c);
+                let want = u8::from_str_radix(&s[n - 2..], 16).expect("hex");
+                assert_eq!(sum, want);
+            }
+            Some(Framed::Rejected(_)) => rejected += 1,
+            None => {}
+        }
+    }
+    let stats = framer.stats();
+    assert_eq!(stats.accepted, framed);
+    assert_eq!(stats.rejected(), rejected);
+});
