@@ -44,7 +44,7 @@ fn line_ends_hex_case_and_checksums() {
         .take(a.len())
         .collect::<String>();
     let (good, bad) = frame(format!("{wrong}\n$GPHDT,274.07,T\n$GPHDT,1,T*zz\n{b}\n").as_bytes());
-    assert_eq!(good, [b.clone()]);
+    assert_eq!(good, std::slice::from_ref(&b));
     assert_eq!(
         bad,
         [
@@ -59,11 +59,11 @@ fn line_ends_hex_case_and_checksums() {
 fn a_cut_sentence_never_swallows_the_next_and_length_is_bounded() {
     let b = sentence("GPHDT,274.07,T", false);
     let (good, bad) = frame(format!("$GPGGA,123519,4807.0{b}\r\n").as_bytes());
-    assert_eq!(good, [b.clone()]);
+    assert_eq!(good, std::slice::from_ref(&b));
     assert_eq!(bad, [Rejection::Truncated]);
     let long = sentence(&format!("GPTXT,{}", "x".repeat(200)), false);
     let (good, bad) = frame(format!("{long}\n{b}\n").as_bytes());
-    assert_eq!(good, [b.clone()]);
+    assert_eq!(good, std::slice::from_ref(&b));
     assert_eq!(bad, [Rejection::TooLong]);
     // 91 characters, as Trimble's GGA, pass the default bound.
     let trimble = sentence(&format!("GPGGA,{}", "1".repeat(81)), false);
