@@ -109,7 +109,7 @@ proptest! {
         let mut touched = vec![false; clean.len() + 1];
         // Apply edits from the end so earlier positions stay valid.
         let mut edits: Vec<_> = edits.into_iter().map(|(p, k, v)| (p % clean.len(), k, v)).collect();
-        edits.sort_by(|a, b| b.0.cmp(&a.0));
+        edits.sort_by_key(|e| std::cmp::Reverse(e.0));
         let mut bytes = clean.clone();
         for &(p, kind, v) in &edits {
             touched[p] = true;
