@@ -8,5 +8,7 @@
 )]
 
 mod framer;
+mod sentence;
 
 pub use framer::{Framed, Framer, FramerStats, Rejection, DEFAULT_MAX_LEN};
+pub use sentence::{parse_gst, parse_hdt, Gst, Hdt, ParseError, Sentence};

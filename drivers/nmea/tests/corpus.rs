@@ -84,3 +84,73 @@ fn every_sentence_pynmea2_accepts_is_framed() {
         }
     }
 }
+
+#[test]
+fn gst_and_hdt_fields_equal_pynmea2s() {
+    use relais_nmea::{parse_gst, parse_hdt, Sentence};
+    let Some(dir) = corpus() else {
+        eprintln!("SKIPPED: ../shared/corpus/nmea is absent on this machine");
+        return;
+    };
+    let path = concat!(
+        env!("CARGO_MANIFEST_DIR"),
+        "/../../fixtures/nmea/pynmea2_accepts.json"
+    );
+    let oracle: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(path).expect("oracle")).expect("JSON");
+    let mut checked = (0, 0);
+    for (name, entry) in oracle["logs"].as_object().expect("logs") {
+        let bytes = std::fs::read(dir.join(name)).expect("log");
+        let lines: Vec<&[u8]> = bytes.split(|&b| b == b'\n').collect();
+        for (number, v) in entry["values"].as_object().expect("values") {
+            let line = lines[number.parse::<usize>().expect("line number")];
+            let line = std::str::from_utf8(line.strip_suffix(b"\r").unwrap_or(line))
+                .expect("ASCII")
+                .trim_start();
+            let s = Sentence::split(line).expect("sentence");
+            let want: Vec<Option<f64>> = v
+                .as_object()
+                .and_then(|o| o.values().next())
+                .and_then(|a| a.as_array())
+                .expect("numbers")
+                .iter()
+                .map(|x| x.as_f64())
+                .collect();
+            let got: Vec<Option<f64>> = if v.get("GST").is_some() {
+                checked.0 += 1;
+                let g = parse_gst(&s).unwrap_or_else(|e| panic!("{name}:{number} {line}: {e}"));
+                vec![
+                    g.rms,
+                    g.major,
+                    g.minor,
+                    g.orientation_deg,
+                    g.lat,
+                    g.lon,
+                    g.alt,
+                ]
+            } else {
+                checked.1 += 1;
+                vec![
+                    parse_hdt(&s)
+                        .unwrap_or_else(|e| panic!("{name}:{number} {line}: {e}"))
+                        .heading_deg,
+                ]
+            };
+            for (g, w) in got.iter().zip(&want) {
+                match (g, w) {
+                    (Some(a), Some(b)) => assert!(
+                        (a - b).abs() <= 1e-12 * b.abs().max(1.0),
+                        "{name}:{number} {line}"
+                    ),
+                    (None, None) => {}
+                    _ => panic!("{name}:{number} {line}: {got:?} vs {want:?}"),
+                }
+            }
+        }
+    }
+    eprintln!(
+        "{} GST and {} HDT sentences equal pynmea2's",
+        checked.0, checked.1
+    );
+    assert!(checked.0 > 150 && checked.1 > 150);
+}

@@ -130,3 +130,43 @@ proptest! {
         }
     }
 }
+
+#[test]
+fn gst_and_hdt_parsers_check_their_fields() {
+    use relais_nmea::{parse_gst, parse_hdt, ParseError, Sentence};
+    // u-blox ZED-F9P: the ellipse fields empty.
+    let s = Sentence::split("$GNGST,003956.00,235111,,,,2.3,3.5,4.0*7B").unwrap();
+    assert_eq!((s.talker, s.kind), ("GN", "GST"));
+    let g = parse_gst(&s).unwrap();
+    assert_eq!((g.major, g.minor, g.orientation_deg), (None, None, None));
+    assert_eq!((g.lat, g.lon, g.alt), (Some(2.3), Some(3.5), Some(4.0)));
+    assert_eq!(g.time_s, Some(39.0 * 60.0 + 56.0));
+    assert_eq!(
+        parse_hdt(&Sentence::split("$GPHDT,274.07,T*03").unwrap())
+            .unwrap()
+            .heading_deg,
+        Some(274.07)
+    );
+    assert_eq!(
+        parse_hdt(&Sentence::split("$GPHDT,,T*1B").unwrap())
+            .unwrap()
+            .heading_deg,
+        None
+    );
+    assert_eq!(parse_hdt(&s), Err(ParseError::WrongType));
+    assert_eq!(
+        parse_hdt(&Sentence::split("$GPHDT,27x,T*00").unwrap()),
+        Err(ParseError::BadField { index: 1 })
+    );
+    assert_eq!(
+        parse_hdt(&Sentence::split("$GPHDT,274.07*00").unwrap()),
+        Err(ParseError::MissingField { index: 2 })
+    );
+    assert_eq!(
+        parse_gst(&Sentence::split("$GPGST,256000.00,1*00").unwrap()),
+        Err(ParseError::BadField { index: 1 })
+    );
+    assert_eq!(Sentence::split("GPHDT,1,T*00"), Err(ParseError::Malformed));
+    let p = Sentence::split("$PTNTA,20160203131539,2*18").unwrap();
+    assert_eq!((p.talker, p.kind), ("P", "TNTA"));
+}
