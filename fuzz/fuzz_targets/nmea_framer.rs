@@ -1,10 +1,10 @@
-//! Arbitrary bytes into the NMEA framer and the GST / HDT parsers: no panic; every
+//! Arbitrary bytes into the NMEA framer, the decoder and the GST / HDT parsers: no panic; every
 //! sentence starts with `$` or `!`, fits the bound, is printable ASCII and carries a
 //! checksum that verifies; parsed numbers are finite; the counters add up.
 #![no_main]
 
 use libfuzzer_sys::fuzz_target;
-use relais_nmea::{parse_gst, parse_hdt, Framed, Framer, Sentence};
+use relais_nmea::{decode, parse_gst, parse_hdt, Decoded, Framed, Framer, Sentence};
 
 fuzz_target!(|data: &[u8]| {
     let mut framer = Framer::<96>::new();
@@ -22,6 +22,9 @@ fuzz_target!(|data: &[u8]| {
                 let sum = bytes[1..n - 3].iter().fold(0u8, |a, c| a ^ c);
                 let want = u8::from_str_radix(&s[n - 2..], 16).expect("hex");
                 assert_eq!(sum, want);
+                if let Ok(Decoded::Standard { lat, lon, .. }) = decode(s) {
+                    assert!(lat.is_none_or(f64::is_finite) && lon.is_none_or(f64::is_finite));
+                }
                 if let Ok(sentence) = Sentence::split(s) {
                     if let Ok(g) = parse_gst(&sentence) {
                         let v = [g.time_s, g.rms, g.major, g.minor, g.orientation_deg, g.lat, g.lon, g.alt];

@@ -7,8 +7,11 @@
     warn(clippy::unwrap_used, clippy::expect_used, clippy::panic)
 )]
 
+mod decode;
 mod framer;
 mod sentence;
 
+pub use decode::{decode, DecodeError, Decoded};
 pub use framer::{Framed, Framer, FramerStats, Rejection, DEFAULT_MAX_LEN};
+pub use nmea0183;
 pub use sentence::{parse_gst, parse_hdt, Gst, Hdt, ParseError, Sentence};

@@ -103,6 +103,9 @@ fn gst_and_hdt_fields_equal_pynmea2s() {
         let bytes = std::fs::read(dir.join(name)).expect("log");
         let lines: Vec<&[u8]> = bytes.split(|&b| b == b'\n').collect();
         for (number, v) in entry["values"].as_object().expect("values") {
+            if v.get("GST").is_none() && v.get("HDT").is_none() {
+                continue;
+            }
             let line = lines[number.parse::<usize>().expect("line number")];
             let line = std::str::from_utf8(line.strip_suffix(b"\r").unwrap_or(line))
                 .expect("ASCII")
@@ -153,4 +156,70 @@ fn gst_and_hdt_fields_equal_pynmea2s() {
         checked.0, checked.1
     );
     assert!(checked.0 > 150 && checked.1 > 150);
+}
+
+#[test]
+fn every_accepted_sentence_decodes_and_positions_equal_pynmea2s() {
+    use relais_nmea::{decode, Decoded};
+    let Some(dir) = corpus() else {
+        eprintln!("SKIPPED: ../shared/corpus/nmea is absent on this machine");
+        return;
+    };
+    let path = concat!(
+        env!("CARGO_MANIFEST_DIR"),
+        "/../../fixtures/nmea/pynmea2_accepts.json"
+    );
+    let oracle: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(path).expect("oracle")).expect("JSON");
+    let (mut decoded, mut unsupported, mut positions) = (0, 0, 0);
+    let mut failures = Vec::new();
+    for (name, entry) in oracle["logs"].as_object().expect("logs") {
+        let bytes = std::fs::read(dir.join(name)).expect("log");
+        let lines: Vec<&[u8]> = bytes.split(|&b| b == b'\n').collect();
+        let values = entry["values"].as_object().expect("values");
+        for n in entry["accepted"].as_array().expect("accepted") {
+            let number = n.as_u64().expect("line") as usize;
+            let line = lines[number];
+            let line = std::str::from_utf8(line.strip_suffix(b"\r").unwrap_or(line))
+                .expect("ASCII")
+                .trim_start();
+            match decode(line) {
+                Ok(Decoded::Unsupported) => unsupported += 1,
+                Ok(Decoded::Standard { lat, lon, .. }) => {
+                    decoded += 1;
+                    if let Some(v) = values.get(&number.to_string()) {
+                        let want: Vec<Option<f64>> = v
+                            .as_object()
+                            .and_then(|o| o.values().next())
+                            .and_then(|a| a.as_array())
+                            .expect("lat lon")
+                            .iter()
+                            .map(|x| x.as_f64())
+                            .collect();
+                        for (g, w) in [lat, lon].iter().zip(&want) {
+                            match (g, w) {
+                                (Some(a), Some(b)) => {
+                                    assert!(
+                                        (a - b).abs() < 1e-9,
+                                        "{name}:{number} {line}: {a} vs {b}"
+                                    )
+                                }
+                                (None, None) => {}
+                                _ => panic!("{name}:{number} {line}: {lat:?} {lon:?} vs {want:?}"),
+                            }
+                        }
+                        positions += 1;
+                    }
+                }
+                Ok(_) => decoded += 1,
+                Err(e) => failures.push(format!("{name}:{number} {line}: {e}")),
+            }
+        }
+    }
+    eprintln!("{decoded} decoded, {unsupported} of unsupported types, {positions} positions equal pynmea2's");
+    for f in failures.iter().take(30) {
+        eprintln!("{f}");
+    }
+    assert!(failures.is_empty(), "{} refused", failures.len());
+    assert!(decoded > 4000 && positions > 1000);
 }
