@@ -8,10 +8,12 @@
 )]
 
 mod decode;
+mod fix;
 mod framer;
 mod sentence;
 
 pub use decode::{decode, DecodeError, Decoded};
+pub use fix::{CovarianceSource, FixAssembler, GpsFix};
 pub use framer::{Framed, Framer, FramerStats, Rejection, DEFAULT_MAX_LEN};
 pub use nmea0183;
 pub use sentence::{parse_gst, parse_hdt, Gst, Hdt, ParseError, Sentence};

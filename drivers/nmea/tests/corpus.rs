@@ -223,3 +223,80 @@ fn every_accepted_sentence_decodes_and_positions_equal_pynmea2s() {
     assert!(failures.is_empty(), "{} refused", failures.len());
     assert!(decoded > 4000 && positions > 1000);
 }
+
+#[test]
+fn fixes_agree_with_gpsd() {
+    use relais_nmea::{decode, FixAssembler, Framed, Framer};
+    let Some(dir) = corpus() else {
+        eprintln!("SKIPPED: ../shared/corpus/nmea is absent on this machine");
+        return;
+    };
+    let (mut matched, mut worst) = (0usize, 0.0f64);
+    for entry in std::fs::read_dir(&dir).expect("corpus") {
+        let path = entry.expect("entry").path();
+        if path.extension().is_none_or(|e| e != "log") {
+            continue;
+        }
+        let bytes = std::fs::read(&path).expect("log");
+        let mut framer = Framer::<160>::new();
+        let mut assembler = FixAssembler::new();
+        let mut fixes = Vec::new();
+        for line in bytes
+            .split(|&b| b == b'\n')
+            .filter(|l| !l.starts_with(b"#"))
+        {
+            for &b in line.iter().chain(b"\n") {
+                if let Some(Framed::Sentence(s)) = framer.push(b) {
+                    if let Ok(d) = decode(s) {
+                        fixes.extend(assembler.push(&d));
+                    }
+                }
+            }
+        }
+        fixes.extend(assembler.finish());
+        for f in &fixes {
+            for v in [f.lat, f.lon, f.alt_msl, f.hdop].into_iter().flatten() {
+                assert!(v.is_finite(), "{path:?}: {f:?}");
+            }
+        }
+        // gpsd's TPV reports: time of day and position to 9 decimals.
+        let chk = std::fs::read_to_string(path.with_extension("log.chk")).expect("chk");
+        for line in chk.lines().filter(|l| l.contains("\"class\":\"TPV\"")) {
+            let Ok(v) = serde_json::from_str::<serde_json::Value>(line) else {
+                continue;
+            };
+            let (Some(lat), Some(lon), Some(time)) =
+                (v["lat"].as_f64(), v["lon"].as_f64(), v["time"].as_str())
+            else {
+                continue;
+            };
+            let Some(clock) = time.split('T').nth(1) else {
+                continue;
+            };
+            let parts: Vec<f64> = clock
+                .trim_end_matches('Z')
+                .split(':')
+                .filter_map(|p| p.parse().ok())
+                .collect();
+            if parts.len() != 3 {
+                continue;
+            }
+            let t = parts[0] * 3600.0 + parts[1] * 60.0 + parts[2];
+            if let Some(f) = fixes
+                .iter()
+                .find(|f| f.time_s.is_some_and(|ft| (ft - t).abs() < 2e-3) && f.lat.is_some())
+            {
+                let d = (f.lat.unwrap_or(0.0) - lat)
+                    .abs()
+                    .max((f.lon.unwrap_or(0.0) - lon).abs());
+                worst = worst.max(d);
+                matched += 1;
+            }
+        }
+    }
+    eprintln!("{matched} fixes matched gpsd's TPV; worst difference {worst:e}°");
+    assert!(
+        matched > 400 && worst <= 1e-9,
+        "{matched} matched, worst {worst}"
+    );
+}

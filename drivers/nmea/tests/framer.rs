@@ -170,3 +170,33 @@ fn gst_and_hdt_parsers_check_their_fields() {
     let p = Sentence::split("$PTNTA,20160203131539,2*18").unwrap();
     assert_eq!((p.talker, p.kind), ("P", "TNTA"));
 }
+
+#[test]
+fn an_epoch_becomes_one_fix_with_the_gst_covariance() {
+    use relais_nmea::{decode, CovarianceSource, FixAssembler};
+    let lines = [
+        "$GPGGA,123519,4807.038,N,01131.000,E,1,08,0.9,545.4,M,46.9,M,,*47",
+        "$GPGSA,A,3,04,05,,09,12,,,24,,,,,2.5,1.3,2.1*39",
+        "$GPGST,123519,0.006,0.023,0.020,273.6,0.5,0.4,0.9*5D",
+        "$GPGGA,123520,4807.038,N,01131.000,E,1,08,0.9,545.4,M,46.9,M,,*4D",
+    ];
+    let mut a = FixAssembler::new();
+    let mut fixes = Vec::new();
+    for l in lines {
+        let d = decode(l).unwrap_or_else(|e| panic!("{l}: {e}"));
+        fixes.extend(a.push(&d));
+    }
+    fixes.extend(a.finish());
+    assert_eq!(fixes.len(), 2);
+    let f = &fixes[0];
+    assert_eq!(f.time_s, Some(12.0 * 3600.0 + 35.0 * 60.0 + 19.0));
+    assert!((f.lat.unwrap() - (48.0 + 7.038 / 60.0)).abs() < 1e-12);
+    assert!((f.alt_ellipsoid.unwrap() - (545.4 + 46.9)).abs() < 1e-3);
+    assert_eq!((f.quality, f.satellites), (Some(1), Some(8)));
+    assert!((f.pdop.unwrap() - 2.5).abs() < 1e-6 && (f.vdop.unwrap() - 2.1).abs() < 1e-6);
+    assert_eq!(f.covariance_source, Some(CovarianceSource::GstSigmas));
+    let c = f.covariance_ne.unwrap();
+    assert!((c[0][0] - 0.25).abs() < 1e-12 && (c[1][1] - 0.16).abs() < 1e-12);
+    // The next epoch has no GST: the covariance comes from HDOP.
+    assert_eq!(fixes[1].covariance_source, Some(CovarianceSource::Hdop));
+}
