@@ -6,7 +6,7 @@ mod pose;
 mod track;
 
 use clap::{Parser, Subcommand};
-use relais::{calib, gp};
+use relais::{calib, gp, nmea};
 use std::process::ExitCode;
 
 /// relais: camera pose from natural features, with GPS and IMU taking over when vision fails.
@@ -36,6 +36,9 @@ enum Command {
     /// Sensor calibrations: hand-eye, IMU ↔ camera rotation, GPS ↔ camera registration.
     #[command(subcommand)]
     Calib(calib::CalibCommand),
+    /// NMEA 0183 logs and streams: sentences or fixes as JSON lines.
+    #[command(subcommand)]
+    Nmea(nmea::NmeaCommand),
 }
 
 fn main() -> ExitCode {
@@ -47,5 +50,6 @@ fn main() -> ExitCode {
         Command::Track(args) => track::run(&args),
         Command::Gp(command) => gp::run(&command),
         Command::Calib(command) => calib::run(&command),
+        Command::Nmea(command) => nmea::run(&command),
     }
 }

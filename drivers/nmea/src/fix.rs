@@ -89,7 +89,36 @@ fn quality_code(q: &nmea0183::GPSQuality) -> u8 {
 }
 
 fn seconds(t: &nmea0183::datetime::Time) -> f64 {
-    f64::from(t.hours) * 3600.0 + f64::from(t.minutes) * 60.0 + f64::from(t.seconds)
+    f64::from(t.hours) * 3600.0 + f64::from(t.minutes) * 60.0 + decimal(t.seconds)
+}
+
+/// An f32 from `nmea0183` as the f64 of its shortest decimal form (218.1, not
+/// 218.10000610351562): the receiver sent decimal digits, not binary ones.
+pub fn decimal(x: f32) -> f64 {
+    struct Buf {
+        bytes: [u8; 48],
+        len: usize,
+    }
+    impl core::fmt::Write for Buf {
+        fn write_str(&mut self, s: &str) -> core::fmt::Result {
+            let end = self.len + s.len();
+            let dst = self.bytes.get_mut(self.len..end).ok_or(core::fmt::Error)?;
+            dst.copy_from_slice(s.as_bytes());
+            self.len = end;
+            Ok(())
+        }
+    }
+    let mut buf = Buf {
+        bytes: [0; 48],
+        len: 0,
+    };
+    if core::fmt::write(&mut buf, format_args!("{x}")).is_err() {
+        return f64::from(x);
+    }
+    core::str::from_utf8(&buf.bytes[..buf.len])
+        .ok()
+        .and_then(|s| s.parse().ok())
+        .unwrap_or(f64::from(x))
 }
 
 impl FixAssembler {
@@ -133,11 +162,11 @@ impl FixAssembler {
                 self.current.lon = *lon;
                 self.current.quality = Some(quality_code(&g.gps_quality));
                 self.current.satellites = Some(g.sat_in_use);
-                self.current.hdop = Some(f64::from(g.hdop));
-                let msl = g.altitude.as_ref().map(|a| f64::from(a.meters));
+                self.current.hdop = Some(decimal(g.hdop));
+                let msl = g.altitude.as_ref().map(|a| decimal(a.meters));
                 self.current.alt_msl = msl;
                 self.current.alt_ellipsoid =
-                    msl.zip(g.geoidal_separation).map(|(m, s)| m + f64::from(s));
+                    msl.zip(g.geoidal_separation).map(|(m, s)| m + decimal(s));
             }
             Decoded::Standard {
                 value: ParseResult::RMC(Some(r)),
@@ -155,9 +184,9 @@ impl FixAssembler {
                 value: ParseResult::GSA(Some(g)),
                 ..
             } => {
-                self.current.pdop = Some(f64::from(g.pdop));
-                self.current.hdop = self.current.hdop.or(Some(f64::from(g.hdop)));
-                self.current.vdop = Some(f64::from(g.vdop));
+                self.current.pdop = Some(decimal(g.pdop));
+                self.current.hdop = self.current.hdop.or(Some(decimal(g.hdop)));
+                self.current.vdop = Some(decimal(g.vdop));
             }
             Decoded::Gst(g) => self.gst = Some(*g),
             _ => {}

@@ -13,6 +13,7 @@ mod framer;
 mod sentence;
 
 pub use decode::{decode, DecodeError, Decoded};
+pub use fix::decimal as f32_decimal;
 pub use fix::{CovarianceSource, FixAssembler, GpsFix};
 pub use framer::{Framed, Framer, FramerStats, Rejection, DEFAULT_MAX_LEN};
 pub use nmea0183;

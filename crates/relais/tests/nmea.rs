@@ -1,0 +1,90 @@
+//! `relais nmea decode` on a constructed stream with garbage, a cut sentence and a bad
+//! checksum.
+
+use std::io::Write;
+use std::process::{Command, Stdio};
+
+fn relais_stdin(args: &[&str], input: &[u8]) -> (Option<i32>, String, String) {
+    let mut child = Command::new(env!("CARGO_BIN_EXE_relais"))
+        .args(args)
+        .stdin(Stdio::piped())
+        .stdout(Stdio::piped())
+        .stderr(Stdio::piped())
+        .spawn()
+        .expect("run relais");
+    if let Err(e) = child.stdin.take().expect("stdin").write_all(input) {
+        assert_eq!(e.kind(), std::io::ErrorKind::BrokenPipe, "{e}");
+    }
+    let out = child.wait_with_output().expect("wait");
+    (
+        out.status.code(),
+        String::from_utf8(out.stdout).expect("utf-8"),
+        String::from_utf8(out.stderr).expect("utf-8"),
+    )
+}
+
+fn sentence(body: &str) -> String {
+    let sum = body.bytes().fold(0u8, |a, b| a ^ b);
+    format!("${body}*{sum:02X}")
+}
+
+fn stream() -> Vec<u8> {
+    let gga = |t: &str, ns: &str, ew: &str| {
+        sentence(&format!(
+            "GPGGA,{t},4807.038,{ns},01131.000,{ew},1,08,0.9,545.4,M,46.9,M,,"
+        ))
+    };
+    let hdt = sentence("GPHDT,274.07,T");
+    let bad = hdt.replace("*03", "*04");
+    format!(
+        "noise{}\r\n{}\n{}\n$GPRMC,cut{hdt}\n{bad}\n{}\n",
+        gga("123519", "N", "E"),
+        sentence("GPGSA,A,3,04,05,,09,12,,,24,,,,,2.5,1.3,2.1"),
+        sentence("GPGST,123519,0.006,0.023,0.020,273.6,0.5,0.4,0.9"),
+        gga("123520", "S", "W"),
+    )
+    .into_bytes()
+}
+
+#[test]
+fn decode_prints_sentences_and_a_summary() {
+    let (code, stdout, stderr) = relais_stdin(&["nmea", "decode", "-"], &stream());
+    assert_eq!(code, Some(0), "{stderr}");
+    let v: Vec<serde_json::Value> = stdout
+        .lines()
+        .map(|l| serde_json::from_str(l).expect("JSON"))
+        .collect();
+    let types: Vec<&str> = v
+        .iter()
+        .map(|o| o["type"].as_str().expect("type"))
+        .collect();
+    assert_eq!(types, ["GGA", "GSA", "GST", "HDT", "GGA"]);
+    assert_eq!(v[0]["talker"], "GP");
+    assert!((v[0]["lat"].as_f64().expect("lat") - (48.0 + 7.038 / 60.0)).abs() < 1e-12);
+    assert!((v[4]["lat"].as_f64().expect("lat") + (48.0 + 7.038 / 60.0)).abs() < 1e-12);
+    assert!((v[4]["lon"].as_f64().expect("lon") + (11.0 + 31.0 / 60.0)).abs() < 1e-12);
+    assert_eq!(v[0]["alt_msl"], 545.4);
+    assert_eq!(v[3]["heading_deg"], 274.07);
+    assert!(
+        stderr.contains("5 sentences accepted, 2 rejected (checksum 1,"),
+        "{stderr}"
+    );
+    assert!(stderr.contains("cut short 1"), "{stderr}");
+}
+
+#[test]
+fn decode_fixes_gives_one_fix_per_epoch() {
+    let (code, stdout, stderr) = relais_stdin(&["nmea", "decode", "-", "--fixes"], &stream());
+    assert_eq!(code, Some(0), "{stderr}");
+    let v: Vec<serde_json::Value> = stdout
+        .lines()
+        .map(|l| serde_json::from_str(l).expect("JSON"))
+        .collect();
+    assert_eq!(v.len(), 2);
+    assert_eq!(v[0]["covariance_source"], "GstSigmas");
+    assert_eq!(v[0]["alt_ellipsoid"], 545.4 + 46.9);
+    assert_eq!(v[1]["covariance_source"], "Hdop");
+    let (code, _, stderr) = relais_stdin(&["nmea", "decode", "/nonexistent/log"], b"");
+    assert_eq!(code, Some(1));
+    assert!(stderr.contains("/nonexistent/log"));
+}
