@@ -3,7 +3,7 @@
 #![allow(missing_docs, clippy::unwrap_used)]
 
 use criterion::{criterion_group, criterion_main, Criterion, Throughput};
-use relais_nmea::{Framed, Framer};
+use relais_nmea::{decode, Framed, Framer};
 use std::hint::black_box;
 
 fn corpus_bytes() -> Vec<u8> {
@@ -43,6 +43,18 @@ fn benches(c: &mut Criterion) {
             for &byte in black_box(&bytes) {
                 if let Some(Framed::Sentence(s)) = framer.push(byte) {
                     n += s.len();
+                }
+            }
+            n
+        })
+    });
+    group.bench_function("frame + verify + decode", |b| {
+        b.iter(|| {
+            let mut framer = Framer::<160>::new();
+            let mut n = 0usize;
+            for &byte in black_box(&bytes) {
+                if let Some(Framed::Sentence(s)) = framer.push(byte) {
+                    n += usize::from(decode(s).is_ok());
                 }
             }
             n
