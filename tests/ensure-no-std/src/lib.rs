@@ -151,3 +151,12 @@ pub extern "C" fn relais_nmea_count(bytes: &[u8; 512]) -> u64 {
     }
     framer.stats().accepted
 }
+
+/// Xbus frames decoded from a UART buffer, no allocation.
+#[no_mangle]
+pub extern "C" fn relais_mti_frames(bytes: &[u8; 256]) -> u64 {
+    let mut decoder = relais_mti::Decoder::new();
+    let mut n = 0u64;
+    decoder.feed(bytes, |_| n += 1);
+    n
+}
