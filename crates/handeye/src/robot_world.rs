@@ -32,21 +32,7 @@ pub struct RobotWorld {
 /// [`CalibError::NotEnoughData`] below 3 stations, [`CalibError::LengthMismatch`],
 /// [`CalibError::InvalidInput`], [`CalibError::Degenerate`].
 pub fn robot_world_shah(a: &[Rigid], b: &[Rigid]) -> Result<RobotWorld, CalibError> {
-    if a.len() != b.len() {
-        return Err(CalibError::LengthMismatch);
-    }
-    if a.len() < 3 {
-        return Err(CalibError::NotEnoughData {
-            got: a.len(),
-            needed: 3,
-        });
-    }
-    for p in a.iter().chain(b) {
-        crate::so3::checked(p.r.matrix())?;
-        if p.t.iter().any(|v| !v.is_finite()) {
-            return Err(CalibError::InvalidInput);
-        }
-    }
+    validate(a, b)?;
     let mut k = SMatrix::<f64, 9, 9>::zeros();
     for (pa, pb) in a.iter().zip(b) {
         let (ra, rb) = (pa.r.matrix(), pb.r.matrix());
@@ -119,21 +105,7 @@ pub fn robot_world_shah(a: &[Rigid], b: &[Rigid]) -> Result<RobotWorld, CalibErr
 /// # Errors
 /// As [`robot_world_shah`].
 pub fn robot_world_li(a: &[Rigid], b: &[Rigid]) -> Result<RobotWorld, CalibError> {
-    if a.len() != b.len() {
-        return Err(CalibError::LengthMismatch);
-    }
-    if a.len() < 3 {
-        return Err(CalibError::NotEnoughData {
-            got: a.len(),
-            needed: 3,
-        });
-    }
-    for p in a.iter().chain(b) {
-        crate::so3::checked(p.r.matrix())?;
-        if p.t.iter().any(|v| !v.is_finite()) {
-            return Err(CalibError::InvalidInput);
-        }
-    }
+    validate(a, b)?;
     let mut n = SMatrix::<f64, 24, 24>::zeros();
     let mut rhs = SMatrix::<f64, 24, 1>::zeros();
     for (pa, pb) in a.iter().zip(b) {
@@ -171,6 +143,27 @@ pub fn robot_world_li(a: &[Rigid], b: &[Rigid]) -> Result<RobotWorld, CalibError
         t: Vector3::new(w[21], w[22], w[23]),
     };
     finish(a, b, x, z)
+}
+
+/// At least 3 stations, the same number of each, rotations that are rotations, finite
+/// translations.
+fn validate(a: &[Rigid], b: &[Rigid]) -> Result<(), CalibError> {
+    if a.len() != b.len() {
+        return Err(CalibError::LengthMismatch);
+    }
+    if a.len() < 3 {
+        return Err(CalibError::NotEnoughData {
+            got: a.len(),
+            needed: 3,
+        });
+    }
+    for p in a.iter().chain(b) {
+        crate::so3::checked(p.r.matrix())?;
+        if p.t.iter().any(|v| !v.is_finite()) {
+            return Err(CalibError::InvalidInput);
+        }
+    }
+    Ok(())
 }
 
 fn finish(a: &[Rigid], b: &[Rigid], x: Rigid, z: Rigid) -> Result<RobotWorld, CalibError> {

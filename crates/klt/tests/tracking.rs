@@ -295,10 +295,12 @@ fn a_hint_carries_a_motion_beyond_the_pyramid() {
     let out = pair.run(&a, &b, 2, &pts, Some(&hints), &KltConfig::default());
     let e = worst_error(&out, &pts, 55.0, 3.0);
     assert!(e < 0.02, "with a hint: worst {e} px");
+    // Without the hint, 55 px is beyond two levels' reach: no point ends at its truth.
     let blind = pair.run(&a, &b, 2, &pts, None, &KltConfig::default());
-    assert!(blind
-        .iter()
-        .any(|t| libm_hypot(t.x - 55.0 - 50.0, t.y - 53.0) > 1.0 || t.status != Status::Tracked));
+    for (t, p) in blind.iter().zip(&pts) {
+        let e = libm_hypot(t.x - p[0] - 55.0, t.y - p[1] - 3.0);
+        assert!(e > 1.0 || t.status != Status::Tracked, "{t:?} from {p:?}");
+    }
 }
 
 #[test]

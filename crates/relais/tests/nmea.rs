@@ -1,26 +1,8 @@
 //! `relais nmea decode` on a constructed stream with garbage, a cut sentence and a bad
 //! checksum.
 
-use std::io::Write;
-use std::process::{Command, Stdio};
-
 fn relais_stdin(args: &[&str], input: &[u8]) -> (Option<i32>, String, String) {
-    let mut child = Command::new(env!("CARGO_BIN_EXE_relais"))
-        .args(args)
-        .stdin(Stdio::piped())
-        .stdout(Stdio::piped())
-        .stderr(Stdio::piped())
-        .spawn()
-        .expect("run relais");
-    if let Err(e) = child.stdin.take().expect("stdin").write_all(input) {
-        assert_eq!(e.kind(), std::io::ErrorKind::BrokenPipe, "{e}");
-    }
-    let out = child.wait_with_output().expect("wait");
-    (
-        out.status.code(),
-        String::from_utf8(out.stdout).expect("utf-8"),
-        String::from_utf8(out.stderr).expect("utf-8"),
-    )
+    relais_test_support::run_with_stdin(env!("CARGO_BIN_EXE_relais"), args, input)
 }
 
 fn sentence(body: &str) -> String {

@@ -13,18 +13,30 @@ fn corpus() -> Option<PathBuf> {
     dir.is_dir().then_some(dir)
 }
 
+/// fixtures/nmea/pynmea2_accepts.json: pynmea2's accepted line numbers and values.
+fn oracle() -> serde_json::Value {
+    let path = concat!(
+        env!("CARGO_MANIFEST_DIR"),
+        "/../../fixtures/nmea/pynmea2_accepts.json"
+    );
+    serde_json::from_str(&std::fs::read_to_string(path).expect("oracle")).expect("JSON")
+}
+
+/// Line `number` of a log as pynmea2 saw it: CR dropped, leading white space skipped.
+fn line_text<'a>(lines: &[&'a [u8]], number: usize) -> &'a str {
+    let line = lines[number];
+    std::str::from_utf8(line.strip_suffix(b"\r").unwrap_or(line))
+        .expect("ASCII")
+        .trim_start()
+}
+
 #[test]
 fn every_sentence_pynmea2_accepts_is_framed() {
     let Some(dir) = corpus() else {
         eprintln!("SKIPPED: ../shared/corpus/nmea is absent on this machine");
         return;
     };
-    let path = concat!(
-        env!("CARGO_MANIFEST_DIR"),
-        "/../../fixtures/nmea/pynmea2_accepts.json"
-    );
-    let oracle: serde_json::Value =
-        serde_json::from_str(&std::fs::read_to_string(path).expect("oracle")).expect("JSON");
+    let oracle = oracle();
     let logs = oracle["logs"].as_object().expect("logs");
     assert!(logs.len() >= 10);
     for (name, entry) in logs {
@@ -34,15 +46,7 @@ fn every_sentence_pynmea2_accepts_is_framed() {
             .as_array()
             .expect("accepted")
             .iter()
-            .map(|n| {
-                let line = lines[n.as_u64().expect("line number") as usize];
-                let line = line.strip_suffix(b"\r").unwrap_or(line);
-                // pynmea2 skips leading white space before the start character.
-                String::from_utf8(line.to_vec())
-                    .expect("ASCII")
-                    .trim_start()
-                    .to_string()
-            })
+            .map(|n| line_text(&lines, n.as_u64().expect("line number") as usize).to_string())
             .collect();
         // gpsd's '#' header lines are the log format's comments, not receiver output.
         let mut stream = Vec::with_capacity(bytes.len());
@@ -92,12 +96,7 @@ fn gst_and_hdt_fields_equal_pynmea2s() {
         eprintln!("SKIPPED: ../shared/corpus/nmea is absent on this machine");
         return;
     };
-    let path = concat!(
-        env!("CARGO_MANIFEST_DIR"),
-        "/../../fixtures/nmea/pynmea2_accepts.json"
-    );
-    let oracle: serde_json::Value =
-        serde_json::from_str(&std::fs::read_to_string(path).expect("oracle")).expect("JSON");
+    let oracle = oracle();
     let mut checked = (0, 0);
     for (name, entry) in oracle["logs"].as_object().expect("logs") {
         let bytes = std::fs::read(dir.join(name)).expect("log");
@@ -106,10 +105,7 @@ fn gst_and_hdt_fields_equal_pynmea2s() {
             if v.get("GST").is_none() && v.get("HDT").is_none() {
                 continue;
             }
-            let line = lines[number.parse::<usize>().expect("line number")];
-            let line = std::str::from_utf8(line.strip_suffix(b"\r").unwrap_or(line))
-                .expect("ASCII")
-                .trim_start();
+            let line = line_text(&lines, number.parse().expect("line number"));
             let s = Sentence::split(line).expect("sentence");
             let want: Vec<Option<f64>> = v
                 .as_object()
@@ -165,12 +161,7 @@ fn every_accepted_sentence_decodes_and_positions_equal_pynmea2s() {
         eprintln!("SKIPPED: ../shared/corpus/nmea is absent on this machine");
         return;
     };
-    let path = concat!(
-        env!("CARGO_MANIFEST_DIR"),
-        "/../../fixtures/nmea/pynmea2_accepts.json"
-    );
-    let oracle: serde_json::Value =
-        serde_json::from_str(&std::fs::read_to_string(path).expect("oracle")).expect("JSON");
+    let oracle = oracle();
     let (mut decoded, mut unsupported, mut positions) = (0, 0, 0);
     let mut failures = Vec::new();
     for (name, entry) in oracle["logs"].as_object().expect("logs") {
@@ -179,10 +170,7 @@ fn every_accepted_sentence_decodes_and_positions_equal_pynmea2s() {
         let values = entry["values"].as_object().expect("values");
         for n in entry["accepted"].as_array().expect("accepted") {
             let number = n.as_u64().expect("line") as usize;
-            let line = lines[number];
-            let line = std::str::from_utf8(line.strip_suffix(b"\r").unwrap_or(line))
-                .expect("ASCII")
-                .trim_start();
+            let line = line_text(&lines, number);
             match decode(line) {
                 Ok(Decoded::Unsupported) => unsupported += 1,
                 Ok(Decoded::Standard { lat, lon, .. }) => {

@@ -227,3 +227,27 @@ pub fn warp(image: &[u8], width: usize, height: usize, h: &nalgebra::Matrix3<f64
     }
     out
 }
+
+/// Runs the program `bin` with `args` and `input` on standard input; returns the exit
+/// code, standard output and standard error. A program that exits on a usage error
+/// before reading its input closes the pipe: that is not a failure of the test.
+pub fn run_with_stdin(bin: &str, args: &[&str], input: &[u8]) -> (Option<i32>, String, String) {
+    use std::io::Write;
+    use std::process::{Command, Stdio};
+    let mut child = Command::new(bin)
+        .args(args)
+        .stdin(Stdio::piped())
+        .stdout(Stdio::piped())
+        .stderr(Stdio::piped())
+        .spawn()
+        .expect("run the program");
+    if let Err(e) = child.stdin.take().expect("stdin").write_all(input) {
+        assert_eq!(e.kind(), std::io::ErrorKind::BrokenPipe, "{e}");
+    }
+    let out = child.wait_with_output().expect("wait");
+    (
+        out.status.code(),
+        String::from_utf8(out.stdout).expect("utf-8"),
+        String::from_utf8(out.stderr).expect("utf-8"),
+    )
+}
