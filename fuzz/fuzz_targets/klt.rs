@@ -62,7 +62,7 @@ fuzz_target!(|data: &[u8]| {
         for t in &out {
             if t.status == Status::Tracked {
                 assert!(
-                    all_finite(&[f64::from(t.x), f64::from(t.y), f64::from(t.error)]),
+                    all_finite(&[f64::from(t.x), f64::from(t.y)]) && t.error.is_some_and(f32::is_finite),
                     "{t:?}"
                 );
                 assert!(t.x >= 0.0 && t.y >= 0.0 && t.x <= (w - 1) as f32 && t.y <= (h - 1) as f32);

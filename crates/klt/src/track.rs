@@ -138,8 +138,8 @@ pub struct Track {
     /// Outcome.
     pub status: Status,
     /// Mean absolute residual over the final window, grey levels (after the gain/bias
-    /// correction when it is on); NaN when no final window was compared.
-    pub error: f32,
+    /// correction when it is on); `None` when no final window was compared.
+    pub error: Option<f32>,
 }
 
 impl Default for Track {
@@ -148,7 +148,7 @@ impl Default for Track {
             x: 0.0,
             y: 0.0,
             status: Status::OutOfImage,
-            error: f32::NAN,
+            error: None,
         }
     }
 }
@@ -251,7 +251,7 @@ fn track_point(
         x: at[0],
         y: at[1],
         status,
-        error: f32::NAN,
+        error: None,
     };
     if !within(p[0], p[1], w, h, 0.0) {
         return lost(Status::OutOfImage, p);
@@ -438,7 +438,7 @@ fn track_point(
         x: at[0],
         y: at[1],
         status,
-        error,
+        error: Some(error),
     }
 }
 

@@ -214,7 +214,7 @@ fn gain_and_bias_follow_a_brightness_change_that_plain_lk_does_not() {
     let e = median_error(&out, &pts, 2.4, 1.3);
     assert!(e < 0.02, "gain/bias: median {e} px");
     assert!(
-        out.iter().all(|t| t.error < 1.0),
+        out.iter().all(|t| t.error.is_some_and(|e| e < 1.0)),
         "residual after gain/bias"
     );
     // Without the model the residual stays large.
@@ -225,7 +225,7 @@ fn gain_and_bias_follow_a_brightness_change_that_plain_lk_does_not() {
         .zip(&pts)
         .filter(|(t, p)| {
             t.status == Status::Tracked
-                && t.error < 5.0
+                && t.error.is_some_and(|e| e < 5.0)
                 && libm_hypot(t.x - p[0] - 2.4, t.y - p[1] - 1.3) < 0.05
         })
         .count();

@@ -81,7 +81,7 @@ fn status_json(t: &Track) -> Value {
             Value::Null
         }
     };
-    json!({"x": num(t.x), "y": num(t.y), "status": t.status.as_str(), "error": num(t.error)})
+    json!({"x": num(t.x), "y": num(t.y), "status": t.status.as_str(), "error": t.error.map_or(Value::Null, num)})
 }
 
 fn run_inner(args: &TrackArgs) -> Result<Value, String> {
