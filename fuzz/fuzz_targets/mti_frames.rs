@@ -1,9 +1,11 @@
 //! Arbitrary bytes into the Xbus decoder, in arbitrary chunks: no panic; every frame
-//! re-encodes to bytes whose checksum verifies; the same frames whatever the chunking.
+//! re-encodes to bytes whose checksum verifies; the same frames whatever the chunking;
+//! every frame goes through the typed messages, MTData2 packets, `ImuSample` and the
+//! legacy layout without a panic, and a typed message re-encodes to its own frame.
 #![no_main]
 
 use libfuzzer_sys::fuzz_target;
-use relais_mti::{encode, Decoder};
+use relais_mti::{encode, packets, Decoder, Frame, ImuSample, LegacyConfig, Message};
 
 fn decode(data: &[u8], chunk: usize) -> Vec<(u8, u8, Vec<u8>)> {
     let mut d = Decoder::new();
@@ -25,5 +27,22 @@ fuzz_target!(|data: &[u8]| {
         let mut buf = vec![0u8; payload.len() + 7];
         let n = encode(*bid, *mid, payload, &mut buf).expect("encode");
         assert_eq!(buf[1..n].iter().fold(0u8, |a, b| a.wrapping_add(*b)), 0);
+        let frame = Frame { bid: *bid, mid: *mid, data: payload };
+        if let Ok(msg) = Message::decode(&frame) {
+            let mut again = vec![0u8; payload.len() + 7];
+            let m = msg.encode(*bid, &mut again).expect("re-encode");
+            // Product codes lose trailing NULs and spaces; everything else is exact.
+            if !matches!(msg, Message::ProductCode(_)) {
+                assert_eq!(&again[..m], &buf[..n]);
+            }
+        }
+        for p in packets(payload) {
+            if p.is_err() {
+                break;
+            }
+        }
+        let _ = ImuSample::from_mtdata2(payload);
+        let _ = LegacyConfig { mode: u16::from(chunk) << 8 | 0x07, settings: u32::from(chunk) }
+            .decode(payload);
     }
 });

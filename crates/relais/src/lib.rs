@@ -4,4 +4,5 @@
 
 pub mod calib;
 pub mod gp;
+pub mod mti;
 pub mod nmea;

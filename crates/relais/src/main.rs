@@ -6,7 +6,7 @@ mod pose;
 mod track;
 
 use clap::{Parser, Subcommand};
-use relais::{calib, gp, nmea};
+use relais::{calib, gp, mti, nmea};
 use std::process::ExitCode;
 
 /// relais: camera pose from natural features, with GPS and IMU taking over when vision fails.
@@ -39,6 +39,9 @@ enum Command {
     /// NMEA 0183 logs and streams: sentences or fixes as JSON lines.
     #[command(subcommand)]
     Nmea(nmea::NmeaCommand),
+    /// Xsens MTi (Xbus) captures and streams: frames as JSON lines.
+    #[command(subcommand)]
+    Mti(mti::MtiCommand),
 }
 
 fn main() -> ExitCode {
@@ -51,5 +54,6 @@ fn main() -> ExitCode {
         Command::Gp(command) => gp::run(&command),
         Command::Calib(command) => calib::run(&command),
         Command::Nmea(command) => nmea::run(&command),
+        Command::Mti(command) => mti::run(&command),
     }
 }

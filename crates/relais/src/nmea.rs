@@ -6,7 +6,7 @@ use relais_nmea::{
     decode, f32_decimal, Decoded, FixAssembler, Framed, Framer, FramerStats, GpsFix, Sentence,
 };
 use serde_json::{json, Map, Value};
-use std::io::Read;
+use std::io::{Read, Write};
 use std::process::ExitCode;
 
 /// `relais nmea` subcommands.
@@ -146,8 +146,15 @@ pub fn run(command: &NmeaCommand) -> ExitCode {
         return ExitCode::FAILURE;
     }
     let (out, stats, refused) = decode_bytes(&bytes, args.fixes);
+    let mut stdout = std::io::BufWriter::new(std::io::stdout().lock());
+    // A closed pipe (`| head`) ends the output quietly.
     for v in &out {
-        println!("{v}");
+        if writeln!(stdout, "{v}").is_err() {
+            return ExitCode::SUCCESS;
+        }
+    }
+    if stdout.flush().is_err() {
+        return ExitCode::SUCCESS;
     }
     eprintln!(
         "relais nmea decode: {} sentences accepted, {} rejected (checksum {}, no checksum {}, too long {}, cut short {}, bad byte {}), {} bytes skipped, {} not decodable",

@@ -157,6 +157,24 @@ pub extern "C" fn relais_nmea_count(bytes: &[u8; 512]) -> u64 {
 pub extern "C" fn relais_mti_frames(bytes: &[u8; 256]) -> u64 {
     let mut decoder = relais_mti::Decoder::new();
     let mut n = 0u64;
-    decoder.feed(bytes, |_| n += 1);
+    decoder.feed(bytes, |f| {
+        n += 1;
+        if let Ok(relais_mti::Message::MtData2(payload)) = relais_mti::Message::decode(&f) {
+            if let Ok(s) = relais_mti::ImuSample::from_mtdata2(payload) {
+                n += u64::from(s.packet_counter.unwrap_or(0));
+            }
+        }
+    });
     n
+}
+
+/// The MTData2 writer at Fp16.32 and a legacy decode.
+#[no_mangle]
+pub extern "C" fn relais_mti_write(q: &[f64; 4], out: &mut [u8; 64]) -> usize {
+    use relais_mti::{CoordinateFrame, DataId, MtData2Writer, Precision, Quantity};
+    let mut w = MtData2Writer::new(out);
+    let id = DataId::new(Quantity::Quaternion, CoordinateFrame::Enu, Precision::Fp1632);
+    let written = w.reals(id, q).map_or(0, |_| w.len());
+    let legacy = relais_mti::LegacyConfig::default();
+    written + legacy.decode(&out[..18]).map_or(0, |s| usize::from(s.packet_counter.unwrap_or(0)))
 }

@@ -1,0 +1,190 @@
+//! `relais mti decode FILE|-`: Xbus frames as JSON lines.
+
+use clap::{Args, Subcommand};
+use relais_mti::{
+    packets, Decoder, DecoderStats, Message, OutputConfiguration, Quantity, UtcTime,
+    Value as Packet,
+};
+use serde_json::{json, Map, Value};
+use std::io::{Read, Write};
+use std::process::ExitCode;
+
+/// `relais mti` subcommands.
+#[derive(Debug, Subcommand)]
+pub enum MtiCommand {
+    /// Decode a capture or a stream: one JSON object per frame ({"mid", "name",
+    /// "packets": {name: value}} for MTData2), then a summary on stderr.
+    Decode(DecodeArgs),
+}
+
+/// Arguments of `relais mti decode`.
+#[derive(Debug, Args)]
+pub struct DecodeArgs {
+    /// Capture file, or "-" for standard input.
+    file: String,
+}
+
+fn utc(t: &UtcTime) -> String {
+    format!(
+        "{:04}-{:02}-{:02}T{:02}:{:02}:{:02}.{:09}Z",
+        t.year, t.month, t.day, t.hour, t.minute, t.second, t.nanos
+    )
+}
+
+fn hex(bytes: &[u8]) -> String {
+    bytes.iter().map(|b| format!("{b:02x}")).collect()
+}
+
+fn outputs(entries: &OutputConfiguration) -> Value {
+    entries
+        .iter()
+        .map(|e| {
+            json!({
+                "xdi": e.id.0,
+                "name": e.id.quantity().map(Quantity::name),
+                "precision": e.id.precision().name(),
+                "rate_hz": if e.rate_hz == relais_mti::RATE_MAX { json!("max") } else { json!(e.rate_hz) },
+            })
+        })
+        .collect()
+}
+
+/// The `packets` object of an MTData2 payload (unknown identifiers under `"unknown"`,
+/// the coordinate frame of orientation/velocity packets under `"frames"`).
+pub fn mtdata2_json(payload: &[u8]) -> Value {
+    let mut m = Map::new();
+    let mut frames = Map::new();
+    let mut unknown = Vec::new();
+    for p in packets(payload) {
+        let p = match p {
+            Ok(p) => p,
+            Err(e) => {
+                m.insert("error".into(), json!(e.to_string()));
+                break;
+            }
+        };
+        let Some(q) = p.quantity else {
+            if let Packet::Bytes(d) = p.value {
+                unknown.push(json!({"xdi": p.id.0, "data": hex(d)}));
+            }
+            continue;
+        };
+        if q.has_frame() {
+            if let Some(f) = p.id.frame() {
+                frames.insert(q.name().into(), json!(f.name()));
+            }
+        }
+        let v = match p.value {
+            Packet::Reals(r) if r.as_slice().len() == 1 => json!(r.as_slice()[0]),
+            Packet::Reals(r) => json!(r.as_slice()),
+            Packet::Unsigned(u) => json!(u),
+            Packet::UtcTime(t) => json!(utc(&t)),
+            Packet::GnssPvt(g) => json!({
+                "itow_ms": g.itow_ms, "fix_type": g.fix_type, "num_sv": g.num_sv,
+                "lat": g.lat_deg(), "lon": g.lon_deg(),
+                "height_m": f64::from(g.height_mm) * 1e-3,
+                "height_msl_m": f64::from(g.height_msl_mm) * 1e-3,
+                "h_acc_m": f64::from(g.horizontal_accuracy_mm) * 1e-3,
+                "v_acc_m": f64::from(g.vertical_accuracy_mm) * 1e-3,
+                "vel_ned_m_s": ([g.vel_n_mm_s, g.vel_e_mm_s, g.vel_d_mm_s].map(|v| f64::from(v) * 1e-3)),
+                "pdop": f64::from(g.pdop) * 0.01, "hdop": f64::from(g.hdop) * 0.01,
+                "vdop": f64::from(g.vdop) * 0.01,
+            }),
+            Packet::GnssSatInfo(s) => json!({
+                "itow_ms": s.itow_ms, "num_svs": s.num_svs,
+                "satellites": s.satellites().collect::<Vec<_>>(),
+            }),
+            Packet::Bytes(d) => json!(hex(d)),
+        };
+        m.insert(q.name().into(), v);
+    }
+    if !frames.is_empty() {
+        m.insert("frames".into(), Value::Object(frames));
+    }
+    if !unknown.is_empty() {
+        m.insert("unknown".into(), Value::Array(unknown));
+    }
+    Value::Object(m)
+}
+
+/// The JSON object of one frame.
+pub fn frame_json(frame: &relais_mti::Frame<'_>) -> Value {
+    let mut m = Map::new();
+    m.insert("mid".into(), json!(frame.mid));
+    if frame.bid != relais_mti::BID_MASTER {
+        m.insert("bid".into(), json!(frame.bid));
+    }
+    let msg = match Message::decode(frame) {
+        Ok(msg) => msg,
+        Err(e) => {
+            m.insert("error".into(), json!(e.to_string()));
+            m.insert("data".into(), json!(hex(frame.data)));
+            return Value::Object(m);
+        }
+    };
+    m.insert("name".into(), json!(msg.name()));
+    let value = match &msg {
+        Message::MtData2(d) => {
+            m.insert("packets".into(), mtdata2_json(d));
+            None
+        }
+        Message::DeviceId(v) => Some(json!(format!("{v:08X}"))),
+        Message::ProductCode(s) => Some(json!(s)),
+        Message::FirmwareRevision(f) => Some(json!({
+            "major": f.major, "minor": f.minor, "revision": f.revision,
+            "build": f.build, "svn": f.svn,
+        })),
+        Message::SetOutputConfiguration(e) | Message::OutputConfiguration(e) => Some(outputs(e)),
+        Message::SetOutputMode(v) | Message::OutputModeAck(Some(v)) => Some(json!(v)),
+        Message::SetPeriod(v) | Message::PeriodAck(Some(v)) => Some(json!(v)),
+        Message::SetOutputSettings(v) | Message::OutputSettingsAck(Some(v)) => Some(json!(v)),
+        Message::SetBaudrate(b) | Message::BaudrateAck(Some(b)) => Some(json!(b.bps())),
+        Message::Error(code) => Some(json!({"code": code.0, "description": code.description()})),
+        Message::MtData(d) | Message::Other { data: d, .. } => Some(json!(hex(d))),
+        _ => None,
+    };
+    if let Some(v) = value {
+        m.insert("value".into(), v);
+    }
+    Value::Object(m)
+}
+
+/// Decodes a byte stream: one object per frame and the decoder's counters.
+pub fn decode_bytes(bytes: &[u8]) -> (Vec<Value>, DecoderStats) {
+    let mut decoder = Decoder::new();
+    let mut out = Vec::new();
+    decoder.feed(bytes, |f| out.push(frame_json(&f)));
+    decoder.finish(|f| out.push(frame_json(&f)));
+    (out, *decoder.stats())
+}
+
+/// Runs `relais mti`.
+pub fn run(command: &MtiCommand) -> ExitCode {
+    let MtiCommand::Decode(args) = command;
+    let mut bytes = Vec::new();
+    let read = if args.file == "-" {
+        std::io::stdin().read_to_end(&mut bytes).map(|_| ())
+    } else {
+        std::fs::read(&args.file).map(|b| bytes = b)
+    };
+    if let Err(e) = read {
+        eprintln!("relais mti decode: {}: {e}", args.file);
+        return ExitCode::FAILURE;
+    }
+    let (out, stats) = decode_bytes(&bytes);
+    let mut stdout = std::io::BufWriter::new(std::io::stdout().lock());
+    // A closed pipe (`| head`) ends the output quietly.
+    for v in &out {
+        if writeln!(stdout, "{v}").is_err() {
+            return ExitCode::SUCCESS;
+        }
+    }
+    if stdout.flush().is_err() {
+        return ExitCode::SUCCESS;
+    }
+    eprintln!(
+        "relais mti decode: {} frames, {} bytes skipped, rejected: checksum {}, too long {}, bad extended length {}",
+        stats.frames, stats.bytes_skipped, stats.bad_checksum, stats.too_long, stats.bad_extended_length
+    );
+    ExitCode::SUCCESS
+}
