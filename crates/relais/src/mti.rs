@@ -2,12 +2,13 @@
 
 use clap::{Args, Subcommand};
 use relais_mti::{
-    packets, Decoder, DecoderStats, Message, OutputConfiguration, Quantity, UtcTime,
+    packets, Decoder, DecoderStats, Device, Message, OutputConfiguration, Quantity, UtcTime,
     Value as Packet,
 };
 use serde_json::{json, Map, Value};
 use std::io::{Read, Write};
 use std::process::ExitCode;
+use std::time::Duration;
 
 /// `relais mti` subcommands.
 #[derive(Debug, Subcommand)]
@@ -15,6 +16,146 @@ pub enum MtiCommand {
     /// Decode a capture or a stream: one JSON object per frame ({"mid", "name",
     /// "packets": {name: value}} for MTData2), then a summary on stderr.
     Decode(DecodeArgs),
+    /// Stream a live device's frames as JSON lines until it goes away (exit 1) or stays
+    /// silent longer than --timeout.
+    Read(PortArgs),
+    /// Configure a live device's MTData2 outputs and rate, then put it back into
+    /// measurement; prints the configuration the device accepted.
+    Config(ConfigArgs),
+}
+
+/// A serial port.
+#[derive(Debug, Args)]
+pub struct PortArgs {
+    /// Serial device, e.g. /dev/ttyUSB0.
+    #[arg(long)]
+    port: String,
+    /// Baud rate.
+    #[arg(long, default_value_t = 115_200)]
+    baud: u32,
+    /// Seconds without a frame before giving up.
+    #[arg(long, default_value_t = 5.0)]
+    timeout: f64,
+}
+
+/// Arguments of `relais mti config`.
+#[derive(Debug, Args)]
+pub struct ConfigArgs {
+    #[command(flatten)]
+    port: PortArgs,
+    /// Outputs: quat, euler, matrix, acc, freeacc, gyr, mag, dv, dq, temp, pressure,
+    /// utc, status, latlon, alt, vel (packet counter and sample time are always added).
+    #[arg(long, value_delimiter = ',', default_value = "quat,acc,gyr,mag")]
+    outputs: Vec<String>,
+    /// Output rate, Hz.
+    #[arg(long, default_value_t = 100)]
+    rate: u16,
+    /// Number format: float32, fp1220, fp1632, float64.
+    #[arg(long, default_value = "float32")]
+    precision: String,
+    /// Global frame of orientation outputs: enu, ned, nwu.
+    #[arg(long, default_value = "enu")]
+    frame: String,
+}
+
+/// The output configuration `relais mti config` asks for.
+///
+/// # Errors
+/// A message naming the unknown output, precision or frame.
+pub fn output_configuration(
+    outputs: &[String],
+    rate: u16,
+    precision: &str,
+    frame: &str,
+) -> Result<OutputConfiguration, String> {
+    use relais_mti::{CoordinateFrame, DataId, OutputEntry, Precision};
+    let precision = match precision {
+        "float32" => Precision::Float32,
+        "fp1220" => Precision::Fp1220,
+        "fp1632" => Precision::Fp1632,
+        "float64" => Precision::Float64,
+        other => return Err(format!("unknown precision {other:?}")),
+    };
+    let frame = match frame {
+        "enu" => CoordinateFrame::Enu,
+        "ned" => CoordinateFrame::Ned,
+        "nwu" => CoordinateFrame::Nwu,
+        other => return Err(format!("unknown frame {other:?}")),
+    };
+    let mut config = OutputConfiguration::new();
+    let mut add = |q: Quantity, rate_hz: u16| -> Result<(), String> {
+        let id = DataId::new(q, frame, precision);
+        if config.iter().any(|e| e.id == id) {
+            return Ok(());
+        }
+        config
+            .push(OutputEntry { id, rate_hz })
+            .map_err(|_| "more than 32 outputs".to_string())
+    };
+    add(Quantity::PacketCounter, relais_mti::RATE_MAX)?;
+    add(Quantity::SampleTimeFine, relais_mti::RATE_MAX)?;
+    for name in outputs {
+        let q = match name.trim() {
+            "quat" => Quantity::Quaternion,
+            "euler" => Quantity::EulerAngles,
+            "matrix" => Quantity::RotationMatrix,
+            "acc" => Quantity::Acceleration,
+            "freeacc" => Quantity::FreeAcceleration,
+            "gyr" => Quantity::RateOfTurn,
+            "mag" => Quantity::MagneticField,
+            "dv" => Quantity::DeltaV,
+            "dq" => Quantity::DeltaQ,
+            "temp" => Quantity::Temperature,
+            "pressure" => Quantity::BaroPressure,
+            "utc" => Quantity::UtcTime,
+            "status" => Quantity::StatusWord,
+            "latlon" => Quantity::LatLon,
+            "alt" => Quantity::AltitudeEllipsoid,
+            "vel" => Quantity::VelocityXyz,
+            other => return Err(format!("unknown output {other:?}")),
+        };
+        add(q, rate)?;
+    }
+    Ok(config)
+}
+
+fn open(args: &PortArgs) -> Result<(Device<Box<dyn serialport::SerialPort>>, Duration), String> {
+    if !(args.timeout > 0.0 && args.timeout.is_finite()) {
+        return Err("--timeout must be a positive number of seconds".into());
+    }
+    let dev = Device::open(&args.port, args.baud, Duration::from_millis(50))
+        .map_err(|e| e.to_string())?;
+    Ok((dev, Duration::from_secs_f64(args.timeout)))
+}
+
+fn read(args: &PortArgs) -> Result<(), String> {
+    let (mut dev, timeout) = open(args)?;
+    let mut stdout = std::io::stdout().lock();
+    loop {
+        let f = dev.next_frame(timeout).map_err(|e| e.to_string())?;
+        let frame = relais_mti::Frame {
+            bid: f.bid,
+            mid: f.mid,
+            data: &f.data,
+        };
+        if writeln!(stdout, "{}", frame_json(&frame)).is_err() {
+            return Ok(());
+        }
+    }
+}
+
+fn config(args: &ConfigArgs) -> Result<(), String> {
+    let wanted = output_configuration(&args.outputs, args.rate, &args.precision, &args.frame)?;
+    let (mut dev, timeout) = open(&args.port)?;
+    let e = |e: relais_mti::DeviceError| e.to_string();
+    dev.go_to_config(timeout).map_err(e)?;
+    let accepted = dev.set_output_configuration(&wanted, timeout).map_err(e)?;
+    dev.go_to_measurement(timeout).map_err(e)?;
+    println!("{}", outputs(&accepted));
+    if accepted != wanted {
+        eprintln!("relais mti config: the device changed the configuration it was given");
+    }
+    Ok(())
 }
 
 /// Arguments of `relais mti decode`.
@@ -160,7 +301,21 @@ pub fn decode_bytes(bytes: &[u8]) -> (Vec<Value>, DecoderStats) {
 
 /// Runs `relais mti`.
 pub fn run(command: &MtiCommand) -> ExitCode {
-    let MtiCommand::Decode(args) = command;
+    let (name, result) = match command {
+        MtiCommand::Decode(args) => return decode_file(args),
+        MtiCommand::Read(args) => ("read", read(args)),
+        MtiCommand::Config(args) => ("config", config(args)),
+    };
+    match result {
+        Ok(()) => ExitCode::SUCCESS,
+        Err(e) => {
+            eprintln!("relais mti {name}: {e}");
+            ExitCode::FAILURE
+        }
+    }
+}
+
+fn decode_file(args: &DecodeArgs) -> ExitCode {
     let mut bytes = Vec::new();
     let read = if args.file == "-" {
         std::io::stdin().read_to_end(&mut bytes).map(|_| ())

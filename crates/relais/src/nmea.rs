@@ -16,6 +16,64 @@ pub enum NmeaCommand {
     /// fields…; positions as signed decimal degrees in "lat", "lon"}), or with --fixes
     /// one fix per epoch; a summary of what was rejected and why on stderr.
     Decode(DecodeArgs),
+    /// Stream a live receiver: one JSON object per sentence (or per fix with --fixes),
+    /// reopening the port if it goes away, until nothing arrives for --timeout seconds.
+    Read(ReadArgs),
+}
+
+/// Arguments of `relais nmea read`.
+#[derive(Debug, Args)]
+pub struct ReadArgs {
+    /// Serial device, e.g. /dev/ttyUSB0.
+    #[arg(long)]
+    port: String,
+    /// Baud rate.
+    #[arg(long, default_value_t = 4800)]
+    baud: u32,
+    /// Seconds without a sentence before giving up.
+    #[arg(long, default_value_t = 10.0)]
+    timeout: f64,
+    /// One GpsFix per epoch instead of one object per sentence.
+    #[arg(long)]
+    fixes: bool,
+}
+
+fn read(args: &ReadArgs) -> Result<(), String> {
+    use relais_nmea::{Receiver, ReceiverError};
+    use std::time::Duration;
+    if !(args.timeout > 0.0 && args.timeout.is_finite()) {
+        return Err("--timeout must be a positive number of seconds".into());
+    }
+    let timeout = Duration::from_secs_f64(args.timeout);
+    let mut stdout = std::io::stdout().lock();
+    if args.fixes {
+        let mut rx = relais_nmea::Reconnecting::new(
+            &args.port,
+            args.baud,
+            Duration::from_millis(50),
+            Duration::from_millis(500),
+        );
+        loop {
+            let fix = rx.next_fix(timeout).map_err(|e| e.to_string())?;
+            if writeln!(stdout, "{}", fix_json(&fix)).is_err() {
+                return Ok(());
+            }
+        }
+    }
+    let mut rx = Receiver::open(&args.port, args.baud, Duration::from_millis(50))
+        .map_err(|e| e.to_string())?;
+    loop {
+        let s = match rx.next_sentence(timeout) {
+            Ok(s) => s,
+            Err(ReceiverError::Ended) => return Err("receiver went away".into()),
+            Err(e) => return Err(e.to_string()),
+        };
+        if let Some(d) = &s.decoded {
+            if writeln!(stdout, "{}", sentence_json(&s.text, d)).is_err() {
+                return Ok(());
+            }
+        }
+    }
 }
 
 /// Arguments of `relais nmea decode`.
@@ -134,7 +192,18 @@ pub fn decode_bytes(bytes: &[u8], fixes: bool) -> (Vec<Value>, FramerStats, u64)
 
 /// Runs `relais nmea`.
 pub fn run(command: &NmeaCommand) -> ExitCode {
-    let NmeaCommand::Decode(args) = command;
+    let args = match command {
+        NmeaCommand::Decode(args) => args,
+        NmeaCommand::Read(args) => {
+            return match read(args) {
+                Ok(()) => ExitCode::SUCCESS,
+                Err(e) => {
+                    eprintln!("relais nmea read: {e}");
+                    ExitCode::FAILURE
+                }
+            }
+        }
+    };
     let mut bytes = Vec::new();
     let read = if args.file == "-" {
         std::io::stdin().read_to_end(&mut bytes).map(|_| ())

@@ -64,3 +64,141 @@ fn unreadable_file_is_an_error() {
     assert_eq!(code, Some(1));
     assert!(stderr.contains("/nonexistent/capture"));
 }
+
+/// A simulated MTi on a pseudo-terminal: acknowledges the configuration exchange, then
+/// sends `samples` measurement frames and goes silent.
+#[cfg(unix)]
+fn simulated_device(samples: u16) -> (String, std::thread::JoinHandle<()>) {
+    use serialport::{SerialPort, TTYPort};
+    use std::io::{Read, Write};
+    let (mut master, slave) = TTYPort::pair().unwrap();
+    master
+        .set_timeout(std::time::Duration::from_millis(20))
+        .unwrap();
+    let name = slave.name().unwrap();
+    let handle = std::thread::spawn(move || {
+        let _slave = slave;
+        let mut decoder = relais_mti::Decoder::new();
+        let mut buf = [0u8; 256];
+        let deadline = std::time::Instant::now() + std::time::Duration::from_secs(10);
+        let mut sent = 0;
+        while std::time::Instant::now() < deadline {
+            if sent < samples {
+                let mut payload = [0u8; 16];
+                let mut w = MtData2Writer::new(&mut payload);
+                let id = DataId::new(
+                    Quantity::PacketCounter,
+                    CoordinateFrame::Enu,
+                    Precision::Float32,
+                );
+                w.unsigned(id, sent.into()).unwrap();
+                let n = w.len();
+                push_to(&mut master, &Message::MtData2(&payload[..n]));
+                sent += 1;
+            }
+            let n = match master.read(&mut buf) {
+                Ok(n) => n,
+                Err(e) if e.kind() == std::io::ErrorKind::TimedOut => 0,
+                Err(_) => return,
+            };
+            let mut requests = Vec::new();
+            decoder.feed(&buf[..n], |f| requests.push((f.mid, f.data.to_vec())));
+            for (m, data) in requests {
+                let reply = match m {
+                    0x30 => Message::GoToConfigAck,
+                    0x10 => Message::GoToMeasurementAck,
+                    0xC0 => Message::Other {
+                        mid: 0xC1,
+                        data: &data,
+                    },
+                    _ => Message::Error(ErrorCode(0x04)),
+                };
+                push_to(&mut master, &reply);
+            }
+            master.flush().unwrap();
+        }
+    });
+    (name, handle)
+}
+
+#[cfg(unix)]
+fn push_to(port: &mut impl std::io::Write, msg: &Message<'_>) {
+    let mut v = Vec::new();
+    push(&mut v, msg);
+    port.write_all(&v).unwrap();
+}
+
+#[cfg(unix)]
+#[test]
+fn config_then_read_a_simulated_device() {
+    let (port, _device) = simulated_device(0);
+    let args = [
+        "mti",
+        "config",
+        "--port",
+        &port,
+        "--outputs",
+        "quat,gyr",
+        "--rate",
+        "50",
+        "--precision",
+        "fp1632",
+        "--frame",
+        "ned",
+        "--timeout",
+        "2",
+    ];
+    let (code, stdout, stderr) = relais_stdin(&args, b"");
+    assert_eq!(code, Some(0), "{stderr}");
+    let v: serde_json::Value = serde_json::from_str(stdout.trim()).unwrap();
+    let names: Vec<_> = v
+        .as_array()
+        .unwrap()
+        .iter()
+        .map(|e| e["name"].as_str().unwrap())
+        .collect();
+    assert_eq!(
+        names,
+        [
+            "PacketCounter",
+            "SampleTimeFine",
+            "Quaternion",
+            "RateOfTurn"
+        ]
+    );
+    assert_eq!(v[2]["precision"], "Fp1632");
+    assert_eq!(v[2]["rate_hz"], 50);
+    assert_eq!(v[0]["rate_hz"], "max");
+
+    let (port, _device) = simulated_device(3);
+    let (code, stdout, stderr) =
+        relais_stdin(&["mti", "read", "--port", &port, "--timeout", "0.5"], b"");
+    assert_eq!(code, Some(1), "{stderr}");
+    assert!(stderr.contains("no answer"), "{stderr}");
+    let counters: Vec<u64> = stdout
+        .lines()
+        .map(|l| {
+            serde_json::from_str::<serde_json::Value>(l).unwrap()["packets"]["PacketCounter"]
+                .as_u64()
+                .unwrap()
+        })
+        .collect();
+    assert_eq!(counters, [0, 1, 2]);
+}
+
+#[test]
+fn config_rejects_unknown_outputs() {
+    let (code, _, stderr) = relais_stdin(
+        &[
+            "mti",
+            "config",
+            "--port",
+            "/dev/null",
+            "--outputs",
+            "quat,bogus",
+        ],
+        b"",
+    );
+    assert_eq!(code, Some(1));
+    assert!(stderr.contains("unknown output \"bogus\""), "{stderr}");
+}

@@ -1,6 +1,7 @@
 //! Xsens MTi (Xbus) for relais, `no_std` and allocation-free: frames, typed messages,
 //! MTData2 packets at all four precisions, the legacy MTData of the 2007-era MTi, and
-//! [`ImuSample`] for the rest of the workspace.
+//! [`ImuSample`] for the rest of the workspace; an `embedded-io` [`FrameReader`]; with the
+//! `std` feature, a serial-port `Device` (wake, configure, stream with timeouts).
 //!
 //! Frames are `FA BID MID LEN [EXT_hi EXT_lo] DATA… CS`; the sum of every byte after the
 //! preamble is ≡ 0 (mod 256); LEN 255 announces a big-endian 16-bit length. Every
@@ -32,14 +33,19 @@
     warn(clippy::unwrap_used, clippy::expect_used, clippy::panic)
 )]
 
+#[cfg(feature = "std")]
+mod device;
 mod frame;
 mod legacy;
 mod message;
 mod mtdata2;
+mod reader;
 mod sample;
 mod wire;
 mod xdi;
 
+#[cfg(feature = "std")]
+pub use device::{Device, DeviceError, OwnedFrame};
 pub use frame::{
     encode, frame_len, Decoder, DecoderStats, Frame, FrameError, BID_MASTER, MAX_PAYLOAD, PREAMBLE,
 };
@@ -52,5 +58,6 @@ pub use mtdata2::{
     packets, GnssPvt, GnssSatInfo, MtData2Error, MtData2Writer, Packet, Packets, Reals, UtcTime,
     Value, MAX_REALS,
 };
+pub use reader::FrameReader;
 pub use sample::{ImuSample, Orientation, SampleError};
 pub use xdi::{CoordinateFrame, DataId, Layout, Precision, Quantity};

@@ -120,6 +120,8 @@ pub enum SampleError {
     MtData2(MtData2Error),
     /// The orientation is not a rotation (not unit, not finite).
     BadOrientation,
+    /// The legacy MTData payload does not fit its layout.
+    Legacy(crate::LegacyError),
 }
 
 impl core::fmt::Display for SampleError {
@@ -127,6 +129,7 @@ impl core::fmt::Display for SampleError {
         match self {
             SampleError::MtData2(e) => write!(f, "{e}"),
             SampleError::BadOrientation => write!(f, "orientation is not a rotation"),
+            SampleError::Legacy(e) => write!(f, "{e}"),
         }
     }
 }
@@ -224,7 +227,7 @@ impl ImuSample {
     /// seconds of the day.
     pub fn time_s(&self) -> Option<f64> {
         self.sample_time_fine
-            .map(|t| f64::from(t) * 1e-4)
+            .map(|t| f64::from(t) / 10_000.0)
             .or_else(|| self.utc.map(|u| u.seconds_of_day()))
     }
 }

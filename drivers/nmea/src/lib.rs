@@ -10,6 +10,8 @@
 mod decode;
 mod fix;
 mod framer;
+#[cfg(feature = "std")]
+mod receiver;
 mod sentence;
 
 pub use decode::{decode, DecodeError, Decoded};
@@ -17,4 +19,6 @@ pub use fix::decimal as f32_decimal;
 pub use fix::{CovarianceSource, FixAssembler, GpsFix};
 pub use framer::{Framed, Framer, FramerStats, Rejection, DEFAULT_MAX_LEN};
 pub use nmea0183;
+#[cfg(feature = "std")]
+pub use receiver::{ReceivedSentence, Receiver, ReceiverError, Reconnecting};
 pub use sentence::{parse_gst, parse_hdt, Gst, Hdt, ParseError, Sentence};
