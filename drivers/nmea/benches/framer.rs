@@ -1,5 +1,6 @@
 //! Framer throughput on gpsd's logs concatenated (when ../shared/corpus is present) and on
-//! a synthetic stream: `cargo bench -p relais-nmea`.
+//! a synthetic stream, beside the `nmea` crate on the same sentences:
+//! `cargo bench -p relais-nmea`.
 #![allow(missing_docs, clippy::unwrap_used)]
 
 use criterion::{criterion_group, criterion_main, Criterion, Throughput};
@@ -58,6 +59,22 @@ fn benches(c: &mut Criterion) {
                 }
             }
             n
+        })
+    });
+    // The `nmea` crate cannot frame a byte stream; it gets the lines already split and
+    // trimmed (an advantage), and parses each with its checksum check.
+    let text = String::from_utf8_lossy(&bytes).into_owned();
+    let lines: Vec<&str> = text
+        .lines()
+        .map(|l| l.trim_end_matches('\r'))
+        .filter(|l| l.starts_with('$'))
+        .collect();
+    group.bench_function("nmea 0.8 crate: parse_str per pre-split line", |b| {
+        b.iter(|| {
+            black_box(&lines)
+                .iter()
+                .filter(|l| nmea::parse_str(l).is_ok())
+                .count()
         })
     });
     group.finish();
