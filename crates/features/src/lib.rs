@@ -16,6 +16,7 @@ mod integral;
 #[cfg(feature = "std")]
 pub mod io;
 mod matching;
+mod refine;
 mod strongest;
 pub mod surf;
 mod zone;
@@ -31,4 +32,5 @@ pub use homography::{
 pub use image::{ImageView, ImageViewMut};
 pub use integral::IntegralImage;
 pub use matching::{match_descriptors, Match, MatchConfig};
+pub use refine::{refine_corner, RefineConfig};
 pub use zone::Zone;

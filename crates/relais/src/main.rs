@@ -3,6 +3,7 @@
 mod features;
 mod geo;
 mod pose;
+mod sim;
 mod track;
 
 use clap::{Parser, Subcommand};
@@ -42,6 +43,9 @@ enum Command {
     /// Xsens MTi (Xbus) captures and streams: frames as JSON lines.
     #[command(subcommand)]
     Mti(mti::MtiCommand),
+    /// The synthetic outdoor scenario: generate a directory, render a frame.
+    #[command(subcommand)]
+    Sim(sim::SimCommand),
 }
 
 fn main() -> ExitCode {
@@ -55,5 +59,6 @@ fn main() -> ExitCode {
         Command::Calib(command) => calib::run(&command),
         Command::Nmea(command) => nmea::run(&command),
         Command::Mti(command) => mti::run(&command),
+        Command::Sim(command) => sim::run(&command),
     }
 }

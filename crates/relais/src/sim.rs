@@ -1,0 +1,85 @@
+//! `relais sim generate DIR [--seed N --duration S]` and `relais sim render DIR --frame K OUT.png`.
+
+use clap::{Args, Subcommand};
+use relais_sim::{generate, Scenario, ScenarioFiles, World};
+use std::path::PathBuf;
+use std::process::ExitCode;
+
+/// `relais sim` subcommands.
+#[derive(Debug, Subcommand)]
+pub(crate) enum SimCommand {
+    /// Write a scenario directory (scenario.json, truth.csv, imu.mtb, gps.nmea,
+    /// gps_truth.csv, model.json, frames/).
+    Generate(GenerateArgs),
+    /// Render one frame of a scenario as PNG.
+    Render(RenderArgs),
+}
+
+/// Arguments of `relais sim generate`.
+#[derive(Debug, Args)]
+pub(crate) struct GenerateArgs {
+    /// Output directory.
+    dir: PathBuf,
+    /// Seed of textures, trajectory phases and sensor noise.
+    #[arg(long, default_value_t = 2010)]
+    seed: u64,
+    /// Duration, s.
+    #[arg(long, default_value_t = 60.0)]
+    duration: f64,
+}
+
+/// Arguments of `relais sim render`.
+#[derive(Debug, Args)]
+pub(crate) struct RenderArgs {
+    /// Scenario directory.
+    dir: PathBuf,
+    /// Frame index.
+    #[arg(long)]
+    frame: usize,
+    /// Output PNG.
+    out: PathBuf,
+}
+
+fn run_inner(command: &SimCommand) -> Result<(), String> {
+    match command {
+        SimCommand::Generate(a) => {
+            let s = Scenario::default_with(a.seed, a.duration).map_err(|e| e.to_string())?;
+            let w = generate(&s, &a.dir).map_err(|e| e.to_string())?;
+            eprintln!(
+                "relais sim generate: {} frames, {} model points, written to {}",
+                w.scenario.frame_count(),
+                w.scene.points.len(),
+                a.dir.display()
+            );
+            Ok(())
+        }
+        SimCommand::Render(a) => {
+            let files = ScenarioFiles::load(&a.dir).map_err(|e| e.to_string())?;
+            let n = files.scenario.frame_count();
+            if a.frame >= n {
+                return Err(format!(
+                    "frame {} out of range (the scenario has {n})",
+                    a.frame
+                ));
+            }
+            let mut world = World::new(files.scenario).map_err(|e| e.to_string())?;
+            let [w, h] = world.scenario.camera.size;
+            let (w, h) = (w as usize, h as usize);
+            let mut img = vec![0u8; w * h];
+            world.render(a.frame, &mut img);
+            let view = relais_features::ImageView::new(&img, w, h, w).map_err(|e| e.to_string())?;
+            relais_features::io::write_image(&a.out, &view).map_err(|e| e.to_string())
+        }
+    }
+}
+
+/// Runs `relais sim`.
+pub(crate) fn run(command: &SimCommand) -> ExitCode {
+    match run_inner(command) {
+        Ok(()) => ExitCode::SUCCESS,
+        Err(e) => {
+            eprintln!("relais sim: {e}");
+            ExitCode::FAILURE
+        }
+    }
+}

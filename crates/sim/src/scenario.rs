@@ -1,0 +1,632 @@
+//! A scenario: its description (`scenario.json`), ground truth (`truth.csv`,
+//! `gps_truth.csv`), sensor bytes (`imu.mtb`, `gps.nmea`), the model (`model.json`:
+//! 3D points with reference SURF descriptors, wireframe) and a few reference frames
+//! (`frames/*.png`). Frames are rendered on demand from the scene.
+
+use std::path::Path;
+
+use nalgebra::{Rotation3, UnitQuaternion, Vector2, Vector3};
+use relais_camera_model::{Camera, Distortion, Intrinsics};
+use relais_features::surf::{describe, Keypoint};
+use relais_features::{ImageView, IntegralImage};
+use relais_geodesy::{Geodetic, LambertProjection};
+use relais_pose_oi::Pose;
+use serde::{Deserialize, Serialize};
+
+use crate::events::{effects_at, Event, EventKind};
+use crate::render::{Effects, Renderer};
+use crate::scene::{ModelPoint, Scene};
+use crate::sensors::{
+    gps_stream, imu_stream, quat, Extrinsics, GpsConfig, ImuConfig, SimulatedFix,
+};
+use crate::trajectory::{Trajectory, TrajectoryConfig};
+
+/// What went wrong generating or loading a scenario.
+#[derive(Debug)]
+#[non_exhaustive]
+pub enum SimError {
+    /// A file could not be read or written.
+    Io(std::path::PathBuf, std::io::Error),
+    /// A file is not what it should be.
+    Format(String),
+    /// Geodesy refused a coordinate.
+    Geodesy(relais_geodesy::Error),
+}
+
+impl core::fmt::Display for SimError {
+    fn fmt(&self, f: &mut core::fmt::Formatter<'_>) -> core::fmt::Result {
+        match self {
+            SimError::Io(p, e) => write!(f, "{}: {e}", p.display()),
+            SimError::Format(e) => write!(f, "{e}"),
+            SimError::Geodesy(e) => write!(f, "geodesy: {e}"),
+        }
+    }
+}
+
+impl std::error::Error for SimError {}
+
+impl From<relais_geodesy::Error> for SimError {
+    fn from(e: relais_geodesy::Error) -> Self {
+        SimError::Geodesy(e)
+    }
+}
+
+/// The camera: pinhole + distortion, pixels.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+pub struct CameraSpec {
+    /// fx, fy, cx, cy, pixels.
+    pub k: [f64; 4],
+    /// k1, k2, p1, p2.
+    pub distortion: [f64; 4],
+    /// Width, height, pixels.
+    pub size: [u32; 2],
+}
+
+impl CameraSpec {
+    /// The thesis's uEye UI-2220RE.
+    pub fn ueye() -> Self {
+        let c = Camera::ueye_ui_2220re();
+        let i = c.intrinsics();
+        let d = c.distortion().coefficients();
+        CameraSpec {
+            k: [i.fx, i.fy, i.cx, i.cy],
+            distortion: [d[0], d[1], d[2], d[3]],
+            size: [c.width(), c.height()],
+        }
+    }
+
+    /// The camera model.
+    ///
+    /// # Errors
+    /// [`SimError::Format`] for invalid values.
+    pub fn camera(&self) -> Result<Camera, SimError> {
+        let bad = |e| SimError::Format(format!("camera: {e}"));
+        let k = Intrinsics::new(self.k[0], self.k[1], self.k[2], self.k[3], 0.0).map_err(bad)?;
+        let [k1, k2, p1, p2] = self.distortion;
+        let d = Distortion::new(k1, k2, p1, p2, 0.0).map_err(bad)?;
+        Camera::new(k, d, self.size[0], self.size[1]).map_err(bad)
+    }
+}
+
+/// A 2-D rigid map from Lambert-93 to W: p_W(x, y) = R(angle) (p_L − origin) + t.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+pub struct LambertToWorld {
+    /// Lambert-93 point subtracted first (E, N), m.
+    pub origin: [f64; 2],
+    /// Rotation angle, degrees.
+    pub angle_deg: f64,
+    /// Translation, m.
+    pub t: [f64; 2],
+}
+
+impl LambertToWorld {
+    /// W (x, y) of a Lambert-93 point.
+    pub fn apply(&self, e: f64, n: f64) -> Vector2<f64> {
+        let (s, c) = self.angle_deg.to_radians().sin_cos();
+        let (x, y) = (e - self.origin[0], n - self.origin[1]);
+        Vector2::new(c * x - s * y + self.t[0], s * x + c * y + self.t[1])
+    }
+}
+
+/// What the localizer is given (estimates from a calibration session, with errors).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct Calibration {
+    /// R_CI estimate (w, x, y, z).
+    pub r_ci: [f64; 4],
+    /// R_GW estimate: rotation about z, degrees (refined online).
+    pub r_gw_deg: f64,
+    /// GPS antenna in the camera frame, m.
+    pub gps_lever_arm_c: [f64; 3],
+    /// Lambert-93 → W registration.
+    pub lambert_to_w: LambertToWorld,
+    /// Eye height above the ground, m (GPS is used in 2D).
+    pub eye_height_m: f64,
+    /// Offset of the IMU clock: t = SampleTimeFine / 10⁴ − offset, s.
+    pub imu_clock_offset_s: f64,
+    /// GPS latency, s.
+    pub gps_latency_s: f64,
+    /// UTC seconds of the day at t = 0.
+    pub utc_start_s: f64,
+}
+
+/// The scripted user alignment of the semi-automatic initialisation: the predefined pose
+/// is the true pose turned by `rotation_deg` about `axis` and moved by `translation_m`.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+pub struct InitScript {
+    /// Rotation error, degrees.
+    pub rotation_deg: f64,
+    /// Its axis (camera frame).
+    pub axis: [f64; 3],
+    /// Position error, W metres.
+    pub translation_m: [f64; 3],
+}
+
+impl InitScript {
+    /// The predefined pose for a true pose.
+    pub fn apply(&self, truth: &Pose) -> Pose {
+        let axis = nalgebra::Unit::new_normalize(Vector3::from(self.axis));
+        let r = Rotation3::from_axis_angle(&axis, self.rotation_deg.to_radians()) * truth.r_cw;
+        let c = truth.camera_centre() + Vector3::from(self.translation_m);
+        Pose::new(r, -(r * c))
+    }
+}
+
+/// The scenario description (`scenario.json`).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct Scenario {
+    /// Seed of every random stream and of the textures.
+    pub seed: u64,
+    /// Duration, s.
+    pub duration_s: f64,
+    /// Camera frame rate, Hz.
+    pub fps: f64,
+    /// The camera.
+    pub camera: CameraSpec,
+    /// True extrinsics.
+    pub extrinsics: Extrinsics,
+    /// What the localizer is given.
+    pub calibration: Calibration,
+    /// The walk.
+    pub trajectory: TrajectoryConfig,
+    /// Scripted events.
+    pub events: Vec<Event>,
+    /// IMU model.
+    pub imu: ImuConfig,
+    /// GPS model.
+    pub gps: GpsConfig,
+    /// User alignment for the initialisation.
+    pub init: InitScript,
+    /// Sensor noise of the frames, grey levels.
+    pub image_noise: f64,
+    /// Frames stored as PNG for tests.
+    pub reference_frames: Vec<usize>,
+}
+
+/// A model point with its reference descriptor (`model.json`).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct ReferencePoint {
+    /// The point.
+    #[serde(flatten)]
+    pub point: ModelPoint,
+    /// Pixel in the reference frame (`None` when not visible there).
+    pub reference_px: Option<[f64; 2]>,
+    /// SURF descriptor at the reference pixel (scale [`Model::DESCRIPTOR_SCALE`], upright);
+    /// empty when not visible.
+    pub descriptor: Vec<f32>,
+}
+
+/// The 3D model.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct Model {
+    /// Frame the descriptors were taken in.
+    pub reference_frame: usize,
+    /// The points.
+    pub points: Vec<ReferencePoint>,
+    /// Wireframe segments, W.
+    pub wireframe: Vec<[[f64; 3]; 2]>,
+}
+
+impl Model {
+    /// SURF scale of the reference descriptors (and of the init's corner descriptors).
+    pub const DESCRIPTOR_SCALE: f32 = 1.6;
+}
+
+impl Scenario {
+    /// The default scenario for `seed` and `duration_s`.
+    pub fn default_with(seed: u64, duration_s: f64) -> Result<Scenario, SimError> {
+        let extrinsics = Extrinsics::default_tablet();
+        let gps = GpsConfig::default();
+        let imu = ImuConfig::default();
+        // Calibration errors: 0.7° on R_CI, 3° on R_GW, a 0.3° / 0.25 m survey error on
+        // the Lambert registration.
+        let err = Rotation3::from_axis_angle(
+            &nalgebra::Unit::new_normalize(Vector3::new(1.0, 2.0, -0.5)),
+            0.7_f64.to_radians(),
+        );
+        let r_ci = UnitQuaternion::from_rotation_matrix(&(err * extrinsics.r_ci()));
+        let theta = {
+            let m = extrinsics.r_gw();
+            m[(1, 0)].atan2(m[(0, 0)]).to_degrees()
+        };
+        let mut l2w = lambert_to_world(&extrinsics)?;
+        l2w.angle_deg += 0.3;
+        l2w.t[0] += 0.2;
+        l2w.t[1] -= 0.15;
+        let [h, m, s] = gps.utc_start;
+        let calibration = Calibration {
+            r_ci: [r_ci.w, r_ci.i, r_ci.j, r_ci.k],
+            r_gw_deg: theta + 3.0,
+            gps_lever_arm_c: extrinsics.gps_lever_arm_c,
+            lambert_to_w: l2w,
+            eye_height_m: 1.6,
+            imu_clock_offset_s: f64::from(imu.first_tick) / 1e4,
+            gps_latency_s: gps.latency_s,
+            utc_start_s: f64::from(h * 3600 + m * 60 + s),
+        };
+        Ok(Scenario {
+            seed,
+            duration_s,
+            fps: 10.0,
+            camera: CameraSpec::ueye(),
+            extrinsics,
+            calibration,
+            trajectory: TrajectoryConfig::default_walk(seed),
+            events: Event::default_script()
+                .into_iter()
+                .filter(|e| e.end <= duration_s)
+                .collect(),
+            imu,
+            gps,
+            init: InitScript {
+                rotation_deg: 1.2,
+                axis: [0.3, 1.0, 0.1],
+                translation_m: [0.4, -0.3, 0.0],
+            },
+            image_noise: 2.0,
+            reference_frames: vec![0, 50],
+        })
+    }
+
+    /// Number of camera frames.
+    pub fn frame_count(&self) -> usize {
+        (self.duration_s * self.fps).floor() as usize
+    }
+
+    /// Time of frame `k`, s.
+    pub fn frame_time(&self, k: usize) -> f64 {
+        k as f64 / self.fps
+    }
+
+    /// Checks values a hand-edited file could get wrong.
+    ///
+    /// # Errors
+    /// [`SimError::Format`].
+    pub fn validate(&self) -> Result<(), SimError> {
+        let bad = |m: &str| Err(SimError::Format(m.to_string()));
+        if !(self.duration_s > 0.0 && self.duration_s <= 3600.0) {
+            return bad("duration_s must be in (0, 3600]");
+        }
+        if !(self.fps > 0.0 && self.fps <= 120.0) {
+            return bad("fps must be in (0, 120]");
+        }
+        if !(self.imu.rate_hz >= 1.0 && self.imu.rate_hz <= 1000.0) {
+            return bad("imu.rate_hz must be in [1, 1000]");
+        }
+        self.camera.camera()?;
+        self.extrinsics.local_frame()?;
+        for e in &self.events {
+            if !(e.start < e.end) {
+                return bad("event with start >= end");
+            }
+        }
+        Ok(())
+    }
+}
+
+/// The exact Lambert-93 → W map of the extrinsics (fitted on two points 100 m apart).
+fn lambert_to_world(ext: &Extrinsics) -> Result<LambertToWorld, SimError> {
+    let proj = LambertProjection::lambert93();
+    let lam = |p: Vector3<f64>| -> Result<Vector2<f64>, SimError> {
+        let g: Geodetic = ext.to_geodetic(&p)?;
+        let (l, _) = proj.from_wgs84(&g)?;
+        Ok(Vector2::new(l.x, l.y))
+    };
+    let a = lam(Vector3::zeros())?;
+    let b = lam(Vector3::new(100.0, 0.0, 0.0))?;
+    let d = b - a;
+    let angle = -d.y.atan2(d.x);
+    Ok(LambertToWorld {
+        origin: [a.x, a.y],
+        angle_deg: angle.to_degrees(),
+        t: [0.0, 0.0],
+    })
+}
+
+/// A scenario with its scene, renderer and trajectory, ready to render frames.
+#[derive(Debug, Clone)]
+pub struct World {
+    /// The description.
+    pub scenario: Scenario,
+    /// The building.
+    pub scene: Scene,
+    /// The walk.
+    pub trajectory: Trajectory,
+    renderer: Renderer,
+}
+
+impl World {
+    /// Builds the world of `scenario` (textures from its seed).
+    ///
+    /// # Errors
+    /// [`SimError::Format`] for an invalid scenario.
+    pub fn new(scenario: Scenario) -> Result<World, SimError> {
+        scenario.validate()?;
+        let camera = scenario.camera.camera()?;
+        Ok(World {
+            scene: Scene::building(scenario.seed),
+            trajectory: Trajectory::new(scenario.trajectory.clone(), &scenario.events),
+            renderer: Renderer::new(camera),
+            scenario,
+        })
+    }
+
+    /// The camera.
+    pub fn camera(&self) -> &Camera {
+        self.renderer.camera()
+    }
+
+    /// True pose of frame `k`.
+    pub fn pose(&self, k: usize) -> Pose {
+        self.trajectory.pose(self.scenario.frame_time(k))
+    }
+
+    /// The effects on frame `k` (events, noise, motion blur during abrupt motion).
+    pub fn effects(&self, k: usize) -> Effects {
+        let s = &self.scenario;
+        let t = s.frame_time(k);
+        let [w, h] = s.camera.size;
+        let mut fx = effects_at(&s.events, t, f64::from(w), f64::from(h));
+        fx.noise_sigma = s.image_noise;
+        fx.noise_seed = s.seed.wrapping_mul(1_000_003).wrapping_add(k as u64);
+        let swinging = s
+            .events
+            .iter()
+            .any(|e| e.active(t) && matches!(e.kind, EventKind::AbruptMotion { .. }));
+        if swinging {
+            // Exposure of half a frame period, 5 sub-poses.
+            let exposure = 0.5 / s.fps;
+            fx.blur_poses = (0..5)
+                .map(|i| {
+                    self.trajectory
+                        .pose(t + exposure * (f64::from(i) / 4.0 - 0.5))
+                })
+                .collect();
+        }
+        fx
+    }
+
+    /// Renders frame `k` into `out` (width × height grey).
+    pub fn render(&mut self, k: usize, out: &mut [u8]) {
+        let pose = self.pose(k);
+        let fx = self.effects(k);
+        self.renderer.render(&self.scene, &pose, &fx, out);
+    }
+
+    /// Renders the scene from `pose` with `effects`.
+    pub fn render_pose(&mut self, pose: &Pose, effects: &Effects, out: &mut [u8]) {
+        self.renderer.render(&self.scene, pose, effects, out);
+    }
+
+    /// The model with reference descriptors taken in frame `reference` (noise-free).
+    pub fn model(&mut self, reference: usize) -> Model {
+        let pose = self.pose(reference);
+        let [w, h] = self.scenario.camera.size;
+        let (w, h) = (w as usize, h as usize);
+        let mut img = vec![0u8; w * h];
+        let fx = Effects {
+            noise_sigma: 0.0,
+            ..Effects::default()
+        };
+        self.render_pose(&pose, &fx, &mut img);
+        let mut ii_buf = vec![0u32; IntegralImage::buffer_len(w, h)];
+        let view = ImageView::new(&img, w, h, w);
+        let ii = view
+            .ok()
+            .and_then(|v| IntegralImage::compute(&v, &mut ii_buf).ok());
+        let camera = *self.camera();
+        let points = self
+            .scene
+            .points
+            .iter()
+            .map(|p| {
+                let pc = pose.transform(&Vector3::from(p.p_w));
+                let px = camera.project(&pc).ok().filter(|px| {
+                    let m = 30.0;
+                    px.x > m && px.y > m && px.x < w as f64 - m && px.y < h as f64 - m
+                });
+                let descriptor = match (&ii, px) {
+                    (Some(ii), Some(px)) => describe(
+                        ii,
+                        &Keypoint {
+                            x: px.x as f32,
+                            y: px.y as f32,
+                            scale: Model::DESCRIPTOR_SCALE,
+                            angle: 0.0,
+                            response: 0.0,
+                            dark_blob: false,
+                        },
+                    )
+                    .0
+                    .to_vec(),
+                    _ => Vec::new(),
+                };
+                ReferencePoint {
+                    point: *p,
+                    reference_px: px.map(|p| [p.x, p.y]),
+                    descriptor,
+                }
+            })
+            .collect();
+        Model {
+            reference_frame: reference,
+            points,
+            wireframe: self.scene.wireframe.clone(),
+        }
+    }
+}
+
+fn write(dir: &Path, name: &str, bytes: &[u8]) -> Result<(), SimError> {
+    let p = dir.join(name);
+    std::fs::write(&p, bytes).map_err(|e| SimError::Io(p, e))
+}
+
+fn read(dir: &Path, name: &str) -> Result<Vec<u8>, SimError> {
+    let p = dir.join(name);
+    std::fs::read(&p).map_err(|e| SimError::Io(p, e))
+}
+
+fn json<T: Serialize>(v: &T) -> Vec<u8> {
+    let mut s = serde_json::to_string_pretty(v).unwrap_or_default();
+    s.push('\n');
+    s.into_bytes()
+}
+
+/// `truth.csv`: frame, t (s), camera centre in W (m), R_CW as a quaternion (w, x, y, z).
+pub fn truth_csv(world: &World) -> String {
+    let mut s = String::from("frame,t,x,y,z,qw,qx,qy,qz\n");
+    for k in 0..world.scenario.frame_count() {
+        let p = world.pose(k);
+        let c = p.camera_centre();
+        let q = UnitQuaternion::from_rotation_matrix(&p.r_cw);
+        s += &format!(
+            "{k},{:.3},{:.6},{:.6},{:.6},{:.9},{:.9},{:.9},{:.9}\n",
+            world.scenario.frame_time(k),
+            c.x,
+            c.y,
+            c.z,
+            q.w,
+            q.i,
+            q.j,
+            q.k
+        );
+    }
+    s
+}
+
+/// Writes the scenario directory. The same scenario gives byte-identical files.
+///
+/// # Errors
+/// [`SimError`] for an invalid scenario or a write failure.
+pub fn generate(scenario: &Scenario, dir: &Path) -> Result<World, SimError> {
+    let mut world = World::new(scenario.clone())?;
+    std::fs::create_dir_all(dir.join("frames")).map_err(|e| SimError::Io(dir.to_path_buf(), e))?;
+    let s = &world.scenario;
+    write(dir, "scenario.json", &json(s))?;
+    write(dir, "truth.csv", truth_csv(&world).as_bytes())?;
+    let (imu, _) = imu_stream(
+        &world.trajectory,
+        &world.scene,
+        &s.extrinsics,
+        &s.imu,
+        &s.gps,
+        s.duration_s,
+        s.seed,
+    );
+    write(dir, "imu.mtb", &imu)?;
+    let (nmea, fixes) = gps_stream(
+        &world.trajectory,
+        &world.scene,
+        &s.extrinsics,
+        &s.gps,
+        &s.events,
+        s.duration_s,
+        s.seed,
+    )?;
+    write(dir, "gps.nmea", nmea.as_bytes())?;
+    let mut g = String::from("t,x,y,z,reported_x,reported_y,reported_z,sigma_m\n");
+    for f in &fixes {
+        g += &format!(
+            "{:.3},{:.4},{:.4},{:.4},{:.4},{:.4},{:.4},{:.4}\n",
+            f.t,
+            f.truth_w[0],
+            f.truth_w[1],
+            f.truth_w[2],
+            f.reported_w[0],
+            f.reported_w[1],
+            f.reported_w[2],
+            f.sigma_m
+        );
+    }
+    write(dir, "gps_truth.csv", g.as_bytes())?;
+    let refs = s.reference_frames.clone();
+    let model = world.model(0);
+    write(dir, "model.json", &json(&model))?;
+    let [w, h] = world.scenario.camera.size;
+    let (w, h) = (w as usize, h as usize);
+    let mut img = vec![0u8; w * h];
+    for k in refs {
+        world.render(k, &mut img);
+        let view = ImageView::new(&img, w, h, w).map_err(|e| SimError::Format(e.to_string()))?;
+        let png =
+            relais_features::io::encode_png(&view).map_err(|e| SimError::Format(e.to_string()))?;
+        write(dir, &format!("frames/{k:04}.png"), &png)?;
+    }
+    Ok(world)
+}
+
+/// A scenario directory read back.
+#[derive(Debug, Clone)]
+pub struct ScenarioFiles {
+    /// The description.
+    pub scenario: Scenario,
+    /// The model.
+    pub model: Model,
+    /// MTi bytes.
+    pub imu: Vec<u8>,
+    /// NMEA text.
+    pub gps: Vec<u8>,
+    /// True poses per frame.
+    pub truth: Vec<Pose>,
+    /// GPS ground truth per epoch.
+    pub gps_truth: Vec<SimulatedFix>,
+}
+
+fn parse_f64s(line: &str) -> Result<Vec<f64>, SimError> {
+    line.split(',')
+        .map(|v| {
+            v.trim()
+                .parse::<f64>()
+                .map_err(|_| SimError::Format(format!("not a number: {v:?}")))
+        })
+        .collect()
+}
+
+impl ScenarioFiles {
+    /// Reads a scenario directory.
+    ///
+    /// # Errors
+    /// [`SimError`] for a missing or malformed file.
+    pub fn load(dir: &Path) -> Result<ScenarioFiles, SimError> {
+        let fmt = |name: &str, e: serde_json::Error| SimError::Format(format!("{name}: {e}"));
+        let scenario: Scenario = serde_json::from_slice(&read(dir, "scenario.json")?)
+            .map_err(|e| fmt("scenario.json", e))?;
+        scenario.validate()?;
+        let model: Model =
+            serde_json::from_slice(&read(dir, "model.json")?).map_err(|e| fmt("model.json", e))?;
+        let truth_text = String::from_utf8(read(dir, "truth.csv")?)
+            .map_err(|_| SimError::Format("truth.csv is not UTF-8".into()))?;
+        let mut truth = Vec::new();
+        for line in truth_text.lines().skip(1) {
+            let v = parse_f64s(line)?;
+            if v.len() != 9 {
+                return Err(SimError::Format(format!("truth.csv: {line:?}")));
+            }
+            let r = quat([v[5], v[6], v[7], v[8]]).to_rotation_matrix();
+            let c = Vector3::new(v[2], v[3], v[4]);
+            truth.push(Pose::new(r, -(r * c)));
+        }
+        let gt_text = String::from_utf8(read(dir, "gps_truth.csv")?)
+            .map_err(|_| SimError::Format("gps_truth.csv is not UTF-8".into()))?;
+        let mut gps_truth = Vec::new();
+        for line in gt_text.lines().skip(1) {
+            let v = parse_f64s(line)?;
+            if v.len() != 8 {
+                return Err(SimError::Format(format!("gps_truth.csv: {line:?}")));
+            }
+            gps_truth.push(SimulatedFix {
+                t: v[0],
+                truth_w: [v[1], v[2], v[3]],
+                reported_w: [v[4], v[5], v[6]],
+                sigma_m: v[7],
+            });
+        }
+        Ok(ScenarioFiles {
+            scenario,
+            model,
+            imu: read(dir, "imu.mtb")?,
+            gps: read(dir, "gps.nmea")?,
+            truth,
+            gps_truth,
+        })
+    }
+}

@@ -1,0 +1,267 @@
+//! Procedural textures with a mip chain, sampled trilinearly by footprint so distant
+//! façades do not alias.
+
+use crate::rng::Rng;
+
+/// How coordinates outside the texture are treated.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Wrap {
+    /// Clamp to the border texel.
+    Clamp,
+    /// Repeat (tiling ground).
+    Repeat,
+}
+
+/// One mip level, row-major grey values 0–255.
+#[derive(Debug, Clone)]
+struct Level {
+    width: usize,
+    height: usize,
+    texels: Vec<f32>,
+}
+
+/// A grey texture covering `width · texel_m` × `height · texel_m` metres.
+#[derive(Debug, Clone)]
+pub struct Texture {
+    levels: Vec<Level>,
+    /// Size of a level-0 texel, metres.
+    pub texel_m: f64,
+    wrap: Wrap,
+}
+
+impl Texture {
+    /// A texture from level-0 texels; builds the mip chain by 2×2 averaging.
+    pub fn new(width: usize, height: usize, texels: Vec<f32>, texel_m: f64, wrap: Wrap) -> Self {
+        let mut levels = vec![Level {
+            width,
+            height,
+            texels,
+        }];
+        while let Some(last) = levels.last() {
+            if last.width < 4 || last.height < 4 {
+                break;
+            }
+            let (w, h) = (last.width / 2, last.height / 2);
+            let mut t = vec![0.0; w * h];
+            for y in 0..h {
+                for x in 0..w {
+                    let at =
+                        |dx: usize, dy: usize| last.texels[(2 * y + dy) * last.width + 2 * x + dx];
+                    t[y * w + x] = 0.25 * (at(0, 0) + at(1, 0) + at(0, 1) + at(1, 1));
+                }
+            }
+            levels.push(Level {
+                width: w,
+                height: h,
+                texels: t,
+            });
+        }
+        Texture {
+            levels,
+            texel_m,
+            wrap,
+        }
+    }
+
+    /// Width of level 0, metres.
+    pub fn width_m(&self) -> f64 {
+        self.levels[0].width as f64 * self.texel_m
+    }
+
+    /// Height of level 0, metres.
+    pub fn height_m(&self) -> f64 {
+        self.levels[0].height as f64 * self.texel_m
+    }
+
+    fn bilinear(&self, level: usize, u: f64, v: f64) -> f32 {
+        let l = &self.levels[level];
+        let scale = (1usize << level) as f64 * self.texel_m;
+        let x = u / scale - 0.5;
+        let y = v / scale - 0.5;
+        let (x0, y0) = (x.floor(), y.floor());
+        let (fx, fy) = ((x - x0) as f32, (y - y0) as f32);
+        let (w, h) = (l.width as i64, l.height as i64);
+        let idx = |xi: i64, yi: i64| -> usize {
+            let (xi, yi) = match self.wrap {
+                Wrap::Clamp => (xi.clamp(0, w - 1), yi.clamp(0, h - 1)),
+                Wrap::Repeat => (xi.rem_euclid(w), yi.rem_euclid(h)),
+            };
+            (yi * w + xi) as usize
+        };
+        let (xi, yi) = (x0 as i64, y0 as i64);
+        let t = &l.texels;
+        let a = t[idx(xi, yi)] * (1.0 - fx) + t[idx(xi + 1, yi)] * fx;
+        let b = t[idx(xi, yi + 1)] * (1.0 - fx) + t[idx(xi + 1, yi + 1)] * fx;
+        a * (1.0 - fy) + b * fy
+    }
+
+    /// The value at (`u`, `v`) metres from the texture's origin for a pixel footprint of
+    /// `footprint_m` metres: trilinear between the two mip levels around it.
+    pub fn sample(&self, u: f64, v: f64, footprint_m: f64) -> f32 {
+        let lod = (footprint_m / self.texel_m).max(1.0).log2();
+        let max = (self.levels.len() - 1) as f64;
+        let lod = lod.min(max);
+        let l0 = lod.floor() as usize;
+        let f = (lod - l0 as f64) as f32;
+        let a = self.bilinear(l0, u, v);
+        if f < 1e-3 || l0 + 1 >= self.levels.len() {
+            return a;
+        }
+        a * (1.0 - f) + self.bilinear(l0 + 1, u, v) * f
+    }
+}
+
+/// Smooth value noise in [0, 1) on a lattice of period 1, seeded.
+pub(crate) fn value_noise(x: f64, y: f64, seed: u64) -> f64 {
+    let hash = |i: i64, j: i64| -> f64 {
+        let mut h = (i as u64).wrapping_mul(0x9E37_79B9_7F4A_7C15)
+            ^ (j as u64).wrapping_mul(0xC2B2_AE3D_27D4_EB4F)
+            ^ seed.wrapping_mul(0x1656_67B1_9E37_79F9);
+        h ^= h >> 31;
+        h = h.wrapping_mul(0xBF58_476D_1CE4_E5B9);
+        h ^= h >> 29;
+        (h >> 11) as f64 / (1u64 << 53) as f64
+    };
+    let (x0, y0) = (x.floor(), y.floor());
+    let (i, j) = (x0 as i64, y0 as i64);
+    let s = |t: f64| t * t * (3.0 - 2.0 * t);
+    let (fx, fy) = (s(x - x0), s(y - y0));
+    let a = hash(i, j) * (1.0 - fx) + hash(i + 1, j) * fx;
+    let b = hash(i, j + 1) * (1.0 - fx) + hash(i + 1, j + 1) * fx;
+    a * (1.0 - fy) + b * fy
+}
+
+/// Fractal noise: `octaves` of value noise from period `base_m` metres down, in [0, 1).
+pub(crate) fn fractal_noise(x: f64, y: f64, base_m: f64, octaves: u32, seed: u64) -> f64 {
+    let (mut sum, mut amp, mut norm, mut f) = (0.0, 1.0, 0.0, 1.0 / base_m);
+    for o in 0..octaves {
+        sum += amp * value_noise(x * f, y * f, seed.wrapping_add(u64::from(o)));
+        norm += amp;
+        amp *= 0.5;
+        f *= 2.0;
+    }
+    sum / norm
+}
+
+/// A window on a façade: its rectangle (metres, u right, v down from the top-left) and
+/// the brightness of its two pairs of diagonal panes.
+#[derive(Debug, Clone, Copy)]
+pub struct Window {
+    /// Left edge, m.
+    pub u: f64,
+    /// Top edge, m.
+    pub v: f64,
+    /// Width, m.
+    pub width: f64,
+    /// Height, m.
+    pub height: f64,
+    /// Top-left / bottom-right panes.
+    pub dark: f32,
+    /// Top-right / bottom-left panes.
+    pub light: f32,
+}
+
+impl Window {
+    /// Frame width, m.
+    pub const FRAME_M: f64 = 0.12;
+
+    /// The point where the four panes meet (a saddle of the image, found exactly by
+    /// Harris by symmetry), metres.
+    pub fn cross(&self) -> (f64, f64) {
+        (self.u + 0.5 * self.width, self.v + 0.5 * self.height)
+    }
+}
+
+/// A façade texture: brick courses, quoins at both vertical edges, noise, and windows.
+pub(crate) fn facade(
+    width_m: f64,
+    height_m: f64,
+    texel_m: f64,
+    windows: &[Window],
+    seed: u64,
+) -> Texture {
+    let w = (width_m / texel_m).round() as usize;
+    let h = (height_m / texel_m).round() as usize;
+    let mut rng = Rng::new(seed, 1);
+    let tone = rng.range(120.0, 160.0);
+    let mut t = vec![0.0f32; w * h];
+    for y in 0..h {
+        let v = (y as f64 + 0.5) * texel_m;
+        for x in 0..w {
+            let u = (x as f64 + 0.5) * texel_m;
+            // Bricks 0.5 × 0.25 m, staggered courses, 1.5 cm mortar.
+            let course = (v / 0.25).floor();
+            let shift = if course as i64 % 2 == 0 { 0.0 } else { 0.25 };
+            let col = ((u + shift) / 0.5).floor();
+            let in_mortar = (v % 0.25) < 0.015 || ((u + shift) % 0.5) < 0.015;
+            let brick = value_noise(col * 1.7, course * 2.3, seed ^ 0xB1) - 0.5;
+            let grain = fractal_noise(u, v, 0.4, 4, seed ^ 0x6A) - 0.5;
+            let mut g = if in_mortar {
+                tone + 45.0
+            } else {
+                tone + 50.0 * brick + 30.0 * grain
+            };
+            // Quoins: 0.6 m blocks alternating light/dark at the vertical edges.
+            let edge = u.min(width_m - u);
+            if edge < 0.6 {
+                let block = (v / 0.4).floor() as i64;
+                if block % 2 == 0 || edge < 0.3 {
+                    g = 200.0 + 15.0 * grain;
+                }
+            }
+            t[y * w + x] = g as f32;
+        }
+    }
+    for win in windows {
+        paint_window(&mut t, w, h, texel_m, win, seed);
+    }
+    Texture::new(w, h, t, texel_m, Wrap::Clamp)
+}
+
+fn paint_window(t: &mut [f32], w: usize, h: usize, texel_m: f64, win: &Window, seed: u64) {
+    let f = Window::FRAME_M;
+    let x0 = ((win.u - f) / texel_m).floor().max(0.0) as usize;
+    let x1 = (((win.u + win.width + f) / texel_m).ceil() as usize).min(w);
+    let y0 = ((win.v - f) / texel_m).floor().max(0.0) as usize;
+    let y1 = (((win.v + win.height + f + 0.15) / texel_m).ceil() as usize).min(h);
+    let (cu, cv) = win.cross();
+    for y in y0..y1 {
+        let v = (y as f64 + 0.5) * texel_m;
+        for x in x0..x1 {
+            let u = (x as f64 + 0.5) * texel_m;
+            let inside =
+                u >= win.u && u < win.u + win.width && v >= win.v && v < win.v + win.height;
+            let sill = v >= win.v + win.height + f && u >= win.u - f && u < win.u + win.width + f;
+            let g = if inside {
+                let diagonal = (u < cu) == (v < cv);
+                let shade = fractal_noise(u, v, 0.3, 2, seed ^ 0x77) as f32 * 12.0;
+                if diagonal {
+                    win.dark + shade
+                } else {
+                    win.light + shade
+                }
+            } else if sill {
+                225.0
+            } else {
+                235.0
+            };
+            t[y * w + x] = g;
+        }
+    }
+}
+
+/// Ground: asphalt noise with paving joints every 2 m, a tile of `size_m` repeated.
+pub(crate) fn ground(size_m: f64, texel_m: f64, seed: u64) -> Texture {
+    let n = (size_m / texel_m).round() as usize;
+    let mut t = vec![0.0f32; n * n];
+    for y in 0..n {
+        let v = (y as f64 + 0.5) * texel_m;
+        for x in 0..n {
+            let u = (x as f64 + 0.5) * texel_m;
+            let joint = (u % 2.0) < 0.04 || (v % 2.0) < 0.04;
+            let g = 90.0 + 60.0 * (fractal_noise(u, v, 1.5, 5, seed ^ 0x9D) - 0.5);
+            t[y * n + x] = if joint { 60.0 } else { g as f32 };
+        }
+    }
+    Texture::new(n, n, t, texel_m, Wrap::Repeat)
+}
