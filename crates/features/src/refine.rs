@@ -61,9 +61,10 @@ pub fn refine_corner(
     let (w, h) = (image.width() as i64, image.height() as i64);
     let (start_x, start_y) = (x, y);
     let (mut qx, mut qy) = (x, y);
-    let sigma2 = (0.5 * config.radius as f32).powi(2).max(0.25);
+    let half = 0.5 * config.radius as f32;
+    let sigma2 = (half * half).max(0.25);
     for _ in 0..config.max_iterations {
-        let (cx, cy) = (qx.round() as i64, qy.round() as i64);
+        let (cx, cy) = (libm::roundf(qx) as i64, libm::roundf(qy) as i64);
         if cx - r - 1 < 0 || cy - r - 1 < 0 || cx + r + 1 >= w || cy + r + 1 >= h {
             return Err(ImageError::OutsideImage);
         }

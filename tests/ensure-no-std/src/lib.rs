@@ -178,3 +178,26 @@ pub extern "C" fn relais_mti_write(q: &[f64; 4], out: &mut [u8; 64]) -> usize {
     let legacy = relais_mti::LegacyConfig::default();
     written + legacy.decode(&out[..18]).map_or(0, |s| usize::from(s.packet_counter.unwrap_or(0)))
 }
+
+/// The supervisor through one vision frame and one assistance frame.
+#[no_mangle]
+pub extern "C" fn relais_supply_fsm(t: f64, points: usize) -> u32 {
+    use nalgebra::{Rotation3, Vector2, Vector3};
+    use relais_supply_fsm::{GpsFix, Supervisor, SupervisorConfig, VisionResult};
+    let calib = relais_handeye::ImuCamera {
+        r_ci: Rotation3::identity(),
+        r_gw: Rotation3::identity(),
+        theta_gw_deg: 0.0,
+        theta_spread_deg: 0.0,
+        residual_deg: 0.0,
+    };
+    let Ok(mut s) = Supervisor::new(SupervisorConfig::default(), &calib) else {
+        return 0;
+    };
+    s.imu(t, Rotation3::identity());
+    s.gps(GpsFix { t, xy: Vector2::zeros(), covariance: None });
+    let pose = relais_pose_oi::Pose::new(Rotation3::identity(), Vector3::new(0.0, 0.0, -1.6));
+    let a = s.frame(t, Some(VisionResult { pose: Some(pose), points, reprojection_mse: 1.0 }));
+    let b = s.frame(t + 0.1, None);
+    u32::from(a.pose.is_some()) + u32::from(b.pose.is_some())
+}
