@@ -6,3 +6,4 @@ pub mod calib;
 pub mod gp;
 pub mod mti;
 pub mod nmea;
+pub mod replay;

@@ -3,6 +3,7 @@
 mod features;
 mod geo;
 mod pose;
+mod replay_cmd;
 mod sim;
 mod track;
 
@@ -46,6 +47,9 @@ enum Command {
     /// The synthetic outdoor scenario: generate a directory, render a frame.
     #[command(subcommand)]
     Sim(sim::SimCommand),
+    /// The main job: the supplementation system on a scenario (the embedded default
+    /// without DIR); writes trajectories, events, timings and report.md to --out.
+    Replay(replay_cmd::ReplayArgs),
 }
 
 fn main() -> ExitCode {
@@ -60,5 +64,6 @@ fn main() -> ExitCode {
         Command::Nmea(command) => nmea::run(&command),
         Command::Mti(command) => mti::run(&command),
         Command::Sim(command) => sim::run(&command),
+        Command::Replay(args) => replay_cmd::run_cmd(&args),
     }
 }

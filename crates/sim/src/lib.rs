@@ -30,7 +30,7 @@ pub use render::{Effects, Occluder, Renderer};
 pub use rng::{GaussMarkov, Rng};
 pub use scenario::{
     generate, truth_csv, Calibration, CameraSpec, InitScript, LambertToWorld, Model,
-    ReferencePoint, Scenario, ScenarioFiles, SimError, World,
+    ReferencePoint, Scenario, ScenarioBytes, ScenarioFiles, SimError, World,
 };
 pub use scene::{Facade, ModelPoint, Scene};
 pub use sensors::{

@@ -581,19 +581,60 @@ fn parse_f64s(line: &str) -> Result<Vec<f64>, SimError> {
         .collect()
 }
 
+/// The bytes of a scenario directory's files.
+#[derive(Debug, Clone, Copy)]
+pub struct ScenarioBytes<'a> {
+    /// `scenario.json`.
+    pub scenario: &'a [u8],
+    /// `model.json`.
+    pub model: &'a [u8],
+    /// `truth.csv`.
+    pub truth: &'a [u8],
+    /// `gps_truth.csv`.
+    pub gps_truth: &'a [u8],
+    /// `imu.mtb`.
+    pub imu: &'a [u8],
+    /// `gps.nmea`.
+    pub gps: &'a [u8],
+}
+
 impl ScenarioFiles {
     /// Reads a scenario directory.
     ///
     /// # Errors
     /// [`SimError`] for a missing or malformed file.
     pub fn load(dir: &Path) -> Result<ScenarioFiles, SimError> {
+        let (scenario, model, truth) = (
+            read(dir, "scenario.json")?,
+            read(dir, "model.json")?,
+            read(dir, "truth.csv")?,
+        );
+        let (gps_truth, imu, gps) = (
+            read(dir, "gps_truth.csv")?,
+            read(dir, "imu.mtb")?,
+            read(dir, "gps.nmea")?,
+        );
+        ScenarioFiles::parse(&ScenarioBytes {
+            scenario: &scenario,
+            model: &model,
+            truth: &truth,
+            gps_truth: &gps_truth,
+            imu: &imu,
+            gps: &gps,
+        })
+    }
+
+    /// Parses the files of a scenario given as bytes (an embedded scenario).
+    ///
+    /// # Errors
+    /// [`SimError::Format`] for a malformed file.
+    pub fn parse(bytes: &ScenarioBytes<'_>) -> Result<ScenarioFiles, SimError> {
         let fmt = |name: &str, e: serde_json::Error| SimError::Format(format!("{name}: {e}"));
-        let scenario: Scenario = serde_json::from_slice(&read(dir, "scenario.json")?)
-            .map_err(|e| fmt("scenario.json", e))?;
+        let scenario: Scenario =
+            serde_json::from_slice(bytes.scenario).map_err(|e| fmt("scenario.json", e))?;
         scenario.validate()?;
-        let model: Model =
-            serde_json::from_slice(&read(dir, "model.json")?).map_err(|e| fmt("model.json", e))?;
-        let truth_text = String::from_utf8(read(dir, "truth.csv")?)
+        let model: Model = serde_json::from_slice(bytes.model).map_err(|e| fmt("model.json", e))?;
+        let truth_text = core::str::from_utf8(bytes.truth)
             .map_err(|_| SimError::Format("truth.csv is not UTF-8".into()))?;
         let mut truth = Vec::new();
         for line in truth_text.lines().skip(1) {
@@ -605,7 +646,7 @@ impl ScenarioFiles {
             let c = Vector3::new(v[2], v[3], v[4]);
             truth.push(Pose::new(r, -(r * c)));
         }
-        let gt_text = String::from_utf8(read(dir, "gps_truth.csv")?)
+        let gt_text = core::str::from_utf8(bytes.gps_truth)
             .map_err(|_| SimError::Format("gps_truth.csv is not UTF-8".into()))?;
         let mut gps_truth = Vec::new();
         for line in gt_text.lines().skip(1) {
@@ -620,11 +661,18 @@ impl ScenarioFiles {
                 sigma_m: v[7],
             });
         }
+        if truth.len() != scenario.frame_count() {
+            return Err(SimError::Format(format!(
+                "truth.csv has {} poses for {} frames",
+                truth.len(),
+                scenario.frame_count()
+            )));
+        }
         Ok(ScenarioFiles {
             scenario,
             model,
-            imu: read(dir, "imu.mtb")?,
-            gps: read(dir, "gps.nmea")?,
+            imu: bytes.imu.to_vec(),
+            gps: bytes.gps.to_vec(),
             truth,
             gps_truth,
         })

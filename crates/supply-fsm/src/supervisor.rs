@@ -228,6 +228,16 @@ impl Supervisor {
         self.rgw.r_gw()
     }
 
+    /// The corrected assistance pose at `t` (GPS + IMU + GP), if both sensors are recent.
+    pub fn assistance_pose(&self, t: f64) -> Option<Pose> {
+        self.assistance(t).map(|(_, corrected)| corrected)
+    }
+
+    /// R_CW predicted from an IMU orientation: R_CI R_IG R_GW (with the online R_GW).
+    pub fn predict_r_cw(&self, r_ig: &Rotation3<f64>) -> Rotation3<f64> {
+        self.rgw.predict(r_ig)
+    }
+
     /// The last valid vision pose and its time.
     pub fn last_vision(&self) -> Option<(f64, Pose)> {
         self.last_vision

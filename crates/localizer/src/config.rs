@@ -1,0 +1,106 @@
+//! What the localizer is given: camera, calibration, model, settings.
+
+use nalgebra::{Rotation3, Vector2, Vector3};
+use relais_features::surf::Descriptor;
+
+/// A 2-D rigid map from Lambert-93 to W: p_W(x, y) = R(angle) (p_L − origin) + t.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct LambertToWorld {
+    /// Lambert-93 point subtracted first (E, N), m.
+    pub origin: [f64; 2],
+    /// Rotation angle, degrees.
+    pub angle_deg: f64,
+    /// Translation, m.
+    pub t: [f64; 2],
+}
+
+impl LambertToWorld {
+    /// W (x, y) of a Lambert-93 point.
+    pub fn apply(&self, e: f64, n: f64) -> Vector2<f64> {
+        let (s, c) = self.angle_deg.to_radians().sin_cos();
+        let (x, y) = (e - self.origin[0], n - self.origin[1]);
+        Vector2::new(c * x - s * y + self.t[0], s * x + c * y + self.t[1])
+    }
+}
+
+/// The sensors' calibration.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Calibration {
+    /// R_CI: IMU → camera.
+    pub r_ci: Rotation3<f64>,
+    /// Initial R_GW angle about z, degrees (refined online).
+    pub r_gw_deg: f64,
+    /// Lambert-93 → W.
+    pub lambert_to_w: LambertToWorld,
+    /// Camera height above the ground of W, m.
+    pub eye_height_m: f64,
+    /// t = SampleTimeFine / 10⁴ − offset, s.
+    pub imu_clock_offset_s: f64,
+    /// GPS latency, s.
+    pub gps_latency_s: f64,
+    /// UTC seconds of the day at t = 0.
+    pub utc_start_s: f64,
+}
+
+/// A model point: its position, its façade (a plane of the model), and its reference
+/// SURF descriptor (upright, at [`Settings::descriptor_scale`]).
+#[derive(Debug, Clone, PartialEq)]
+pub struct ModelPoint {
+    /// Position, W m.
+    pub p_w: Vector3<f64>,
+    /// Plane index (points of one plane share a homography at re-initialisation).
+    pub plane: usize,
+    /// Reference descriptor, if the point was visible in the reference view.
+    pub descriptor: Option<Descriptor>,
+}
+
+/// Pipeline settings.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Settings {
+    /// Search radius around each projected model point at initialisation, px.
+    pub init_zone_px: f32,
+    /// Harris corners considered per zone.
+    pub init_corners: usize,
+    /// SURF scale of the descriptors taken at corners (the model's reference scale).
+    pub descriptor_scale: f32,
+    /// Largest descriptor distance accepted at initialisation.
+    pub max_descriptor_distance: f32,
+    /// Minimum trace(P_pre P⁻¹) for the initial pose (3.95 ≈ 12°, thesis eq. 2.5).
+    pub init_min_trace: f64,
+    /// RANSAC inlier threshold on the reprojection error, px.
+    pub ransac_threshold_px: f64,
+    /// KLT forward–backward threshold, px.
+    pub klt_fb_px: f32,
+    /// Use the gain/bias photometric model in KLT.
+    pub klt_photometric: bool,
+    /// Predict each point's displacement from the IMU rotation between frames.
+    pub klt_imu_hints: bool,
+    /// Re-acquire model points lost by KLT near their projection by a valid pose.
+    pub reacquire: bool,
+    /// Zone radius around a point in the reference view at re-initialisation, px.
+    pub reinit_reference_zone_px: f32,
+    /// Zone radius around a point projected with the assistance pose, px.
+    pub reinit_zone_px: f32,
+    /// Seed of the RANSAC generators.
+    pub seed: u64,
+}
+
+impl Default for Settings {
+    fn default() -> Self {
+        Settings {
+            init_zone_px: 40.0,
+            init_corners: 8,
+            descriptor_scale: 1.6,
+            max_descriptor_distance: 0.5,
+            init_min_trace: 3.95,
+            ransac_threshold_px: 2.0,
+            klt_fb_px: 1.0,
+            klt_photometric: true,
+            klt_imu_hints: true,
+            reacquire: true,
+            reinit_reference_zone_px: 30.0,
+            reinit_zone_px: 70.0,
+            seed: 0x5EED,
+        }
+    }
+}

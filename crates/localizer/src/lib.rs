@@ -1,0 +1,20 @@
+//! The relais per-frame pipeline (SPEC §5): sensor time alignment, semi-automatic
+//! initialisation, KLT tracking, RANSAC + OI pose, validation, GP-corrected assistance,
+//! automatic re-initialisation and the supplementation state machine — with per-stage
+//! timings, and a loosely coupled Kalman filter running beside it as the baseline the
+//! thesis argued against.
+//!
+//! Frames: W world, C camera (x right, y down, z forward), I IMU, G IMU global;
+//! R_CW = R_CI R_IG R_GW; metres, pixels, seconds.
+
+mod config;
+mod ekf;
+mod pipeline;
+mod sensors;
+mod vision;
+
+pub use config::{Calibration, LambertToWorld, ModelPoint, Settings};
+pub use ekf::{Ekf, EkfConfig};
+pub use pipeline::{FrameRecord, Localizer, LocalizerError, Timings};
+pub use sensors::{gps_fixes, ImuTrack, WorldFix};
+pub use vision::{Tracked, Vision};

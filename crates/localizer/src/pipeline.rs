@@ -1,0 +1,252 @@
+//! The per-frame pipeline: align the sensors to the frame, run the vision step the state
+//! asks for, let the supervisor decide, keep the buffers for the next frame, and run the
+//! Kalman-filter baseline beside it.
+
+use std::time::Instant;
+
+use nalgebra::{Rotation3, Vector3};
+use relais_camera_model::Camera;
+use relais_handeye::ImuCamera;
+use relais_pose_oi::Pose;
+use relais_supply_fsm::{
+    GpsFix, Output, Source, State, Supervisor, SupervisorConfig, VisionResult,
+};
+
+use crate::config::{Calibration, ModelPoint, Settings};
+use crate::ekf::{Ekf, EkfConfig};
+use crate::sensors::{ImuTrack, WorldFix};
+use crate::vision::Vision;
+
+/// Why a localizer could not be built.
+#[derive(Debug, Clone, PartialEq, Eq)]
+#[non_exhaustive]
+pub enum LocalizerError {
+    /// The supervisor's settings are invalid.
+    Config(String),
+    /// No model point has a reference descriptor.
+    EmptyModel,
+}
+
+impl core::fmt::Display for LocalizerError {
+    fn fmt(&self, f: &mut core::fmt::Formatter<'_>) -> core::fmt::Result {
+        match self {
+            LocalizerError::Config(e) => write!(f, "configuration: {e}"),
+            LocalizerError::EmptyModel => write!(f, "the model has no point with a descriptor"),
+        }
+    }
+}
+
+impl std::error::Error for LocalizerError {}
+
+/// Time spent per stage of a frame, milliseconds (0 for stages not run).
+#[derive(Debug, Clone, Copy, PartialEq, Default)]
+pub struct Timings {
+    /// Sensor alignment and the Kalman filter.
+    pub sensors_ms: f64,
+    /// Semi-automatic initialisation.
+    pub init_ms: f64,
+    /// KLT + RANSAC + OI (the vision state's per-frame cost).
+    pub track_ms: f64,
+    /// Re-acquisition of lost points and the reference view.
+    pub accept_ms: f64,
+    /// Automatic re-initialisation attempt.
+    pub reinit_ms: f64,
+    /// The supervisor.
+    pub fsm_ms: f64,
+    /// Whole frame.
+    pub total_ms: f64,
+}
+
+/// What happened in one frame.
+#[derive(Debug, Clone, PartialEq)]
+pub struct FrameRecord {
+    /// The supervisor's output (pose, source, state, transition, rejection).
+    pub output: Output,
+    /// The vision pose computed this frame, accepted or not.
+    pub vision_pose: Option<Pose>,
+    /// Points supporting it.
+    pub vision_points: usize,
+    /// The baseline filter's pose.
+    pub ekf_pose: Option<Pose>,
+    /// Whether a re-initialisation was attempted.
+    pub reinit_attempted: bool,
+    /// Stage timings.
+    pub timings: Timings,
+}
+
+/// The localizer.
+#[derive(Debug)]
+pub struct Localizer {
+    vision: Vision,
+    fsm: Supervisor,
+    calibration: Calibration,
+    imu: ImuTrack,
+    gps: Vec<WorldFix>,
+    next_gps: usize,
+    ekf: Ekf,
+    last_r_ig: Option<Rotation3<f64>>,
+    last_pose: Option<Pose>,
+}
+
+fn ms(since: Instant) -> f64 {
+    since.elapsed().as_secs_f64() * 1e3
+}
+
+impl Localizer {
+    /// A localizer for `camera` and `model`, with the sensor streams already decoded.
+    ///
+    /// # Errors
+    /// [`LocalizerError`].
+    pub fn new(
+        camera: Camera,
+        calibration: Calibration,
+        model: Vec<ModelPoint>,
+        imu: ImuTrack,
+        gps: Vec<WorldFix>,
+        settings: Settings,
+        mut fsm: SupervisorConfig,
+    ) -> Result<Localizer, LocalizerError> {
+        if model.iter().all(|m| m.descriptor.is_none()) {
+            return Err(LocalizerError::EmptyModel);
+        }
+        fsm.eye_height_m = calibration.eye_height_m;
+        let theta = calibration.r_gw_deg.to_radians();
+        let imu_camera = ImuCamera {
+            r_ci: calibration.r_ci,
+            r_gw: Rotation3::from_axis_angle(&Vector3::z_axis(), theta),
+            theta_gw_deg: calibration.r_gw_deg,
+            theta_spread_deg: 0.0,
+            residual_deg: 0.0,
+        };
+        let fsm =
+            Supervisor::new(fsm, &imu_camera).map_err(|e| LocalizerError::Config(e.to_string()))?;
+        Ok(Localizer {
+            vision: Vision::new(camera, model, settings),
+            fsm,
+            calibration,
+            imu,
+            gps,
+            next_gps: 0,
+            ekf: Ekf::new(EkfConfig::default()),
+            last_r_ig: None,
+            last_pose: None,
+        })
+    }
+
+    /// The supervisor's state.
+    pub fn state(&self) -> State {
+        self.fsm.state()
+    }
+
+    /// The current R_GW estimate.
+    pub fn r_gw(&self) -> Rotation3<f64> {
+        self.fsm.r_gw()
+    }
+
+    /// Processes the frame `image` at `t`. `alignment` is the user's alignment of the
+    /// wireframe (the predefined pose of the semi-automatic init) when the user gave one.
+    pub fn process(&mut self, t: f64, image: &[u8], alignment: Option<&Pose>) -> FrameRecord {
+        let start = Instant::now();
+        let mut timings = Timings::default();
+        // Sensors at the frame time.
+        let r_ig = self.imu.at(t, 0.05);
+        if let Some(r) = r_ig {
+            self.fsm.imu(t, r);
+        }
+        while let Some(f) = self.gps.get(self.next_gps).filter(|f| f.available <= t) {
+            self.fsm.gps(GpsFix {
+                t: f.t,
+                xy: f.xy,
+                covariance: f.covariance,
+            });
+            self.ekf.update_gps(f.t, f.xy, f.covariance);
+            self.next_gps += 1;
+        }
+        timings.sensors_ms = ms(start);
+
+        // The vision step the state asks for.
+        let state = self.fsm.state();
+        let mut reinit_attempted = false;
+        let vision: Option<VisionResult> = match state {
+            State::Initialisation => alignment.map(|p| {
+                let s = Instant::now();
+                let r = self.vision.init(image, p);
+                timings.init_ms = ms(s);
+                r
+            }),
+            State::VisionDominant => {
+                let s = Instant::now();
+                // The last pose turned by the IMU's rotation since the last frame.
+                let predicted = match (self.last_pose, self.last_r_ig, r_ig) {
+                    (Some(p), Some(r0), Some(r1)) => {
+                        let r_ci = self.calibration.r_ci;
+                        let turn = r_ci * r1 * r0.inverse() * r_ci.inverse();
+                        let r = turn * p.r_cw;
+                        Some(Pose::new(r, -(r * p.camera_centre())))
+                    }
+                    _ => self.last_pose,
+                };
+                let r = self.vision.track(image, predicted.as_ref());
+                timings.track_ms = ms(s);
+                Some(r)
+            }
+            State::Reinitialisation => self.fsm.assistance_pose(t).map(|al| {
+                let s = Instant::now();
+                reinit_attempted = true;
+                let r = self.vision.reinit(image, &al);
+                timings.reinit_ms = ms(s);
+                r
+            }),
+            State::AssistDominant => None,
+        };
+
+        let s = Instant::now();
+        let output = self.fsm.frame(t, vision);
+        timings.fsm_ms = ms(s);
+
+        if output.source == Source::Vision {
+            if let Some(p) = output.pose {
+                let s = Instant::now();
+                self.vision.accept(image, &p);
+                timings.accept_ms = ms(s);
+            }
+        } else if output.state != State::VisionDominant {
+            self.vision.clear();
+        }
+        self.vision.set_previous(image);
+
+        // The baseline: every vision position that passes its gate, GPS, constant velocity.
+        let s = Instant::now();
+        let vision_pose = vision.and_then(|v| v.pose);
+        self.ekf.predict(t);
+        let mut ekf_rotation = r_ig.map(|r| self.fsm.predict_r_cw(&r));
+        if let Some(p) = vision_pose {
+            if self.ekf.update_vision(t, p.camera_centre().xy()) {
+                ekf_rotation = Some(p.r_cw);
+            }
+        }
+        let ekf_pose = match (ekf_rotation, self.ekf.initialised()) {
+            (Some(r), true) => {
+                let xy = self.ekf.position();
+                let c = Vector3::new(xy.x, xy.y, self.calibration.eye_height_m);
+                Some(Pose::new(r, -(r * c)))
+            }
+            _ => None,
+        };
+        timings.sensors_ms += ms(s);
+
+        self.last_r_ig = r_ig;
+        if output.pose.is_some() {
+            self.last_pose = output.pose;
+        }
+        timings.total_ms = ms(start);
+        FrameRecord {
+            output,
+            vision_pose,
+            vision_points: vision.map_or(0, |v| v.points),
+            ekf_pose,
+            reinit_attempted,
+            timings,
+        }
+    }
+}

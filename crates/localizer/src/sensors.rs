@@ -1,0 +1,132 @@
+//! Sensor time alignment: the MTi stream as orientations interpolated to frame times, the
+//! GPS stream as fixes in W available after their latency.
+
+use nalgebra::{Matrix2, Rotation2, Rotation3, UnitQuaternion, Vector2};
+use relais_geodesy::{Geodetic, LambertProjection};
+use relais_mti::{Decoder, ImuSample, Message};
+use relais_nmea::{decode, FixAssembler, Framed, Framer};
+
+use crate::config::LambertToWorld;
+
+/// The IMU orientations of a stream, by time.
+#[derive(Debug, Clone, Default)]
+pub struct ImuTrack {
+    samples: Vec<(f64, UnitQuaternion<f64>)>,
+    /// Frames that were not valid measurements.
+    pub rejected: usize,
+}
+
+impl ImuTrack {
+    /// Decodes an Xbus byte stream; times are SampleTimeFine / 10⁴ − `clock_offset_s`.
+    pub fn from_bytes(bytes: &[u8], clock_offset_s: f64) -> ImuTrack {
+        let mut track = ImuTrack::default();
+        let mut d = Decoder::new();
+        let mut push = |f: relais_mti::Frame<'_>| {
+            let Ok(Message::MtData2(p)) = Message::decode(&f) else {
+                return;
+            };
+            match ImuSample::from_mtdata2(p).map(|s| (s.orientation, s.time_s())) {
+                Ok((Some(o), Some(t))) => track.samples.push((t - clock_offset_s, o.r_ig)),
+                _ => track.rejected += 1,
+            }
+        };
+        d.feed(bytes, &mut push);
+        d.finish(&mut push);
+        track.samples.sort_by(|a, b| a.0.total_cmp(&b.0));
+        track
+    }
+
+    /// Number of samples.
+    pub fn len(&self) -> usize {
+        self.samples.len()
+    }
+
+    /// Whether there are none.
+    pub fn is_empty(&self) -> bool {
+        self.samples.is_empty()
+    }
+
+    /// R_IG at `t`, interpolated (slerp) between the samples around it; `None` outside the
+    /// stream or across a gap longer than `max_gap_s`.
+    pub fn at(&self, t: f64, max_gap_s: f64) -> Option<Rotation3<f64>> {
+        let i = self.samples.partition_point(|(ts, _)| *ts <= t);
+        if i == 0 || i == self.samples.len() {
+            return None;
+        }
+        let (t0, q0) = self.samples[i - 1];
+        let (t1, q1) = self.samples[i];
+        if t1 - t0 > max_gap_s {
+            return None;
+        }
+        let s = if t1 > t0 { (t - t0) / (t1 - t0) } else { 0.0 };
+        let q = q0.try_slerp(&q1, s, 1e-9).unwrap_or(q0);
+        Some(q.to_rotation_matrix())
+    }
+}
+
+/// A fix mapped into W.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct WorldFix {
+    /// Time of the fix (scenario clock), s.
+    pub t: f64,
+    /// When it is available (t + latency), s.
+    pub available: f64,
+    /// Position, W x, y, m.
+    pub xy: Vector2<f64>,
+    /// Receiver covariance in W, m².
+    pub covariance: Option<Matrix2<f64>>,
+}
+
+/// Decodes an NMEA stream into fixes in W: UTC seconds − `utc_start_s` give the time,
+/// lat/lon → Lambert-93 → W through `registration`. Fixes without a position are skipped.
+pub fn gps_fixes(
+    bytes: &[u8],
+    registration: &LambertToWorld,
+    utc_start_s: f64,
+    latency_s: f64,
+) -> Vec<WorldFix> {
+    let proj = LambertProjection::lambert93();
+    let mut framer = Framer::<160>::new();
+    let mut asm = FixAssembler::new();
+    let mut fixes = Vec::new();
+    let (s, c) = registration.angle_deg.to_radians().sin_cos();
+    let rot = Rotation2::from_matrix_unchecked(nalgebra::Matrix2::new(c, -s, s, c));
+    let mut convert = |f: relais_nmea::GpsFix| {
+        let (Some(t), Some(lat), Some(lon)) = (f.time_s, f.lat, f.lon) else {
+            return;
+        };
+        let Ok(g) = Geodetic::from_degrees(lat, lon, 0.0) else {
+            return;
+        };
+        let Ok((l, _)) = proj.from_wgs84(&g) else {
+            return;
+        };
+        // Lambert-93 (x east, y north) to W; the grid-north convergence is in the angle.
+        let xy = registration.apply(l.x, l.y);
+        let covariance = f.covariance_ne.map(|c| {
+            // NMEA gives (north, east); Lambert is (east, north).
+            let en = Matrix2::new(c[1][1], c[1][0], c[0][1], c[0][0]);
+            rot.matrix() * en * rot.matrix().transpose()
+        });
+        let t = t - utc_start_s;
+        fixes.push(WorldFix {
+            t,
+            available: t + latency_s,
+            xy,
+            covariance,
+        });
+    };
+    for &b in bytes {
+        if let Some(Framed::Sentence(line)) = framer.push(b) {
+            if let Ok(d) = decode(line) {
+                if let Some(f) = asm.push(&d) {
+                    convert(f);
+                }
+            }
+        }
+    }
+    if let Some(f) = asm.finish() {
+        convert(f);
+    }
+    fixes
+}

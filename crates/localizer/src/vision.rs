@@ -1,0 +1,498 @@
+//! The vision subsystem (SPEC §3, §5.2.3): semi-automatic initialisation (Harris corners
+//! in zones around the projected model, SURF descriptors, nearest reference descriptor),
+//! KLT tracking with IMU-predicted displacements, RANSAC + OI pose, re-acquisition of
+//! lost points, and automatic re-initialisation (SURF in zones predicted by the
+//! assistance pose, matched against the last good view, one homography per façade).
+
+use nalgebra::{Vector2, Vector3};
+use relais_camera_model::Camera;
+use relais_features::surf::{describe, detect_in_zones, Descriptor, Keypoint, SurfConfig};
+use relais_features::{
+    corners_in_zone, estimate_homography, match_descriptors, refine_corner, HarrisConfig,
+    ImageView, IntegralImage, MatchConfig, RefineConfig, Zone,
+};
+use relais_klt::{track, KltConfig, Pyramid, Status, Track};
+use relais_pose_oi::{solve_robust, Pose, RobustConfig};
+use relais_ransac::SplitMix64;
+use relais_supply_fsm::VisionResult;
+
+use crate::config::{ModelPoint, Settings};
+
+/// A model point followed in the image.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Tracked {
+    /// Index of the model point.
+    pub model: usize,
+    /// Pixel, px.
+    pub px: [f32; 2],
+}
+
+/// The last view with valid 2D/3D matches: the reference of re-initialisation.
+#[derive(Debug, Clone)]
+struct ReferenceView {
+    image: Vec<u8>,
+    points: Vec<Tracked>,
+}
+
+/// Pixels of the image border a point must keep away from, px.
+const MARGIN: f64 = 12.0;
+/// SURF keypoints kept per zone at re-initialisation.
+const ZONE_KEYPOINTS: usize = 48;
+
+/// The vision subsystem with its buffers (allocated once).
+#[derive(Debug)]
+pub struct Vision {
+    camera: Camera,
+    model: Vec<ModelPoint>,
+    settings: Settings,
+    width: usize,
+    height: usize,
+    tracked: Vec<Tracked>,
+    /// Inlier flags of `tracked` from the last pose.
+    inliers: Vec<bool>,
+    prev: Vec<u8>,
+    has_prev: bool,
+    pyr_a: Vec<f32>,
+    pyr_b: Vec<f32>,
+    ii: Vec<u32>,
+    ii_ref: Vec<u32>,
+    harris: Vec<f32>,
+    surf: Vec<f32>,
+    reference: Option<ReferenceView>,
+    rng: SplitMix64,
+}
+
+fn view(image: &[u8], w: usize, h: usize) -> Option<ImageView<'_, u8>> {
+    ImageView::new(image, w, h, w).ok()
+}
+
+impl Vision {
+    /// The subsystem for `camera` and `model`.
+    pub fn new(camera: Camera, model: Vec<ModelPoint>, settings: Settings) -> Vision {
+        let (w, h) = (camera.width() as usize, camera.height() as usize);
+        let levels = relais_klt::DEFAULT_LEVELS;
+        let pyr = Pyramid::buffer_len(w, h, levels).unwrap_or(0);
+        let surf = SurfConfig::default().buffer_len(w, h);
+        Vision {
+            camera,
+            settings,
+            width: w,
+            height: h,
+            tracked: Vec::with_capacity(model.len()),
+            inliers: Vec::with_capacity(model.len()),
+            model,
+            prev: vec![0; w * h],
+            has_prev: false,
+            pyr_a: vec![0.0; pyr],
+            pyr_b: vec![0.0; pyr],
+            ii: vec![0; IntegralImage::buffer_len(w, h)],
+            ii_ref: vec![0; IntegralImage::buffer_len(w, h)],
+            harris: vec![0.0; HarrisConfig::scratch_len(w, h) + 256 * 256],
+            surf: vec![0.0; surf],
+            reference: None,
+            rng: SplitMix64::new(settings.seed),
+        }
+    }
+
+    /// The points currently tracked.
+    pub fn tracked(&self) -> &[Tracked] {
+        &self.tracked
+    }
+
+    /// Forgets the tracked points (vision was rejected).
+    pub fn clear(&mut self) {
+        self.tracked.clear();
+        self.inliers.clear();
+    }
+
+    /// Keeps `image` as the previous frame of the next KLT step.
+    pub fn set_previous(&mut self, image: &[u8]) {
+        if image.len() == self.prev.len() {
+            self.prev.copy_from_slice(image);
+            self.has_prev = true;
+        }
+    }
+
+    fn project(&self, pose: &Pose, i: usize) -> Option<Vector2<f64>> {
+        let pc = pose.transform(&self.model[i].p_w);
+        if !(pc.z > 0.5) {
+            return None;
+        }
+        let px = self.camera.project(&pc).ok()?;
+        let inside = px.x > MARGIN
+            && px.y > MARGIN
+            && px.x < self.width as f64 - MARGIN
+            && px.y < self.height as f64 - MARGIN;
+        inside.then_some(px)
+    }
+
+    /// RANSAC (P3P + MSAC) + OI on `matches`; sets `tracked`/`inliers`.
+    fn solve(&mut self, matches: Vec<Tracked>) -> VisionResult {
+        let none = VisionResult {
+            pose: None,
+            points: matches.len(),
+            reprojection_mse: f64::INFINITY,
+        };
+        self.tracked = matches;
+        self.inliers = vec![false; self.tracked.len()];
+        if self.tracked.len() < 4 {
+            return none;
+        }
+        let pts: Vec<Vector3<f64>> = self
+            .tracked
+            .iter()
+            .map(|t| self.model[t.model].p_w)
+            .collect();
+        let px: Vec<Vector2<f64>> = self
+            .tracked
+            .iter()
+            .map(|t| Vector2::new(f64::from(t.px[0]), f64::from(t.px[1])))
+            .collect();
+        let mut scratch = vec![Vector2::zeros(); pts.len()];
+        let config = RobustConfig::default().with_threshold_px(self.settings.ransac_threshold_px);
+        match solve_robust(
+            &self.camera,
+            &pts,
+            &px,
+            &config,
+            &mut self.rng,
+            &mut scratch,
+            &mut self.inliers,
+        ) {
+            Ok(Some(sol)) => VisionResult {
+                pose: Some(sol.pose),
+                points: sol.inlier_count,
+                reprojection_mse: sol.reprojection.rms_px * sol.reprojection.rms_px,
+            },
+            _ => none,
+        }
+    }
+
+    /// Harris corner near (x, y) within `radius`, refined by gradient orthogonality.
+    fn corner_near(
+        &mut self,
+        image: &ImageView<'_, u8>,
+        x: f32,
+        y: f32,
+        radius: f32,
+        n: usize,
+    ) -> Vec<[f32; 2]> {
+        let Ok(zone) = Zone::new(x, y, radius) else {
+            return Vec::new();
+        };
+        let Ok(found) = corners_in_zone::<16>(
+            image,
+            &zone,
+            &HarrisConfig::default(),
+            1e3,
+            &mut self.harris,
+        ) else {
+            return Vec::new();
+        };
+        found
+            .iter()
+            .take(n)
+            .filter_map(|c| {
+                refine_corner(image, c.x, c.y, &RefineConfig::default())
+                    .ok()
+                    .flatten()
+                    .map(|(x, y)| [x, y])
+            })
+            .collect()
+    }
+
+    /// Semi-automatic initialisation from the user's alignment `predefined` (SPEC §3).
+    pub fn init(&mut self, image: &[u8], predefined: &Pose) -> VisionResult {
+        let (w, h) = (self.width, self.height);
+        let Some(img) = view(image, w, h) else {
+            return self.solve(Vec::new());
+        };
+        let mut ii_buf = core::mem::take(&mut self.ii);
+        let mut matches = Vec::new();
+        if let Ok(ii) = IntegralImage::compute(&img, &mut ii_buf) {
+            for i in 0..self.model.len() {
+                let Some(reference) = self.model[i].descriptor else {
+                    continue;
+                };
+                let Some(px) = self.project(predefined, i) else {
+                    continue;
+                };
+                let (zone, n) = (self.settings.init_zone_px, self.settings.init_corners);
+                let candidates = self.corner_near(&img, px.x as f32, px.y as f32, zone, n);
+                let scale = self.settings.descriptor_scale;
+                let best = candidates
+                    .iter()
+                    .map(|c| {
+                        (
+                            c,
+                            describe(&ii, &keypoint(c, scale))
+                                .distance2(&reference)
+                                .sqrt(),
+                        )
+                    })
+                    .min_by(|a, b| a.1.total_cmp(&b.1));
+                if let Some((c, d)) = best {
+                    if d <= self.settings.max_descriptor_distance {
+                        matches.push(Tracked { model: i, px: *c });
+                    }
+                }
+            }
+        }
+        self.ii = ii_buf;
+        let mut result = self.solve(matches);
+        if let Some(p) = result.pose {
+            if relais_pose_oi::pose_trace(predefined, &p) < self.settings.init_min_trace {
+                result.pose = None;
+            }
+        }
+        self.keep_inliers();
+        result
+    }
+
+    fn keep_inliers(&mut self) {
+        let mut k = 0;
+        self.tracked.retain(|_| {
+            let keep = self.inliers.get(k).copied().unwrap_or(false);
+            k += 1;
+            keep
+        });
+        self.inliers = vec![true; self.tracked.len()];
+    }
+
+    /// KLT from the previous frame, with displacements predicted by `predicted` (the last
+    /// pose turned by the IMU's rotation), then RANSAC + OI.
+    pub fn track(&mut self, image: &[u8], predicted: Option<&Pose>) -> VisionResult {
+        let (w, h) = (self.width, self.height);
+        if !self.has_prev || self.tracked.is_empty() {
+            return self.solve(Vec::new());
+        }
+        let (Some(a), Some(b)) = (view(&self.prev, w, h), view(image, w, h)) else {
+            return self.solve(Vec::new());
+        };
+        let levels = relais_klt::DEFAULT_LEVELS;
+        let (Ok(pa), Ok(pb)) = (
+            Pyramid::build(&a, levels, &mut self.pyr_a),
+            Pyramid::build(&b, levels, &mut self.pyr_b),
+        ) else {
+            return self.solve(Vec::new());
+        };
+        let points: Vec<[f32; 2]> = self.tracked.iter().map(|t| t.px).collect();
+        let hints: Option<Vec<[f32; 2]>> =
+            predicted.filter(|_| self.settings.klt_imu_hints).map(|p| {
+                self.tracked
+                    .iter()
+                    .map(|t| {
+                        self.camera
+                            .project(&p.transform(&self.model[t.model].p_w))
+                            .ok()
+                            .filter(|q| q.x.is_finite() && q.y.is_finite())
+                            .map_or(t.px, |q| [q.x as f32, q.y as f32])
+                    })
+                    .collect()
+            });
+        let mut config = KltConfig::default();
+        config.photometric = self.settings.klt_photometric;
+        config.fb_threshold = Some(self.settings.klt_fb_px);
+        let mut out = vec![Track::default(); points.len()];
+        if track(&pa, &pb, &points, hints.as_deref(), &config, &mut out).is_err() {
+            return self.solve(Vec::new());
+        }
+        let kept: Vec<Tracked> = self
+            .tracked
+            .iter()
+            .zip(&out)
+            .filter(|(_, o)| o.status == Status::Tracked)
+            .map(|(t, o)| Tracked {
+                model: t.model,
+                px: [o.x, o.y],
+            })
+            .collect();
+        let result = self.solve(kept);
+        self.keep_inliers();
+        result
+    }
+
+    /// After a validated pose: re-acquire lost model points near their projection, and
+    /// keep this view as the reference of re-initialisation.
+    pub fn accept(&mut self, image: &[u8], pose: &Pose) {
+        let (w, h) = (self.width, self.height);
+        if self.settings.reacquire {
+            if let Some(img) = view(image, w, h) {
+                for i in 0..self.model.len() {
+                    if self.tracked.iter().any(|t| t.model == i) {
+                        continue;
+                    }
+                    let Some(px) = self.project(pose, i) else {
+                        continue;
+                    };
+                    let found = self.corner_near(&img, px.x as f32, px.y as f32, 4.0, 1);
+                    if let Some(c) = found.first() {
+                        let d = (f64::from(c[0]) - px.x).hypot(f64::from(c[1]) - px.y);
+                        if d < 1.5 {
+                            self.tracked.push(Tracked { model: i, px: *c });
+                        }
+                    }
+                }
+            }
+        }
+        self.inliers = vec![true; self.tracked.len()];
+        let reference = self.reference.get_or_insert_with(|| ReferenceView {
+            image: vec![0; w * h],
+            points: Vec::new(),
+        });
+        if reference.image.len() == image.len() {
+            reference.image.copy_from_slice(image);
+            reference.points.clone_from(&self.tracked);
+        }
+    }
+
+    /// Automatic re-initialisation (SPEC §5.2.3) with the assistance pose `al`.
+    pub fn reinit(&mut self, image: &[u8], al: &Pose) -> VisionResult {
+        let (w, h) = (self.width, self.height);
+        let Some(reference) = self.reference.take() else {
+            return self.solve(Vec::new());
+        };
+        let result = self.reinit_with(&reference, image, al, w, h);
+        self.reference = Some(reference);
+        result
+    }
+
+    fn reinit_with(
+        &mut self,
+        reference: &ReferenceView,
+        image: &[u8],
+        al: &Pose,
+        w: usize,
+        h: usize,
+    ) -> VisionResult {
+        let (Some(cur), Some(refv)) = (view(image, w, h), view(&reference.image, w, h)) else {
+            return self.solve(Vec::new());
+        };
+        let surf = SurfConfig::default().with_upright(true).with_octaves(2);
+        // Keypoints and descriptors per model point, in both views.
+        let zones_ref: Vec<(usize, Zone)> = reference
+            .points
+            .iter()
+            .filter_map(|t| {
+                Zone::new(t.px[0], t.px[1], self.settings.reinit_reference_zone_px)
+                    .ok()
+                    .map(|z| (t.model, z))
+            })
+            .collect();
+        let zones_cur: Vec<(usize, Zone)> = reference
+            .points
+            .iter()
+            .filter_map(|t| {
+                let px = self.project(al, t.model)?;
+                Zone::new(px.x as f32, px.y as f32, self.settings.reinit_zone_px)
+                    .ok()
+                    .map(|z| (t.model, z))
+            })
+            .collect();
+        let mut surf_buf = core::mem::take(&mut self.surf);
+        let mut ii_buf = core::mem::take(&mut self.ii);
+        let mut ii_ref_buf = core::mem::take(&mut self.ii_ref);
+        let describe_zones = |img: &ImageView<'_, u8>,
+                              buf: &mut Vec<u32>,
+                              zones: &[(usize, Zone)],
+                              surf_buf: &mut Vec<f32>| {
+            let mut out: Vec<(usize, Keypoint, Descriptor)> = Vec::new();
+            if let Ok(ii) = IntegralImage::compute(img, buf) {
+                for (model, zone) in zones {
+                    if let Ok(kps) =
+                        detect_in_zones::<ZONE_KEYPOINTS>(&ii, &surf, &[*zone], surf_buf)
+                    {
+                        out.extend(kps.iter().map(|k| (*model, *k, describe(&ii, k))));
+                    }
+                }
+            }
+            out
+        };
+        let ref_kp = describe_zones(&refv, &mut ii_ref_buf, &zones_ref, &mut surf_buf);
+        let cur_kp = describe_zones(&cur, &mut ii_buf, &zones_cur, &mut surf_buf);
+        self.surf = surf_buf;
+        self.ii = ii_buf;
+        self.ii_ref = ii_ref_buf;
+        let qd: Vec<Descriptor> = ref_kp.iter().map(|k| k.2).collect();
+        let td: Vec<Descriptor> = cur_kp.iter().map(|k| k.2).collect();
+        let config = MatchConfig::default().with_ratio(0.8).with_mutual(true);
+        let Ok(matches) = match_descriptors::<2048>(&qd, &td, &config, |q, t| {
+            ref_kp[q].0 == cur_kp[t].0 && ref_kp[q].1.dark_blob == cur_kp[t].1.dark_blob
+        }) else {
+            return self.solve(Vec::new());
+        };
+        // One homography per plane of the model (façade), from the matches of its zones.
+        let planes = self
+            .model
+            .iter()
+            .map(|m| m.plane)
+            .max()
+            .map_or(0, |p| p + 1);
+        let mut candidates = Vec::new();
+        for plane in 0..planes {
+            let (a, b): (Vec<Vector2<f64>>, Vec<Vector2<f64>>) = matches
+                .iter()
+                .filter(|m| self.model[ref_kp[m.query].0].plane == plane)
+                .map(|m| {
+                    let (r, c) = (&ref_kp[m.query].1, &cur_kp[m.train].1);
+                    (
+                        Vector2::new(f64::from(r.x), f64::from(r.y)),
+                        Vector2::new(f64::from(c.x), f64::from(c.y)),
+                    )
+                })
+                .unzip();
+            if a.len() < 8 {
+                continue;
+            }
+            let mut mask = vec![false; a.len()];
+            let Ok(Some(est)) = estimate_homography(&a, &b, 3.0, 500, &mut self.rng, &mut mask)
+            else {
+                continue;
+            };
+            if est.inlier_count < 8 {
+                continue;
+            }
+            for t in reference
+                .points
+                .iter()
+                .filter(|t| self.model[t.model].plane == plane)
+            {
+                let p = Vector2::new(f64::from(t.px[0]), f64::from(t.px[1]));
+                let Some(q) = est.h.apply(&p) else {
+                    continue;
+                };
+                if q.x < MARGIN
+                    || q.y < MARGIN
+                    || q.x > w as f64 - MARGIN
+                    || q.y > h as f64 - MARGIN
+                {
+                    continue;
+                }
+                if let Ok(Some((x, y))) =
+                    refine_corner(&cur, q.x as f32, q.y as f32, &RefineConfig::default())
+                {
+                    if (f64::from(x) - q.x).hypot(f64::from(y) - q.y) < 3.0 {
+                        candidates.push(Tracked {
+                            model: t.model,
+                            px: [x, y],
+                        });
+                    }
+                }
+            }
+        }
+        let result = self.solve(candidates);
+        self.keep_inliers();
+        result
+    }
+}
+
+fn keypoint(c: &[f32; 2], scale: f32) -> Keypoint {
+    Keypoint {
+        x: c[0],
+        y: c[1],
+        scale,
+        angle: 0.0,
+        response: 0.0,
+        dark_blob: false,
+    }
+}

@@ -1,0 +1,62 @@
+//! `relais replay [DIR] [--out OUT] [--duration S]`.
+
+use clap::Args;
+use relais::replay::{default_scenario, load, run, write_outputs, ReplayOptions};
+use std::path::PathBuf;
+use std::process::ExitCode;
+
+/// Arguments of `relais replay`.
+#[derive(Debug, Args)]
+pub(crate) struct ReplayArgs {
+    /// Scenario directory (`relais sim generate`); the embedded default scenario when
+    /// absent.
+    dir: Option<PathBuf>,
+    /// Output directory.
+    #[arg(long, default_value = "replay-out")]
+    out: PathBuf,
+    /// Replay only the first S seconds.
+    #[arg(long)]
+    duration: Option<f64>,
+}
+
+pub(crate) fn run_cmd(args: &ReplayArgs) -> ExitCode {
+    let result = (|| -> Result<(), String> {
+        if let Some(d) = args.duration {
+            if !(d > 0.0 && d.is_finite()) {
+                return Err("--duration must be a positive number of seconds".into());
+            }
+        }
+        let files = match &args.dir {
+            Some(dir) => load(dir)?,
+            None => default_scenario()?,
+        };
+        let options = ReplayOptions {
+            duration_s: args.duration,
+            progress: true,
+            ..ReplayOptions::default()
+        };
+        let start = std::time::Instant::now();
+        let replay = run(files, &options)?;
+        write_outputs(&replay, &args.out)?;
+        let s = &replay.summary;
+        eprintln!(
+            "relais replay: {} frames in {:.1} s; availability {:.1} %; registration error: vision {:.2} px, assistance {:.1} px ({:.2} m); {} transitions; report in {}",
+            s.frames,
+            start.elapsed().as_secs_f64(),
+            100.0 * s.availability,
+            s.vision_px.mean,
+            s.assistance_px.mean,
+            s.assistance_m.mean,
+            s.transitions.len(),
+            args.out.join("report.md").display()
+        );
+        Ok(())
+    })();
+    match result {
+        Ok(()) => ExitCode::SUCCESS,
+        Err(e) => {
+            eprintln!("relais replay: {e}");
+            ExitCode::FAILURE
+        }
+    }
+}
