@@ -1,0 +1,57 @@
+//! The whole system on the first 25 s of the default scenario (initialisation, a passer-by,
+//! a total occlusion): a pose at every frame, vision and assistance within the bars of
+//! issue 9, no corrupted vision pose accepted, vision back within 1 s of each occlusion.
+
+use relais::replay::{default_scenario, run, ReplayOptions};
+use relais_supply_fsm::Transition;
+
+#[test]
+fn first_25_seconds_of_the_default_scenario() {
+    let files = default_scenario().unwrap();
+    let options = ReplayOptions {
+        duration_s: Some(25.0),
+        ..ReplayOptions::default()
+    };
+    let replay = run(files, &options).unwrap();
+    let s = &replay.summary;
+    eprintln!("{s:#?}");
+    assert_eq!(s.frames, 250);
+    assert_eq!(
+        s.first_pose,
+        Some(0),
+        "the scripted user's alignment initialises at once"
+    );
+    assert_eq!(s.availability, 1.0);
+    // Vision: thesis 2.31 px; the aim is 1 px.
+    assert!(s.vision_px.mean <= 1.0, "vision {} px", s.vision_px.mean);
+    // Assistance with GP correction and online R_GW: ≤ 25 px and ≤ 1 m.
+    assert!(
+        s.assistance_px.n > 20,
+        "the occlusions hand over to the assistance"
+    );
+    assert!(
+        s.assistance_px.mean <= 25.0,
+        "assistance {} px",
+        s.assistance_px.mean
+    );
+    assert!(
+        s.assistance_m.mean <= 1.0,
+        "assistance {} m",
+        s.assistance_m.mean
+    );
+    assert_eq!(s.false_acceptances, 0);
+    // Both occlusions break vision and vision comes back within 1 s of their end.
+    let occlusions: Vec<_> = s.recoveries.iter().filter(|r| r.span.1 <= 25.0).collect();
+    assert_eq!(occlusions.len(), 2);
+    for r in occlusions {
+        assert!(r.lost, "{r:?}");
+        let back = r.back_after_s.expect("vision comes back");
+        assert!(back <= 1.0, "{r:?}");
+    }
+    let reinits = s
+        .transitions
+        .iter()
+        .filter(|t| t.3 == Transition::ReinitSucceeded.name())
+        .count();
+    assert_eq!(reinits, 2);
+}
