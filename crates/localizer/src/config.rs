@@ -81,6 +81,9 @@ pub struct Settings {
     pub reinit_reference_zone_px: f32,
     /// Zone radius around a point projected with the assistance pose, px.
     pub reinit_zone_px: f32,
+    /// No re-initialisation attempt while the IMU turns faster than this, °/s: the frame
+    /// is motion-blurred and fresh detections on it are biased.
+    pub reinit_max_rate_deg_s: f64,
     /// Seed of the RANSAC generators.
     pub seed: u64,
 }
@@ -98,8 +101,9 @@ impl Default for Settings {
             klt_photometric: true,
             klt_imu_hints: true,
             reacquire: true,
-            reinit_reference_zone_px: 30.0,
-            reinit_zone_px: 70.0,
+            reinit_reference_zone_px: 26.0,
+            reinit_zone_px: 60.0,
+            reinit_max_rate_deg_s: 20.0,
             seed: 0x5EED,
         }
     }

@@ -86,6 +86,7 @@ pub struct Localizer {
     ekf: Ekf,
     last_r_ig: Option<Rotation3<f64>>,
     last_pose: Option<Pose>,
+    settings: Settings,
 }
 
 fn ms(since: Instant) -> f64 {
@@ -130,6 +131,7 @@ impl Localizer {
             ekf: Ekf::new(EkfConfig::default()),
             last_r_ig: None,
             last_pose: None,
+            settings,
         })
     }
 
@@ -141,6 +143,20 @@ impl Localizer {
     /// The current R_GW estimate.
     pub fn r_gw(&self) -> Rotation3<f64> {
         self.fsm.r_gw()
+    }
+
+    /// Whether the IMU turns faster than the re-initialisation allows (over the 50 ms
+    /// before `t`).
+    fn turning_fast(&self, t: f64) -> bool {
+        let dt = 0.05;
+        match (self.imu.at(t, 0.05), self.imu.at(t - dt, 0.05)) {
+            (Some(a), Some(b)) => {
+                // Through the quaternion: robust for tiny angles (acos of the trace is not).
+                let turn = nalgebra::UnitQuaternion::from_rotation_matrix(&(a * b.inverse()));
+                turn.angle().to_degrees() / dt > self.settings.reinit_max_rate_deg_s
+            }
+            _ => false,
+        }
     }
 
     /// Processes the frame `image` at `t`. `alignment` is the user's alignment of the
@@ -190,6 +206,7 @@ impl Localizer {
                 timings.track_ms = ms(s);
                 Some(r)
             }
+            State::Reinitialisation if self.turning_fast(t) => None,
             State::Reinitialisation => self.fsm.assistance_pose(t).map(|al| {
                 let s = Instant::now();
                 reinit_attempted = true;

@@ -32,12 +32,15 @@ pub struct Tracked {
 struct ReferenceView {
     image: Vec<u8>,
     points: Vec<Tracked>,
+    /// SURF keypoints and descriptors of its zones, computed at the first attempt and
+    /// reused by the following ones (the reference does not change while vision is off).
+    keypoints: Option<Vec<(usize, Keypoint, Descriptor)>>,
 }
 
 /// Pixels of the image border a point must keep away from, px.
 const MARGIN: f64 = 12.0;
 /// SURF keypoints kept per zone at re-initialisation.
-const ZONE_KEYPOINTS: usize = 48;
+const ZONE_KEYPOINTS: usize = 24;
 
 /// The vision subsystem with its buffers (allocated once).
 #[derive(Debug)]
@@ -339,27 +342,29 @@ impl Vision {
         let reference = self.reference.get_or_insert_with(|| ReferenceView {
             image: vec![0; w * h],
             points: Vec::new(),
+            keypoints: None,
         });
         if reference.image.len() == image.len() {
             reference.image.copy_from_slice(image);
             reference.points.clone_from(&self.tracked);
+            reference.keypoints = None;
         }
     }
 
     /// Automatic re-initialisation (SPEC §5.2.3) with the assistance pose `al`.
     pub fn reinit(&mut self, image: &[u8], al: &Pose) -> VisionResult {
         let (w, h) = (self.width, self.height);
-        let Some(reference) = self.reference.take() else {
+        let Some(mut reference) = self.reference.take() else {
             return self.solve(Vec::new());
         };
-        let result = self.reinit_with(&reference, image, al, w, h);
+        let result = self.reinit_with(&mut reference, image, al, w, h);
         self.reference = Some(reference);
         result
     }
 
     fn reinit_with(
         &mut self,
-        reference: &ReferenceView,
+        reference: &mut ReferenceView,
         image: &[u8],
         al: &Pose,
         w: usize,
@@ -408,7 +413,10 @@ impl Vision {
             }
             out
         };
-        let ref_kp = describe_zones(&refv, &mut ii_ref_buf, &zones_ref, &mut surf_buf);
+        let ref_kp = match reference.keypoints.take() {
+            Some(k) => k,
+            None => describe_zones(&refv, &mut ii_ref_buf, &zones_ref, &mut surf_buf),
+        };
         let cur_kp = describe_zones(&cur, &mut ii_buf, &zones_cur, &mut surf_buf);
         self.surf = surf_buf;
         self.ii = ii_buf;
@@ -480,6 +488,7 @@ impl Vision {
                 }
             }
         }
+        reference.keypoints = Some(ref_kp);
         let result = self.solve(candidates);
         self.keep_inliers();
         result

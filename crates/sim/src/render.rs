@@ -84,9 +84,12 @@ impl Default for Effects {
 #[derive(Debug, Clone)]
 pub struct Renderer {
     camera: Camera,
-    /// Undistorted normalised ray (x, y, 1) per pixel, row-major; NaN outside the model.
-    rays: Vec<[f64; 2]>,
+    /// Unit ray per pixel in the camera frame (from the undistorted image plane),
+    /// row-major; NaN outside the distortion model's domain.
+    rays: Vec<[f64; 3]>,
     radiance: Vec<f32>,
+    /// The occluders' own texture, per pixel.
+    occluder_texture: Vec<f32>,
 }
 
 impl Renderer {
@@ -98,15 +101,27 @@ impl Renderer {
             for x in 0..w {
                 let px = nalgebra::Vector2::new(x as f64, y as f64);
                 rays.push(match camera.undistort(&px) {
-                    Ok(n) => [n.x, n.y],
-                    Err(_) => [f64::NAN, f64::NAN],
+                    Ok(n) => {
+                        let r = Vector3::new(n.x, n.y, 1.0).normalize();
+                        [r.x, r.y, r.z]
+                    }
+                    Err(_) => [f64::NAN; 3],
                 });
+            }
+        }
+        let mut occluder_texture = Vec::with_capacity(w * h);
+        for y in 0..h {
+            for x in 0..w {
+                occluder_texture.push(
+                    (70.0 + 90.0 * fractal_noise(x as f64, y as f64, 40.0, 4, 0x0CC1)) as f32,
+                );
             }
         }
         Renderer {
             camera,
             rays,
             radiance: vec![0.0; w * h],
+            occluder_texture,
         }
     }
 
@@ -139,8 +154,7 @@ impl Renderer {
                 self.radiance[i] += weight * 20.0;
                 continue;
             }
-            let d = r_wc * Vector3::new(ray[0], ray[1], 1.0);
-            let d = d / d.norm();
+            let d = r_wc * Vector3::new(ray[0], ray[1], ray[2]);
             let mut best = f64::INFINITY;
             let mut value = 0.0f32;
             for (f, offset) in &facades {
@@ -204,14 +218,14 @@ impl Renderer {
                 let (fx, fy) = (x as f64, y as f64);
                 let mut v = f64::from(self.radiance[i]);
                 if effects.occluders.iter().any(|o| o.covers(fx, fy)) {
-                    v = 70.0 + 90.0 * fractal_noise(fx, fy, 40.0, 4, 0x0CC1);
+                    v = f64::from(self.occluder_texture[i]);
                 }
                 v *= effects.gain;
                 if inv_gamma != 1.0 {
                     v = 255.0 * (v.max(0.0) / 255.0).powf(inv_gamma);
                 }
                 if effects.noise_sigma > 0.0 {
-                    v += effects.noise_sigma * rng.normal();
+                    v += effects.noise_sigma * rng.fast_normal();
                 }
                 if let Some(o) = out.get_mut(i) {
                     *o = v.round().clamp(0.0, 255.0) as u8;

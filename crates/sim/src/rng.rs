@@ -30,6 +30,15 @@ impl Rng {
         a + (b - a) * self.uniform()
     }
 
+    /// Approximately standard normal and cheap: the sum of four 16-bit uniforms
+    /// (Irwin–Hall), centred and scaled to unit variance (tails cut at ±3.46). For image
+    /// noise, where a draw per pixel must cost a few nanoseconds.
+    pub fn fast_normal(&mut self) -> f64 {
+        let u = self.inner.next_u64();
+        let sum: u64 = (0..4).map(|k| (u >> (16 * k)) & 0xFFFF).sum();
+        (sum as f64 / 65_536.0 - 2.0) * 3.0_f64.sqrt()
+    }
+
     /// Standard normal (Box–Muller).
     pub fn normal(&mut self) -> f64 {
         if let Some(s) = self.spare.take() {

@@ -12,12 +12,17 @@ pub enum Wrap {
     Repeat,
 }
 
-/// One mip level, row-major grey values 0–255.
+/// One mip level, row-major grey values (8-bit: a quarter of the memory of f32, so the
+/// renderer's texel fetches stay in cache).
 #[derive(Debug, Clone)]
 struct Level {
     width: usize,
     height: usize,
-    texels: Vec<f32>,
+    texels: Vec<u8>,
+}
+
+fn to_u8(v: f32) -> u8 {
+    v.round().clamp(0.0, 255.0) as u8
 }
 
 /// A grey texture covering `width · texel_m` × `height · texel_m` metres.
@@ -35,26 +40,30 @@ impl Texture {
         let mut levels = vec![Level {
             width,
             height,
-            texels,
+            texels: texels.iter().map(|v| to_u8(*v)).collect(),
         }];
+        let mut exact = texels;
+        let mut exact_width = width;
         while let Some(last) = levels.last() {
             if last.width < 4 || last.height < 4 {
                 break;
             }
             let (w, h) = (last.width / 2, last.height / 2);
-            let mut t = vec![0.0; w * h];
+            // Averages of the unrounded level above.
+            let mut t = vec![0.0f32; w * h];
             for y in 0..h {
                 for x in 0..w {
-                    let at =
-                        |dx: usize, dy: usize| last.texels[(2 * y + dy) * last.width + 2 * x + dx];
+                    let at = |dx: usize, dy: usize| exact[(2 * y + dy) * exact_width + 2 * x + dx];
                     t[y * w + x] = 0.25 * (at(0, 0) + at(1, 0) + at(0, 1) + at(1, 1));
                 }
             }
             levels.push(Level {
                 width: w,
                 height: h,
-                texels: t,
+                texels: t.iter().map(|v| to_u8(*v)).collect(),
             });
+            exact = t;
+            exact_width = w;
         }
         Texture {
             levels,
@@ -75,30 +84,44 @@ impl Texture {
 
     fn bilinear(&self, level: usize, u: f64, v: f64) -> f32 {
         let l = &self.levels[level];
-        let scale = (1usize << level) as f64 * self.texel_m;
-        let x = u / scale - 0.5;
-        let y = v / scale - 0.5;
-        let (x0, y0) = (x.floor(), y.floor());
-        let (fx, fy) = ((x - x0) as f32, (y - y0) as f32);
+        let inv = 1.0 / ((1usize << level) as f64 * self.texel_m);
+        // Fast floor for x > −2²⁰ (no libcall on baseline x86-64).
+        let x = u * inv - 0.5 + 1_048_576.0;
+        let y = v * inv - 0.5 + 1_048_576.0;
+        let (xt, yt) = (x as i64, y as i64);
+        let (fx, fy) = ((x - xt as f64) as f32, (y - yt as f64) as f32);
+        let (xi, yi) = (xt - 1_048_576, yt - 1_048_576);
         let (w, h) = (l.width as i64, l.height as i64);
-        let idx = |xi: i64, yi: i64| -> usize {
-            let (xi, yi) = match self.wrap {
-                Wrap::Clamp => (xi.clamp(0, w - 1), yi.clamp(0, h - 1)),
-                Wrap::Repeat => (xi.rem_euclid(w), yi.rem_euclid(h)),
-            };
-            (yi * w + xi) as usize
+        let (x0, x1, y0, y1) = match self.wrap {
+            Wrap::Clamp => (
+                xi.clamp(0, w - 1),
+                (xi + 1).clamp(0, w - 1),
+                yi.clamp(0, h - 1),
+                (yi + 1).clamp(0, h - 1),
+            ),
+            Wrap::Repeat => {
+                let (x0, y0) = (xi.rem_euclid(w), yi.rem_euclid(h));
+                (
+                    x0,
+                    if x0 + 1 == w { 0 } else { x0 + 1 },
+                    y0,
+                    if y0 + 1 == h { 0 } else { y0 + 1 },
+                )
+            }
         };
-        let (xi, yi) = (x0 as i64, y0 as i64);
         let t = &l.texels;
-        let a = t[idx(xi, yi)] * (1.0 - fx) + t[idx(xi + 1, yi)] * fx;
-        let b = t[idx(xi, yi + 1)] * (1.0 - fx) + t[idx(xi + 1, yi + 1)] * fx;
-        a * (1.0 - fy) + b * fy
+        let (r0, r1) = ((y0 * w) as usize, (y1 * w) as usize);
+        let (x0, x1) = (x0 as usize, x1 as usize);
+        let px = |i: usize| f32::from(t[i]);
+        let a = px(r0 + x0) + (px(r0 + x1) - px(r0 + x0)) * fx;
+        let b = px(r1 + x0) + (px(r1 + x1) - px(r1 + x0)) * fx;
+        a + (b - a) * fy
     }
 
     /// The value at (`u`, `v`) metres from the texture's origin for a pixel footprint of
     /// `footprint_m` metres: trilinear between the two mip levels around it.
     pub fn sample(&self, u: f64, v: f64, footprint_m: f64) -> f32 {
-        let lod = (footprint_m / self.texel_m).max(1.0).log2();
+        let lod = fast_log2((footprint_m / self.texel_m).max(1.0) as f32) as f64;
         let max = (self.levels.len() - 1) as f64;
         let lod = lod.min(max);
         let l0 = lod.floor() as usize;
@@ -109,6 +132,15 @@ impl Texture {
         }
         a * (1.0 - f) + self.bilinear(l0 + 1, u, v) * f
     }
+}
+
+/// log₂ of a positive normal f32 to ~0.005 (exponent + a quadratic in the mantissa):
+/// enough to choose a mip level, and deterministic.
+fn fast_log2(x: f32) -> f32 {
+    let bits = x.to_bits();
+    let e = ((bits >> 23) & 0xFF) as i32 - 127;
+    let m = f32::from_bits((bits & 0x007F_FFFF) | 0x3F80_0000);
+    e as f32 + (m - 1.0) * (1.346_57 - 0.346_57 * m)
 }
 
 /// Smooth value noise in [0, 1) on a lattice of period 1, seeded.

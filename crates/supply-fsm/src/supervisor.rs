@@ -27,6 +27,10 @@ pub struct SupervisorConfig {
     pub reinit_delay_s: f64,
     /// Time re-initialisation may keep failing before (7) returns to Initialisation, s.
     pub reinit_timeout_s: f64,
+    /// Stricter reprojection bound for initialisation and re-initialisation poses, px²
+    /// (their points are fresh detections, so a sloppy fit means wrong matches or a
+    /// blurred frame; the tracking bound stays the thesis's).
+    pub reinit_max_reprojection_mse: f64,
     /// An IMU sample older than this is not used, s.
     pub imu_max_age_s: f64,
     /// A GPS fix older than this is not used, s.
@@ -51,6 +55,7 @@ impl Default for SupervisorConfig {
             validation: ValidationConfig::default(),
             reinit_delay_s: 0.5,
             reinit_timeout_s: 20.0,
+            reinit_max_reprojection_mse: 4.0,
             imu_max_age_s: 0.1,
             gps_max_age_s: 2.5,
             eye_height_m: 1.6,
@@ -187,6 +192,7 @@ impl Supervisor {
         let v = &config.validation;
         if !(positive(config.reinit_delay_s)
             && positive(config.reinit_timeout_s)
+            && positive(config.reinit_max_reprojection_mse)
             && positive(config.imu_max_age_s)
             && positive(config.gps_max_age_s)
             && config.eye_height_m.is_finite()
@@ -455,7 +461,11 @@ impl Supervisor {
             }
             State::Reinitialisation | State::Initialisation => {
                 let reference = self.reference(t, true);
-                let checked = vision.map(|v| validate(&self.config.validation, &v, &reference));
+                let mut strict = self.config.validation;
+                strict.max_reprojection_mse = strict
+                    .max_reprojection_mse
+                    .min(self.config.reinit_max_reprojection_mse);
+                let checked = vision.map(|v| validate(&strict, &v, &reference));
                 match checked {
                     Some(Ok(pose)) => {
                         let transition = if self.state == State::Initialisation {

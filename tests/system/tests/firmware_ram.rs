@@ -7,10 +7,22 @@ use relais_supply_fsm::Supervisor;
 #[test]
 fn the_assistance_chain_state_fits_in_16_kib() {
     let sizes = [
-        ("relais_mti::Decoder", core::mem::size_of::<relais_mti::Decoder>()),
-        ("relais_nmea::Framer<160>", core::mem::size_of::<relais_nmea::Framer<160>>()),
-        ("relais_nmea::FixAssembler", core::mem::size_of::<relais_nmea::FixAssembler>()),
-        ("relais_supply_fsm::Supervisor", core::mem::size_of::<Supervisor>()),
+        (
+            "relais_mti::Decoder",
+            core::mem::size_of::<relais_mti::Decoder>(),
+        ),
+        (
+            "relais_nmea::Framer<160>",
+            core::mem::size_of::<relais_nmea::Framer<160>>(),
+        ),
+        (
+            "relais_nmea::FixAssembler",
+            core::mem::size_of::<relais_nmea::FixAssembler>(),
+        ),
+        (
+            "relais_supply_fsm::Supervisor",
+            core::mem::size_of::<Supervisor>(),
+        ),
         ("receive chunk", 256),
     ];
     let total: usize = sizes.iter().map(|s| s.1).sum();
