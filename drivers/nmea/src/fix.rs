@@ -93,32 +93,23 @@ fn seconds(t: &nmea0183::datetime::Time) -> f64 {
 }
 
 /// An f32 from `nmea0183` as the f64 of its shortest decimal form (218.1, not
-/// 218.10000610351562): the receiver sent decimal digits, not binary ones.
+/// 218.10000610351562): the receiver sent decimal digits, not binary ones. The decimal
+/// with the fewest fraction digits (up to 9) that rounds to the same f32 — no float
+/// formatting, which would cost a microcontroller 8 KiB of flash.
 pub fn decimal(x: f32) -> f64 {
-    struct Buf {
-        bytes: [u8; 48],
-        len: usize,
+    let v = f64::from(x);
+    if !v.is_finite() {
+        return v;
     }
-    impl core::fmt::Write for Buf {
-        fn write_str(&mut self, s: &str) -> core::fmt::Result {
-            let end = self.len + s.len();
-            let dst = self.bytes.get_mut(self.len..end).ok_or(core::fmt::Error)?;
-            dst.copy_from_slice(s.as_bytes());
-            self.len = end;
-            Ok(())
+    let mut scale = 1.0f64;
+    for _ in 0..=9 {
+        let d = libm::round(v * scale) / scale;
+        if d as f32 == x {
+            return d;
         }
+        scale *= 10.0;
     }
-    let mut buf = Buf {
-        bytes: [0; 48],
-        len: 0,
-    };
-    if core::fmt::write(&mut buf, format_args!("{x}")).is_err() {
-        return f64::from(x);
-    }
-    core::str::from_utf8(&buf.bytes[..buf.len])
-        .ok()
-        .and_then(|s| s.parse().ok())
-        .unwrap_or(f64::from(x))
+    v
 }
 
 impl FixAssembler {
