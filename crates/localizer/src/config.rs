@@ -102,7 +102,7 @@ impl Default for Settings {
             klt_imu_hints: true,
             reacquire: true,
             reinit_reference_zone_px: 26.0,
-            reinit_zone_px: 60.0,
+            reinit_zone_px: 50.0,
             reinit_max_rate_deg_s: 20.0,
             seed: 0x5EED,
         }

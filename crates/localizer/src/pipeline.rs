@@ -224,7 +224,8 @@ impl Localizer {
         if output.source == Source::Vision {
             if let Some(p) = output.pose {
                 let s = Instant::now();
-                self.vision.accept(image, &p);
+                let sharp = !self.turning_fast(t);
+                self.vision.accept(image, &p, sharp);
                 timings.accept_ms = ms(s);
             }
         } else if output.state != State::VisionDominant {

@@ -316,8 +316,9 @@ impl Vision {
     }
 
     /// After a validated pose: re-acquire lost model points near their projection, and
-    /// keep this view as the reference of re-initialisation.
-    pub fn accept(&mut self, image: &[u8], pose: &Pose) {
+    /// keep this view as the reference of re-initialisation unless `sharp` is false (a
+    /// frame taken while the camera turned fast is blurred; the last sharp one is kept).
+    pub fn accept(&mut self, image: &[u8], pose: &Pose, sharp: bool) {
         let (w, h) = (self.width, self.height);
         if self.settings.reacquire {
             if let Some(img) = view(image, w, h) {
@@ -339,6 +340,9 @@ impl Vision {
             }
         }
         self.inliers = vec![true; self.tracked.len()];
+        if !sharp && self.reference.is_some() {
+            return;
+        }
         let reference = self.reference.get_or_insert_with(|| ReferenceView {
             image: vec![0; w * h],
             points: Vec::new(),

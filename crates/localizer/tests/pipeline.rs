@@ -51,7 +51,7 @@ fn init_then_tracking_then_reinit_on_rendered_frames() {
         "{}",
         centre_error(&pose, &truth)
     );
-    vision.accept(&img, &pose);
+    vision.accept(&img, &pose, true);
     vision.set_previous(&img);
     // Tracking over 3 s.
     let mut last = pose;
@@ -65,7 +65,7 @@ fn init_then_tracking_then_reinit_on_rendered_frames() {
             "frame {k}: {}",
             r.reprojection_mse
         );
-        vision.accept(&img, &p);
+        vision.accept(&img, &p, true);
         vision.set_previous(&img);
         last = p;
     }

@@ -80,11 +80,15 @@ fn windows_for(width: f64, height: f64, rng: &mut Rng) -> Vec<Window> {
     let mut out = Vec::new();
     // On the 2 cm texel grid, so the pane edges (and the cross) fall between texels.
     let snap = |x: f64| (x / TEXEL_M).round() * TEXEL_M;
-    for r in 0..rows {
-        for c in 0..cols {
+    // Real façades are not perfect lattices: bays and floors vary by up to ±0.35 m and
+    // ±0.2 m, so a pose shifted by one window does not put every window on a window.
+    let col_jitter: Vec<f64> = (0..cols).map(|_| rng.range(-0.35, 0.35)).collect();
+    let row_jitter: Vec<f64> = (0..rows).map(|_| rng.range(-0.2, 0.2)).collect();
+    for (r, dv) in row_jitter.iter().enumerate() {
+        for (c, du) in col_jitter.iter().enumerate() {
             out.push(Window {
-                u: snap(margin + c as f64 * 2.9),
-                v: snap(0.9 + r as f64 * 2.8),
+                u: snap(margin + c as f64 * 2.9 + du),
+                v: snap(0.9 + r as f64 * 2.8 + dv),
                 width: ww,
                 height: wh,
                 dark: rng.range(25.0, 70.0) as f32,

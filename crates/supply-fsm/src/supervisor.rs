@@ -39,7 +39,9 @@ pub struct SupervisorConfig {
     pub eye_height_m: f64,
     /// GP correction of the assistance pose (thesis §5.2.2).
     pub gp_correction: bool,
-    /// GP kernel (inputs: GPS x, y in m; roll, pitch, yaw in rad).
+    /// GP kernel (inputs: GPS x, y in m; roll, pitch, yaw in rad). The default length
+    /// scale of 4 m on position lets the prediction follow the most recent errors: GPS
+    /// errors decorrelate over a few metres of walking (multipath geometry changes).
     pub gp_kernel: Kernel<GP_INPUTS>,
     /// Recompute R_GW at every valid vision frame (thesis §4.5.2).
     pub online_rgw: bool,
@@ -63,7 +65,7 @@ impl Default for SupervisorConfig {
             gp_kernel: Kernel::new(
                 KernelKind::SquaredExponential,
                 1.0,
-                [10.0, 10.0, 0.3, 0.3, 0.5],
+                [4.0, 4.0, 0.3, 0.3, 0.5],
                 0.05,
             ),
             online_rgw: true,
