@@ -233,12 +233,16 @@ impl Localizer {
         }
         self.vision.set_previous(image);
 
-        // The baseline: every vision position that passes its gate, GPS, constant velocity.
+        // The baseline: vision positions that pass its checks and gate, GPS, constant
+        // velocity.
         let s = Instant::now();
         let vision_pose = vision.and_then(|v| v.pose);
         self.ekf.predict(t);
         let mut ekf_rotation = r_ig.map(|r| self.fsm.predict_r_cw(&r));
-        if let Some(p) = vision_pose {
+        // The filter's own measurement check: a pose from at least 10 points fitting to
+        // 2 px RMS (it does not see the supervisor's decision).
+        let measurable = vision.filter(|v| v.points >= 10 && v.reprojection_mse <= 4.0);
+        if let Some(p) = measurable.and_then(|v| v.pose) {
             if self.ekf.update_vision(t, p.camera_centre().xy()) {
                 ekf_rotation = Some(p.r_cw);
             }
