@@ -1,27 +1,8 @@
 //! What the localizer is given: camera, calibration, model, settings.
 
-use nalgebra::{Rotation3, Vector2, Vector3};
+use nalgebra::{Rotation3, Vector3};
 use relais_features::surf::Descriptor;
-
-/// A 2-D rigid map from Lambert-93 to W: p_W(x, y) = R(angle) (p_L − origin) + t.
-#[derive(Debug, Clone, Copy, PartialEq)]
-pub struct LambertToWorld {
-    /// Lambert-93 point subtracted first (E, N), m.
-    pub origin: [f64; 2],
-    /// Rotation angle, degrees.
-    pub angle_deg: f64,
-    /// Translation, m.
-    pub t: [f64; 2],
-}
-
-impl LambertToWorld {
-    /// W (x, y) of a Lambert-93 point.
-    pub fn apply(&self, e: f64, n: f64) -> Vector2<f64> {
-        let (s, c) = self.angle_deg.to_radians().sin_cos();
-        let (x, y) = (e - self.origin[0], n - self.origin[1]);
-        Vector2::new(c * x - s * y + self.t[0], s * x + c * y + self.t[1])
-    }
-}
+use relais_geodesy::GridToLocal;
 
 /// The sensors' calibration.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -31,7 +12,7 @@ pub struct Calibration {
     /// Initial R_GW angle about z, degrees (refined online).
     pub r_gw_deg: f64,
     /// Lambert-93 → W.
-    pub lambert_to_w: LambertToWorld,
+    pub lambert_to_w: GridToLocal,
     /// Camera height above the ground of W, m.
     pub eye_height_m: f64,
     /// t = SampleTimeFine / 10⁴ − offset, s.

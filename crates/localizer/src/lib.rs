@@ -13,8 +13,9 @@ mod pipeline;
 mod sensors;
 mod vision;
 
-pub use config::{Calibration, LambertToWorld, ModelPoint, Settings};
+pub use config::{Calibration, ModelPoint, Settings};
 pub use ekf::{Ekf, EkfConfig};
 pub use pipeline::{FrameRecord, Localizer, LocalizerError, Timings};
+pub use relais_geodesy::GridToLocal;
 pub use sensors::{gps_fixes, ImuTrack, WorldFix};
 pub use vision::{Tracked, Vision};

@@ -1,12 +1,10 @@
 //! Sensor time alignment: the MTi stream as orientations interpolated to frame times, the
 //! GPS stream as fixes in W available after their latency.
 
-use nalgebra::{Matrix2, Rotation2, Rotation3, UnitQuaternion, Vector2};
-use relais_geodesy::{Geodetic, LambertProjection};
+use nalgebra::{Matrix2, Rotation3, UnitQuaternion, Vector2};
+use relais_geodesy::{Geodetic, GridToLocal, LambertProjection};
 use relais_mti::{Decoder, ImuSample, Message};
 use relais_nmea::{decode, FixAssembler, Framed, Framer};
-
-use crate::config::LambertToWorld;
 
 /// The IMU orientations of a stream, by time.
 #[derive(Debug, Clone, Default)]
@@ -81,7 +79,7 @@ pub struct WorldFix {
 /// lat/lon → Lambert-93 → W through `registration`. Fixes without a position are skipped.
 pub fn gps_fixes(
     bytes: &[u8],
-    registration: &LambertToWorld,
+    registration: &GridToLocal,
     utc_start_s: f64,
     latency_s: f64,
 ) -> Vec<WorldFix> {
@@ -89,8 +87,6 @@ pub fn gps_fixes(
     let mut framer = Framer::<160>::new();
     let mut asm = FixAssembler::new();
     let mut fixes = Vec::new();
-    let (s, c) = registration.angle_deg.to_radians().sin_cos();
-    let rot = Rotation2::from_matrix_unchecked(nalgebra::Matrix2::new(c, -s, s, c));
     let mut convert = |f: relais_nmea::GpsFix| {
         let (Some(t), Some(lat), Some(lon)) = (f.time_s, f.lat, f.lon) else {
             return;
@@ -102,11 +98,11 @@ pub fn gps_fixes(
             return;
         };
         // Lambert-93 (x east, y north) to W; the grid-north convergence is in the angle.
-        let xy = registration.apply(l.x, l.y);
+        let xy = Vector2::from(registration.apply(l.x, l.y));
         let covariance = f.covariance_ne.map(|c| {
             // NMEA gives (north, east); Lambert is (east, north).
-            let en = Matrix2::new(c[1][1], c[1][0], c[0][1], c[0][0]);
-            rot.matrix() * en * rot.matrix().transpose()
+            let w = registration.rotate_covariance([[c[1][1], c[1][0]], [c[0][1], c[0][0]]]);
+            Matrix2::new(w[0][0], w[0][1], w[1][0], w[1][1])
         });
         let t = t - utc_start_s;
         fixes.push(WorldFix {

@@ -5,7 +5,7 @@ use nalgebra::{Matrix2, Rotation3, UnitQuaternion, Vector2, Vector3};
 use proptest::prelude::*;
 use relais_features::surf::Descriptor;
 use relais_localizer::{
-    gps_fixes, Calibration, Ekf, EkfConfig, ImuTrack, LambertToWorld, Localizer, LocalizerError,
+    gps_fixes, Calibration, Ekf, EkfConfig, GridToLocal, ImuTrack, Localizer, LocalizerError,
     ModelPoint, Settings, Vision,
 };
 use relais_mti::{CoordinateFrame, DataId, Message, MtData2Writer, Precision, Quantity};
@@ -91,7 +91,7 @@ fn the_localizer_refuses_a_model_without_descriptors() {
     let cal = Calibration {
         r_ci: Rotation3::identity(),
         r_gw_deg: 0.0,
-        lambert_to_w: LambertToWorld {
+        lambert_to_w: GridToLocal {
             origin: [0.0; 2],
             angle_deg: 0.0,
             t: [0.0; 2],
@@ -134,7 +134,7 @@ fn without_sensors_or_alignment_there_is_no_pose_and_no_panic() {
     let cal = Calibration {
         r_ci: Rotation3::identity(),
         r_gw_deg: 0.0,
-        lambert_to_w: LambertToWorld {
+        lambert_to_w: GridToLocal {
             origin: [0.0; 2],
             angle_deg: 0.0,
             t: [0.0; 2],
@@ -243,7 +243,7 @@ fn gps_fixes_are_mapped_into_w_with_latency() {
     )
     .unwrap();
     let (l, _) = proj.from_wgs84(&g).unwrap();
-    let reg = LambertToWorld {
+    let reg = GridToLocal {
         origin: [l.x - 3.0, l.y - 4.0],
         angle_deg: 90.0,
         t: [0.0, 0.0],

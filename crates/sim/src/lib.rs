@@ -29,8 +29,8 @@ pub use events::{effects_at, Event, EventKind};
 pub use render::{Effects, Occluder, Renderer};
 pub use rng::{GaussMarkov, Rng};
 pub use scenario::{
-    generate, truth_csv, Calibration, CameraSpec, InitScript, LambertToWorld, Model,
-    ReferencePoint, Scenario, ScenarioBytes, ScenarioFiles, SimError, World,
+    generate, truth_csv, Calibration, CameraSpec, InitScript, Model, ReferencePoint, Scenario,
+    ScenarioBytes, ScenarioFiles, SimError, World,
 };
 pub use scene::{Facade, ModelPoint, Scene};
 pub use sensors::{

@@ -9,7 +9,7 @@ use nalgebra::{Rotation3, UnitQuaternion, Vector2, Vector3};
 use relais_camera_model::{Camera, Distortion, Intrinsics};
 use relais_features::surf::{describe, Keypoint};
 use relais_features::{ImageView, IntegralImage};
-use relais_geodesy::{Geodetic, LambertProjection};
+use relais_geodesy::{Geodetic, GridToLocal, LambertProjection};
 use relais_pose_oi::Pose;
 use serde::{Deserialize, Serialize};
 
@@ -88,26 +88,6 @@ impl CameraSpec {
     }
 }
 
-/// A 2-D rigid map from Lambert-93 to W: p_W(x, y) = R(angle) (p_L − origin) + t.
-#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
-pub struct LambertToWorld {
-    /// Lambert-93 point subtracted first (E, N), m.
-    pub origin: [f64; 2],
-    /// Rotation angle, degrees.
-    pub angle_deg: f64,
-    /// Translation, m.
-    pub t: [f64; 2],
-}
-
-impl LambertToWorld {
-    /// W (x, y) of a Lambert-93 point.
-    pub fn apply(&self, e: f64, n: f64) -> Vector2<f64> {
-        let (s, c) = self.angle_deg.to_radians().sin_cos();
-        let (x, y) = (e - self.origin[0], n - self.origin[1]);
-        Vector2::new(c * x - s * y + self.t[0], s * x + c * y + self.t[1])
-    }
-}
-
 /// What the localizer is given (estimates from a calibration session, with errors).
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct Calibration {
@@ -118,7 +98,7 @@ pub struct Calibration {
     /// GPS antenna in the camera frame, m.
     pub gps_lever_arm_c: [f64; 3],
     /// Lambert-93 → W registration.
-    pub lambert_to_w: LambertToWorld,
+    pub lambert_to_w: GridToLocal,
     /// Eye height above the ground, m (GPS is used in 2D).
     pub eye_height_m: f64,
     /// Offset of the IMU clock: t = SampleTimeFine / 10⁴ − offset, s.
@@ -304,7 +284,7 @@ impl Scenario {
 }
 
 /// The exact Lambert-93 → W map of the extrinsics (fitted on two points 100 m apart).
-fn lambert_to_world(ext: &Extrinsics) -> Result<LambertToWorld, SimError> {
+fn lambert_to_world(ext: &Extrinsics) -> Result<GridToLocal, SimError> {
     let proj = LambertProjection::lambert93();
     let lam = |p: Vector3<f64>| -> Result<Vector2<f64>, SimError> {
         let g: Geodetic = ext.to_geodetic(&p)?;
@@ -315,7 +295,7 @@ fn lambert_to_world(ext: &Extrinsics) -> Result<LambertToWorld, SimError> {
     let b = lam(Vector3::new(100.0, 0.0, 0.0))?;
     let d = b - a;
     let angle = -d.y.atan2(d.x);
-    Ok(LambertToWorld {
+    Ok(GridToLocal {
         origin: [a.x, a.y],
         angle_deg: angle.to_degrees(),
         t: [0.0, 0.0],

@@ -10,7 +10,7 @@ use std::path::Path;
 use nalgebra::Vector3;
 use relais_features::surf::Descriptor;
 use relais_localizer::{
-    gps_fixes, Calibration, FrameRecord, ImuTrack, LambertToWorld, Localizer, ModelPoint, Settings,
+    gps_fixes, Calibration, FrameRecord, ImuTrack, Localizer, ModelPoint, Settings,
 };
 use relais_pose_oi::Pose;
 use relais_sim::{ScenarioBytes, ScenarioFiles, World};
@@ -79,15 +79,10 @@ pub struct Replay {
 
 fn calibration(files: &ScenarioFiles) -> Calibration {
     let c = &files.scenario.calibration;
-    let l = &c.lambert_to_w;
     Calibration {
         r_ci: relais_sim::quat(c.r_ci).to_rotation_matrix(),
         r_gw_deg: c.r_gw_deg,
-        lambert_to_w: LambertToWorld {
-            origin: l.origin,
-            angle_deg: l.angle_deg,
-            t: l.t,
-        },
+        lambert_to_w: c.lambert_to_w,
         eye_height_m: c.eye_height_m,
         imu_clock_offset_s: c.imu_clock_offset_s,
         gps_latency_s: c.gps_latency_s,
