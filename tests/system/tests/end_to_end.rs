@@ -55,3 +55,30 @@ fn first_25_seconds_of_the_default_scenario() {
         .count();
     assert_eq!(reinits, 2);
 }
+
+/// The default scenario with a walk 1.7× faster (42 m in 60 s): the assistance drifts
+/// further during the occlusions, the façade's windows look alike, and still no
+/// corrupted pose is accepted and vision comes back after every event.
+#[test]
+fn a_faster_walk_recovers_from_every_event_without_false_acceptance() {
+    let mut scenario = default_scenario().unwrap().scenario;
+    scenario.trajectory.periods = [44.0, 31.0];
+    let dir = std::env::temp_dir().join(format!("relais-fast-walk-{}", std::process::id()));
+    relais_sim::generate(&scenario, &dir).unwrap();
+    let files = relais_sim::ScenarioFiles::load(&dir).unwrap();
+    let replay = run(files, &ReplayOptions::default()).unwrap();
+    let _ = std::fs::remove_dir_all(&dir);
+    let s = &replay.summary;
+    assert_eq!(s.availability, 1.0);
+    assert_eq!(s.false_acceptances, 0);
+    assert!(s.vision_px.mean <= 1.0, "vision {} px", s.vision_px.mean);
+    for r in &s.recoveries {
+        let back = r.back_after_s.expect("vision comes back");
+        assert!(back <= 1.0, "{r:?}");
+    }
+    assert!(
+        s.assistance_m.mean <= 1.5,
+        "assistance {} m",
+        s.assistance_m.mean
+    );
+}
