@@ -30,6 +30,36 @@ fn world() -> (World, Vec<ModelPoint>) {
     (w, points)
 }
 
+/// A localizer without sensors, with an identity calibration.
+fn localizer(
+    w: &World,
+    model: Vec<ModelPoint>,
+    fsm: SupervisorConfig,
+) -> Result<Localizer, LocalizerError> {
+    let cal = Calibration {
+        r_ci: Rotation3::identity(),
+        r_gw_deg: 0.0,
+        lambert_to_w: GridToLocal {
+            origin: [0.0; 2],
+            angle_deg: 0.0,
+            t: [0.0; 2],
+        },
+        eye_height_m: 1.6,
+        imu_clock_offset_s: 0.0,
+        gps_latency_s: 0.0,
+        utc_start_s: 0.0,
+    };
+    Localizer::new(
+        *w.camera(),
+        cal,
+        model,
+        ImuTrack::default(),
+        Vec::new(),
+        Settings::default(),
+        fsm,
+    )
+}
+
 fn centre_error(a: &Pose, b: &Pose) -> f64 {
     (a.camera_centre() - b.camera_centre()).norm()
 }
@@ -88,72 +118,21 @@ fn the_localizer_refuses_a_model_without_descriptors() {
     for m in &mut model {
         m.descriptor = None;
     }
-    let cal = Calibration {
-        r_ci: Rotation3::identity(),
-        r_gw_deg: 0.0,
-        lambert_to_w: GridToLocal {
-            origin: [0.0; 2],
-            angle_deg: 0.0,
-            t: [0.0; 2],
-        },
-        eye_height_m: 1.6,
-        imu_clock_offset_s: 0.0,
-        gps_latency_s: 0.0,
-        utc_start_s: 0.0,
-    };
-    let err = Localizer::new(
-        *w.camera(),
-        cal,
-        model,
-        ImuTrack::default(),
-        Vec::new(),
-        Settings::default(),
-        SupervisorConfig::default(),
-    );
+    let err = localizer(&w, model, SupervisorConfig::default());
     assert_eq!(err.err(), Some(LocalizerError::EmptyModel));
     let bad = SupervisorConfig {
         reinit_delay_s: -1.0,
         ..SupervisorConfig::default()
     };
     let (w, model) = world();
-    let err = Localizer::new(
-        *w.camera(),
-        cal,
-        model,
-        ImuTrack::default(),
-        Vec::new(),
-        Settings::default(),
-        bad,
-    );
+    let err = localizer(&w, model, bad);
     assert!(matches!(err.err(), Some(LocalizerError::Config(_))));
 }
 
 #[test]
 fn without_sensors_or_alignment_there_is_no_pose_and_no_panic() {
     let (w, model) = world();
-    let cal = Calibration {
-        r_ci: Rotation3::identity(),
-        r_gw_deg: 0.0,
-        lambert_to_w: GridToLocal {
-            origin: [0.0; 2],
-            angle_deg: 0.0,
-            t: [0.0; 2],
-        },
-        eye_height_m: 1.6,
-        imu_clock_offset_s: 0.0,
-        gps_latency_s: 0.0,
-        utc_start_s: 0.0,
-    };
-    let mut loc = Localizer::new(
-        *w.camera(),
-        cal,
-        model,
-        ImuTrack::default(),
-        Vec::new(),
-        Settings::default(),
-        SupervisorConfig::default(),
-    )
-    .unwrap();
+    let mut loc = localizer(&w, model, SupervisorConfig::default()).unwrap();
     let black = vec![0u8; 768 * 576];
     for k in 0..5 {
         let rec = loc.process(k as f64 * 0.1, &black, None);

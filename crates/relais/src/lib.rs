@@ -4,6 +4,7 @@
 
 pub mod calib;
 pub mod gp;
+mod lines;
 pub mod mti;
 pub mod nmea;
 pub mod replay;

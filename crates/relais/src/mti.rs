@@ -6,7 +6,9 @@ use relais_mti::{
     Value as Packet,
 };
 use serde_json::{json, Map, Value};
-use std::io::{Read, Write};
+use std::io::Write;
+
+use crate::lines::{print_lines, read_input};
 use std::process::ExitCode;
 use std::time::Duration;
 
@@ -316,27 +318,15 @@ pub fn run(command: &MtiCommand) -> ExitCode {
 }
 
 fn decode_file(args: &DecodeArgs) -> ExitCode {
-    let mut bytes = Vec::new();
-    let read = if args.file == "-" {
-        std::io::stdin().read_to_end(&mut bytes).map(|_| ())
-    } else {
-        std::fs::read(&args.file).map(|b| bytes = b)
-    };
-    if let Err(e) = read {
-        eprintln!("relais mti decode: {}: {e}", args.file);
-        return ExitCode::FAILURE;
-    }
-    let (out, stats) = decode_bytes(&bytes);
-    let mut stdout = std::io::BufWriter::new(std::io::stdout().lock());
-    // A closed pipe (`| head`) ends the output quietly.
-    for v in &out {
-        if writeln!(stdout, "{v}").is_err() {
-            return ExitCode::SUCCESS;
+    let bytes = match read_input(&args.file) {
+        Ok(b) => b,
+        Err(e) => {
+            eprintln!("relais mti decode: {}: {e}", args.file);
+            return ExitCode::FAILURE;
         }
-    }
-    if stdout.flush().is_err() {
-        return ExitCode::SUCCESS;
-    }
+    };
+    let (out, stats) = decode_bytes(&bytes);
+    print_lines(&out);
     eprintln!(
         "relais mti decode: {} frames, {} bytes skipped, rejected: checksum {}, too long {}, bad extended length {}",
         stats.frames, stats.bytes_skipped, stats.bad_checksum, stats.too_long, stats.bad_extended_length

@@ -6,7 +6,9 @@ use relais_nmea::{
     decode, f32_decimal, Decoded, FixAssembler, Framed, Framer, FramerStats, GpsFix, Sentence,
 };
 use serde_json::{json, Map, Value};
-use std::io::{Read, Write};
+use std::io::Write;
+
+use crate::lines::{print_lines, read_input};
 use std::process::ExitCode;
 
 /// `relais nmea` subcommands.
@@ -204,27 +206,15 @@ pub fn run(command: &NmeaCommand) -> ExitCode {
             }
         }
     };
-    let mut bytes = Vec::new();
-    let read = if args.file == "-" {
-        std::io::stdin().read_to_end(&mut bytes).map(|_| ())
-    } else {
-        std::fs::read(&args.file).map(|b| bytes = b)
-    };
-    if let Err(e) = read {
-        eprintln!("relais nmea decode: {}: {e}", args.file);
-        return ExitCode::FAILURE;
-    }
-    let (out, stats, refused) = decode_bytes(&bytes, args.fixes);
-    let mut stdout = std::io::BufWriter::new(std::io::stdout().lock());
-    // A closed pipe (`| head`) ends the output quietly.
-    for v in &out {
-        if writeln!(stdout, "{v}").is_err() {
-            return ExitCode::SUCCESS;
+    let bytes = match read_input(&args.file) {
+        Ok(b) => b,
+        Err(e) => {
+            eprintln!("relais nmea decode: {}: {e}", args.file);
+            return ExitCode::FAILURE;
         }
-    }
-    if stdout.flush().is_err() {
-        return ExitCode::SUCCESS;
-    }
+    };
+    let (out, stats, refused) = decode_bytes(&bytes, args.fixes);
+    print_lines(&out);
     eprintln!(
         "relais nmea decode: {} sentences accepted, {} rejected (checksum {}, no checksum {}, too long {}, cut short {}, bad byte {}), {} bytes skipped, {} not decodable",
         stats.accepted,

@@ -17,7 +17,7 @@ use crate::events::{effects_at, Event, EventKind};
 use crate::render::{Effects, Renderer};
 use crate::scene::{ModelPoint, Scene};
 use crate::sensors::{
-    gps_stream, imu_stream, quat, Extrinsics, GpsConfig, ImuConfig, SimulatedFix,
+    gps_stream, imu_stream, quat, Extrinsics, GpsConfig, ImuConfig, SimulatedFix, SimulatedImu,
 };
 use crate::trajectory::{Trajectory, TrajectoryConfig};
 
@@ -365,6 +365,37 @@ impl World {
         fx
     }
 
+    /// The MTi byte stream of the scenario and the values written.
+    pub fn imu_stream(&self) -> (Vec<u8>, Vec<SimulatedImu>) {
+        let s = &self.scenario;
+        imu_stream(
+            &self.trajectory,
+            &self.scene,
+            &s.extrinsics,
+            &s.imu,
+            &s.gps,
+            s.duration_s,
+            s.seed,
+        )
+    }
+
+    /// The NMEA text of the scenario and the fixes' ground truth.
+    ///
+    /// # Errors
+    /// [`SimError::Geodesy`] for an invalid origin.
+    pub fn gps_stream(&self) -> Result<(String, Vec<SimulatedFix>), SimError> {
+        let s = &self.scenario;
+        Ok(gps_stream(
+            &self.trajectory,
+            &self.scene,
+            &s.extrinsics,
+            &s.gps,
+            &s.events,
+            s.duration_s,
+            s.seed,
+        )?)
+    }
+
     /// Renders frame `k` into `out` (width × height grey).
     pub fn render(&mut self, k: usize, out: &mut [u8]) {
         let pose = self.pose(k);
@@ -483,25 +514,9 @@ pub fn generate(scenario: &Scenario, dir: &Path) -> Result<World, SimError> {
     let s = &world.scenario;
     write(dir, "scenario.json", &json(s))?;
     write(dir, "truth.csv", truth_csv(&world).as_bytes())?;
-    let (imu, _) = imu_stream(
-        &world.trajectory,
-        &world.scene,
-        &s.extrinsics,
-        &s.imu,
-        &s.gps,
-        s.duration_s,
-        s.seed,
-    );
+    let (imu, _) = world.imu_stream();
     write(dir, "imu.mtb", &imu)?;
-    let (nmea, fixes) = gps_stream(
-        &world.trajectory,
-        &world.scene,
-        &s.extrinsics,
-        &s.gps,
-        &s.events,
-        s.duration_s,
-        s.seed,
-    )?;
+    let (nmea, fixes) = world.gps_stream()?;
     write(dir, "gps.nmea", nmea.as_bytes())?;
     let mut g = String::from("t,x,y,z,reported_x,reported_y,reported_z,sigma_m\n");
     for f in &fixes {

@@ -7,7 +7,7 @@ use relais_features::{
 };
 use relais_mti::{Decoder, ImuSample, Message};
 use relais_nmea::{decode, FixAssembler, Framed, Framer};
-use relais_sim::{generate, gps_stream, imu_stream, Scenario, World};
+use relais_sim::{generate, Scenario, World};
 
 fn tmp(name: &str) -> std::path::PathBuf {
     let d = std::env::temp_dir().join(format!("relais-sim-{name}-{}", std::process::id()));
@@ -95,16 +95,7 @@ fn the_committed_default_scenario_is_what_the_generator_writes() {
 #[test]
 fn imu_bytes_decode_back_to_the_simulated_values() {
     let world = World::new(Scenario::default_with(5, 6.0).unwrap()).unwrap();
-    let s = &world.scenario;
-    let (bytes, values) = imu_stream(
-        &world.trajectory,
-        &world.scene,
-        &s.extrinsics,
-        &s.imu,
-        &s.gps,
-        s.duration_s,
-        s.seed,
-    );
+    let (bytes, values) = world.imu_stream();
     let mut samples = Vec::new();
     let mut d = Decoder::new();
     d.feed(&bytes, |f| {
@@ -146,16 +137,7 @@ fn imu_bytes_decode_back_to_the_simulated_values() {
 fn gps_text_decodes_back_to_the_simulated_fixes() {
     let world = World::new(Scenario::default_with(5, 50.0).unwrap()).unwrap();
     let s = &world.scenario;
-    let (text, fixes) = gps_stream(
-        &world.trajectory,
-        &world.scene,
-        &s.extrinsics,
-        &s.gps,
-        &s.events,
-        s.duration_s,
-        s.seed,
-    )
-    .unwrap();
+    let (text, fixes) = world.gps_stream().unwrap();
     let mut framer = Framer::<160>::new();
     let mut asm = FixAssembler::new();
     let mut decoded = Vec::new();

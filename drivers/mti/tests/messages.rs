@@ -608,8 +608,12 @@ proptest! {
         for p in packets(&bytes) {
             total += 1;
             if let Ok(p) = p {
-                if let Some(size) = p.id.data_size() {
-                    prop_assert!(matches!(p.value, Value::Reals(_) | Value::Unsigned(_) | Value::UtcTime(_) | Value::GnssPvt(_)) || size == 0);
+                // A decoded known packet has the shape of its layout.
+                match p.quantity.map(Quantity::layout) {
+                    Some(Layout::Reals(n)) => prop_assert_eq!(p.reals().map(<[f64]>::len), Some(n)),
+                    Some(Layout::Unsigned(_)) => prop_assert!(matches!(p.value, Value::Unsigned(_))),
+                    None => prop_assert!(matches!(p.value, Value::Bytes(_))),
+                    _ => {}
                 }
             }
         }
