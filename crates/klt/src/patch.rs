@@ -17,16 +17,24 @@ pub(crate) fn bilinear_clamped(img: &ImageView<'_, f32>, x: f32, y: f32) -> f32 
     top + fy * (bottom - top)
 }
 
-/// Samples the `n × n` grid (x0 + i, y0 + j) into `out` (row stride n). All samples share
-/// one set of bilinear weights, so inside the image each row is a 2-tap filter of two
-/// image rows (vectorised); near or beyond the border the edge is replicated.
-pub(crate) fn sample_grid(img: &ImageView<'_, f32>, x0: f32, y0: f32, n: usize, out: &mut [f32]) {
+/// Samples the `cols × rows` grid (x0 + i, y0 + j) into `out` (row stride `cols`). All
+/// samples share one set of bilinear weights, so inside the image each row is a 2-tap
+/// filter of two image rows (vectorised); near or beyond the border the edge is
+/// replicated.
+pub(crate) fn sample_grid(
+    img: &ImageView<'_, f32>,
+    x0: f32,
+    y0: f32,
+    cols: usize,
+    rows: usize,
+    out: &mut [f32],
+) {
     let (fx0, fy0) = (libm::floorf(x0), libm::floorf(y0));
     let (fx, fy) = (x0 - fx0, y0 - fy0);
     let inside = fx0 >= 0.0
         && fy0 >= 0.0
-        && fx0 + (n as f32) < img.width() as f32
-        && fy0 + (n as f32) < img.height() as f32;
+        && fx0 + (cols as f32) < img.width() as f32
+        && fy0 + (rows as f32) < img.height() as f32;
     let (w00, w01) = ((1.0 - fx) * (1.0 - fy), fx * (1.0 - fy));
     let (w10, w11) = ((1.0 - fx) * fy, fx * fy);
     if !inside {
@@ -34,49 +42,113 @@ pub(crate) fn sample_grid(img: &ImageView<'_, f32>, x0: f32, y0: f32, n: usize, 
         // values as clamping the sample position).
         let (w, h) = (img.width() as isize, img.height() as isize);
         let (ix, iy) = (fx0 as isize, fy0 as isize);
-        let mut cols = [0usize; crate::track::MAX_WINDOW + 3];
-        for (i, c) in cols.iter_mut().enumerate().take(n + 1) {
+        let mut idx = [0usize; GRID_COLS + 1];
+        for (i, c) in idx.iter_mut().enumerate().take(cols + 1) {
             *c = ix.saturating_add(i as isize).clamp(0, w - 1) as usize;
         }
-        for j in 0..n {
+        for j in 0..rows {
             let ry = |d: isize| iy.saturating_add(j as isize + d).clamp(0, h - 1) as usize;
             let (Some(r0), Some(r1)) = (img.row(ry(0)), img.row(ry(1))) else {
                 continue;
             };
-            let dst = &mut out[j * n..(j + 1) * n];
+            let dst = &mut out[j * cols..(j + 1) * cols];
             for (i, o) in dst.iter_mut().enumerate() {
-                let (c0, c1) = (cols[i], cols[i + 1]);
+                let (c0, c1) = (idx[i], idx[i + 1]);
                 *o = w00 * r0[c0] + w01 * r0[c1] + w10 * r1[c0] + w11 * r1[c1];
             }
         }
         return;
     }
     let (ix, iy) = (fx0 as usize, fy0 as usize);
-    for j in 0..n {
+    if fx == 0.0 && fy == 0.0 {
+        // On the pixel grid: a copy.
+        for j in 0..rows {
+            if let Some(r) = img.row(iy + j) {
+                out[j * cols..(j + 1) * cols].copy_from_slice(&r[ix..ix + cols]);
+            }
+        }
+        return;
+    }
+    for j in 0..rows {
         let (Some(r0), Some(r1)) = (img.row(iy + j), img.row(iy + j + 1)) else {
             continue;
         };
-        let (a0, a1) = (&r0[ix..ix + n], &r0[ix + 1..ix + n + 1]);
-        let (b0, b1) = (&r1[ix..ix + n], &r1[ix + 1..ix + n + 1]);
-        let dst = &mut out[j * n..(j + 1) * n];
+        let (a0, a1) = (&r0[ix..ix + cols], &r0[ix + 1..ix + cols + 1]);
+        let (b0, b1) = (&r1[ix..ix + cols], &r1[ix + 1..ix + cols + 1]);
+        let dst = &mut out[j * cols..(j + 1) * cols];
         for ((((o, p), q), r), s) in dst.iter_mut().zip(a0).zip(a1).zip(b0).zip(b1) {
             *o = w00 * p + w01 * q + w10 * r + w11 * s;
         }
     }
 }
 
+/// Lanes of the window kernels: window rows are padded to a multiple of this.
+pub(crate) const LANES: usize = 8;
+
+/// The Gauss–Newton right-hand side of the translation model: Σ gx (T − J) and
+/// Σ gy (T − J), J the bilinear samples of the `cols × rows` grid at (x0, y0), T the
+/// inner pixels of the patch `t` (the window with a one-pixel ring); `e` receives T − J
+/// (the subtraction fused into the sampling). `gx`, `gy`, `e` have row stride `cols`, a
+/// multiple of [`LANES`] (the gradients are zero in the padding columns). `None` when
+/// the grid reaches outside `img` (use [`sample_grid`], which replicates the edge).
+#[allow(clippy::too_many_arguments)]
+pub(crate) fn bilinear_residual(
+    img: &ImageView<'_, f32>,
+    x0: f32,
+    y0: f32,
+    cols: usize,
+    rows: usize,
+    t: &ImageView<'_, f32>,
+    gx: &[f32],
+    gy: &[f32],
+    e: &mut [f32],
+) -> Option<[f32; 2]> {
+    let (fx0, fy0) = (libm::floorf(x0), libm::floorf(y0));
+    let inside = fx0 >= 0.0
+        && fy0 >= 0.0
+        && fx0 + (cols as f32) < img.width() as f32
+        && fy0 + (rows as f32) < img.height() as f32;
+    if !inside || cols % LANES != 0 {
+        return None;
+    }
+    let (fx, fy) = (x0 - fx0, y0 - fy0);
+    let (w00, w01) = ((1.0 - fx) * (1.0 - fy), fx * (1.0 - fy));
+    let (w10, w11) = ((1.0 - fx) * fy, fx * fy);
+    let (ix, iy) = (fx0 as usize, fy0 as usize);
+    for j in 0..rows {
+        let (r0, r1) = (img.row(iy + j)?, img.row(iy + j + 1)?);
+        let (a0, a1) = (&r0[ix..ix + cols], &r0[ix + 1..ix + cols + 1]);
+        let (b0, b1) = (&r1[ix..ix + cols], &r1[ix + 1..ix + cols + 1]);
+        let tr = t.row(j + 1)?.get(1..cols + 1)?;
+        let samples = a0.iter().zip(a1).zip(b0).zip(b1);
+        let dst = &mut e[j * cols..(j + 1) * cols];
+        for (o, (tk, (((p, q), r), s))) in dst.iter_mut().zip(tr.iter().zip(samples)) {
+            *o = tk - (w00 * p + w01 * q + w10 * r + w11 * s);
+        }
+    }
+    let m = rows * cols;
+    Some([crate::track::dot(&gx[..m], &e[..m]), crate::track::dot(&gy[..m], &e[..m])])
+}
+
 /// Scharr derivatives (normalised: a unit ramp gives 1 per pixel) of the inner
-/// `n × n` pixels of the `(n + 2) × (n + 2)` patch `t`, into `gx`, `gy` (stride n).
-pub(crate) fn scharr(t: &[f32], n: usize, gx: &mut [f32], gy: &mut [f32]) {
-    let s = n + 2;
+/// `cols × rows` pixels of the `(cols + 2) × (rows + 2)` patch `t`, into `gx`, `gy`
+/// (row stride `cols`).
+pub(crate) fn scharr(
+    t: &ImageView<'_, f32>,
+    cols: usize,
+    rows: usize,
+    gx: &mut [f32],
+    gy: &mut [f32],
+) {
+    let n = cols;
     const A: f32 = 3.0 / 32.0;
     const B: f32 = 10.0 / 32.0;
-    for j in 0..n {
-        let (r0, r1, r2) = (
-            &t[j * s..(j + 1) * s],
-            &t[(j + 1) * s..(j + 2) * s],
-            &t[(j + 2) * s..(j + 3) * s],
-        );
+    let row = |j: usize| t.row(j).and_then(|r| r.get(..n + 2)).unwrap_or(&[]);
+    for j in 0..rows {
+        let (r0, r1, r2) = (row(j), row(j + 1), row(j + 2));
+        if r0.len() < n + 2 || r1.len() < n + 2 || r2.len() < n + 2 {
+            continue;
+        }
         let (ox, oy) = (&mut gx[j * n..(j + 1) * n], &mut gy[j * n..(j + 1) * n]);
         // Horizontal difference and vertical difference rows, then the 3-tap smoothing
         // across them; slices of equal length so the loops vectorise.
@@ -106,10 +178,12 @@ pub(crate) fn scharr(t: &[f32], n: usize, gx: &mut [f32], gy: &mut [f32]) {
     }
 }
 
-const ROWS: usize = crate::track::MAX_WINDOW + 5;
-const COLS: usize = crate::track::MAX_WINDOW + 2;
+/// Widest grid sampled: a template row of the widest window, padded to whole lanes,
+/// with its one-pixel ring.
+pub(crate) const GRID_COLS: usize = crate::track::MAX_WINDOW.next_multiple_of(LANES) + 2;
+pub(crate) const GRID_ROWS: usize = crate::track::MAX_WINDOW + 2;
 /// f32 elements of the intermediate rows of [`sample_grid_cubic`].
-pub(crate) const CUBIC_SCRATCH: usize = ROWS * COLS;
+pub(crate) const CUBIC_SCRATCH: usize = (GRID_ROWS + 3) * GRID_COLS;
 
 /// Catmull–Rom (Keys, a = −½) weights of the taps at −1, 0, 1, 2 for a fraction `f`.
 fn cubic_weights(f: f32) -> [f32; 4] {
@@ -143,12 +217,13 @@ pub(crate) fn cubic_clamped(img: &ImageView<'_, f32>, x: f32, y: f32) -> f32 {
 
 /// [`sample_grid`] with Catmull–Rom bicubic interpolation: free of the bilinear
 /// interpolation bias (which shifts LK estimates by up to a few hundredths of a pixel
-/// on smooth texture). Separable: 4 taps across n + 3 rows, then 4 taps down.
+/// on smooth texture). Separable: 4 taps across `rows + 3` rows, then 4 taps down.
 pub(crate) fn sample_grid_cubic(
     img: &ImageView<'_, f32>,
     x0: f32,
     y0: f32,
-    n: usize,
+    cols: usize,
+    rows: usize,
     out: &mut [f32],
     tmp: &mut [f32; CUBIC_SCRATCH],
 ) {
@@ -156,19 +231,21 @@ pub(crate) fn sample_grid_cubic(
     let (wx, wy) = (cubic_weights(x0 - fx0), cubic_weights(y0 - fy0));
     let (w, h) = (img.width() as isize, img.height() as isize);
     let (ix, iy) = (fx0 as isize, fy0 as isize);
-    let inside = fx0 >= 1.0 && fy0 >= 1.0 && ix + n as isize + 2 <= w && iy + n as isize + 2 <= h;
-    let mut cols = [0usize; COLS + 3];
-    for (i, c) in cols.iter_mut().enumerate().take(n + 3) {
+    let n = cols;
+    let inside =
+        fx0 >= 1.0 && fy0 >= 1.0 && ix + cols as isize + 2 <= w && iy + rows as isize + 2 <= h;
+    let mut idx = [0usize; GRID_COLS + 3];
+    for (i, c) in idx.iter_mut().enumerate().take(cols + 3) {
         *c = (ix - 1).saturating_add(i as isize).clamp(0, w - 1) as usize;
     }
-    for r in 0..n + 3 {
+    for r in 0..rows + 3 {
         let ry = (iy - 1).saturating_add(r as isize).clamp(0, h - 1) as usize;
         let Some(row) = img.row(ry) else {
             continue;
         };
         let dst = &mut tmp[r * n..(r + 1) * n];
         if inside {
-            let base = cols[0];
+            let base = idx[0];
             let (a, b, c, d) = (
                 &row[base..base + n],
                 &row[base + 1..base + n + 1],
@@ -180,14 +257,14 @@ pub(crate) fn sample_grid_cubic(
             }
         } else {
             for (i, o) in dst.iter_mut().enumerate() {
-                *o = wx[0] * row[cols[i]]
-                    + wx[1] * row[cols[i + 1]]
-                    + wx[2] * row[cols[i + 2]]
-                    + wx[3] * row[cols[i + 3]];
+                *o = wx[0] * row[idx[i]]
+                    + wx[1] * row[idx[i + 1]]
+                    + wx[2] * row[idx[i + 2]]
+                    + wx[3] * row[idx[i + 3]];
             }
         }
     }
-    for j in 0..n {
+    for j in 0..rows {
         let dst = &mut out[j * n..(j + 1) * n];
         let (a, b, c, d) = (
             &tmp[j * n..(j + 1) * n],

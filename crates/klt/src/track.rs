@@ -3,7 +3,8 @@
 //! previous image and the moved window in the next one.
 
 use crate::patch::{
-    bilinear_clamped, cubic_clamped, sample_grid, sample_grid_cubic, scharr, CUBIC_SCRATCH,
+    bilinear_clamped, bilinear_residual, cubic_clamped, sample_grid, sample_grid_cubic, scharr,
+    CUBIC_SCRATCH, GRID_COLS, GRID_ROWS, LANES,
 };
 use crate::solve::solve_spd;
 use crate::{KltError, Pyramid};
@@ -11,8 +12,10 @@ use relais_features::ImageView;
 
 /// Largest window side.
 pub const MAX_WINDOW: usize = 31;
-const PATCH: usize = (MAX_WINDOW + 2) * (MAX_WINDOW + 2);
-const WIN: usize = MAX_WINDOW * MAX_WINDOW;
+/// Row stride of the window buffers for the widest window.
+const MAX_STRIDE: usize = MAX_WINDOW.next_multiple_of(LANES);
+const PATCH: usize = GRID_ROWS * GRID_COLS;
+const WIN: usize = MAX_WINDOW * MAX_STRIDE;
 const PAD_F: f32 = crate::pyramid::PAD as f32;
 /// Update size, pixels of the level, below which a level above 0 stops: its estimate is
 /// doubled and refined on the level below, so more digits there are wasted work.
@@ -208,13 +211,14 @@ pub fn track(
             return Err(KltError::InvalidPoint { index });
         }
     }
+    let mut scratch = Scratch::new();
     for (i, (p, o)) in points.iter().zip(out.iter_mut()).enumerate() {
         let guess = hints.map_or(*p, |h| h[i]);
-        *o = track_point(prev, next, *p, guess, config);
+        *o = track_point(prev, next, *p, guess, config, &mut scratch);
         if let (Status::Tracked, Some(limit)) = (o.status, config.fb_threshold) {
             // Back from the result, with the hinted motion reversed.
             let back_guess = [o.x - (guess[0] - p[0]), o.y - (guess[1] - p[1])];
-            let back = track_point(next, prev, [o.x, o.y], back_guess, config);
+            let back = track_point(next, prev, [o.x, o.y], back_guess, config, &mut scratch);
             let gap = libm::hypotf(back.x - p[0], back.y - p[1]);
             if back.status != Status::Tracked || !(gap <= limit) {
                 o.status = Status::FbMismatch;
@@ -239,12 +243,69 @@ struct State {
     bias: f32,
 }
 
+/// Window buffers, reused from point to point. Windows are stored with their rows
+/// padded to whole [`LANES`] (stride `n.next_multiple_of(LANES)`), the gradients zero in
+/// the padding, so the per-pixel loops run on whole vectors.
+struct Scratch {
+    /// A sampled template with its one-pixel ring (stride + 2 wide), when it is not read
+    /// from the pyramid in place.
+    t: [f32; PATCH],
+    gx: [f32; WIN],
+    gy: [f32; WIN],
+    /// Moved window, or T − J.
+    j: [f32; WIN],
+    cubic: [f32; CUBIC_SCRATCH],
+}
+
+impl Scratch {
+    fn new() -> Self {
+        Scratch {
+            t: [0.0; PATCH],
+            gx: [0.0; WIN],
+            gy: [0.0; WIN],
+            j: [0.0; WIN],
+            cubic: [0.0; CUBIC_SCRATCH],
+        }
+    }
+}
+
+/// Template row `j` of an `n`-row window (`cols` wide) held in `tv`, its patch with the
+/// one-pixel ring.
+fn template_row<'t>(tv: &ImageView<'t, f32>, j: usize, cols: usize) -> &'t [f32] {
+    tv.row(j + 1).and_then(|r| r.get(1..cols + 1)).unwrap_or(&[])
+}
+
+/// The template's gradients into `gx`, `gy` (stride `ws`, zero in the padding columns)
+/// and its structure tensor sums [Σgx², Σgxgy, Σgy²].
+fn gradients(tv: &ImageView<'_, f32>, n: usize, gx: &mut [f32], gy: &mut [f32]) -> [f32; 3] {
+    let ws = n.next_multiple_of(LANES);
+    scharr(tv, ws, n, gx, gy);
+    for jy in 0..n {
+        let row = jy * ws + n..(jy + 1) * ws;
+        gx[row.clone()].fill(0.0);
+        gy[row].fill(0.0);
+    }
+    let m = n * ws;
+    tensor_sums(&gx[..m], &gy[..m])
+}
+
+/// `j` (the moved window, stride `cols`) becomes T − J.
+fn subtract_from_template(tv: &ImageView<'_, f32>, rows: usize, cols: usize, j: &mut [f32]) {
+    for r in 0..rows {
+        let dst = &mut j[r * cols..(r + 1) * cols];
+        for (e, t) in dst.iter_mut().zip(template_row(tv, r, cols)) {
+            *e = t - *e;
+        }
+    }
+}
+
 fn track_point(
     prev: &Pyramid<'_>,
     next: &Pyramid<'_>,
     p: [f32; 2],
     guess: [f32; 2],
     config: &KltConfig,
+    sc: &mut Scratch,
 ) -> Track {
     let (w, h) = prev.size();
     let lost = |status, at: [f32; 2]| Track {
@@ -265,16 +326,20 @@ fn track_point(
         bias: 0.0,
     };
     let n = config.window;
+    let ws = n.next_multiple_of(LANES);
+    let m = n * ws;
     let half = (n / 2) as f32;
-    let mut t = [0.0f32; PATCH];
-    let mut gx = [0.0f32; WIN];
-    let mut gy = [0.0f32; WIN];
-    let mut j = [0.0f32; WIN];
-    let mut tw = [0.0f32; WIN];
-    let mut cubic = [0.0f32; CUBIC_SCRATCH];
-    // The affine and photometric models sample level 0 bicubically throughout; the
-    // translation model iterates bilinearly and ends with one bicubic step (below).
+    // The translation model puts each level's window on the pixel grid (centred on the
+    // pixel nearest the point: a translation is the same for every pixel of the patch,
+    // so the template is read, not interpolated), iterates with bilinear moved windows
+    // and ends with one bicubic step (below). The affine and photometric models centre
+    // the window on the point and sample level 0 bicubically throughout.
     let generic = config.photometric || config.motion == Motion::Affine;
+    let mut tensor = [0.0f32; 3];
+    let mut c = [0.0f32; 2];
+    let patch = (ws + 2, n + 2);
+    // The current level's template patch, in the pyramid or in `sc.t`.
+    let mut template: Option<ImageView<'_, f32>> = None;
     for level in (0..=top).rev() {
         // Padded levels: level pixel (x, y) is at (x + PAD, y + PAD) in these views.
         let (Some(li), Some(lj)) = (prev.padded(level), next.padded(level)) else {
@@ -282,24 +347,34 @@ fn track_point(
         };
         let (lw, lh) = next.level_size(level);
         let scale = (1u32 << level) as f32;
-        let c = [p[0] / scale + PAD_F, p[1] / scale + PAD_F];
-        // Template with a one-pixel ring, then its derivatives on the window.
-        grid(
-            level == 0 && generic,
-            &li,
-            c[0] - half - 1.0,
-            c[1] - half - 1.0,
-            n + 2,
-            &mut t,
-            &mut cubic,
-        );
-        scharr(&t, n, &mut gx, &mut gy);
-        for jy in 0..n {
-            let src = &t[(jy + 1) * (n + 2) + 1..(jy + 1) * (n + 2) + 1 + n];
-            tw[jy * n..(jy + 1) * n].copy_from_slice(src);
-        }
-        let m = n * n;
-        let [sxx, sxy, syy] = tensor_sums(&gx[..m], &gy[..m]);
+        c = [p[0] / scale + PAD_F, p[1] / scale + PAD_F];
+        // Top-left of the template patch (with its ring).
+        let origin = |c: f32| c - half - 1.0;
+        let in_place = if generic {
+            None
+        } else {
+            c = [libm::roundf(c[0]), libm::roundf(c[1])];
+            let (x0, y0) = (origin(c[0]), origin(c[1]));
+            (x0 >= 0.0 && y0 >= 0.0)
+                .then(|| li.sub_view(x0 as usize, y0 as usize, patch.0, patch.1).ok())
+                .flatten()
+        };
+        let tv = match in_place {
+            Some(view) => view,
+            None => {
+                let bicubic = generic && level == 0;
+                let (x0, y0) = (origin(c[0]), origin(c[1]));
+                let t = &mut sc.t[..patch.0 * patch.1];
+                grid(bicubic, &li, x0, y0, patch.0, patch.1, t, &mut sc.cubic);
+                match ImageView::new(&sc.t[..patch.0 * patch.1], patch.0, patch.1, patch.0) {
+                    Ok(view) => view,
+                    Err(_) => return lost(Status::OutOfImage, p),
+                }
+            }
+        };
+        tensor = gradients(&tv, n, &mut sc.gx, &mut sc.gy);
+        template = Some(tv);
+        let [sxx, sxy, syy] = tensor;
         let area = (n * n) as f32;
         let half_tr = 0.5 * (sxx + syy);
         let disc = libm::sqrtf(0.25 * (sxx - syy) * (sxx - syy) + sxy * sxy);
@@ -327,14 +402,19 @@ fn track_point(
                 return lost(Status::OutOfImage, [qx * scale, qy * scale]);
             }
             let step = if generic {
-                sample_window(level, &lj, q, &s, n, &mut j, &mut cubic);
-                match generic_step(&mut s, config, n, &tw, &gx, &gy, &j) {
+                sample_window(level, &lj, q, &s, n, &mut sc.j, &mut sc.cubic);
+                match generic_step(&mut s, config, n, &tv, &sc.gx, &sc.gy, &sc.j) {
                     Some(step) => step,
                     None => break,
                 }
             } else {
-                grid(false, &lj, q[0] - half, q[1] - half, n, &mut j, &mut cubic);
-                let [bx, by] = residual_sums(&tw[..m], &mut j[..m], &gx[..m], &gy[..m]);
+                let (x0, y0) = (q[0] - half, q[1] - half);
+                let fused = bilinear_residual(&lj, x0, y0, ws, n, &tv, &sc.gx, &sc.gy, &mut sc.j);
+                let [bx, by] = fused.unwrap_or_else(|| {
+                    sample_grid(&lj, x0, y0, ws, n, &mut sc.j);
+                    subtract_from_template(&tv, n, ws, &mut sc.j);
+                    [dot(&sc.gx[..m], &sc.j[..m]), dot(&sc.gy[..m], &sc.j[..m])]
+                });
                 let dx = (syy * bx - sxy * by) / det;
                 let dy = (sxx * by - sxy * bx) / det;
                 s.d[0] += dx;
@@ -363,51 +443,42 @@ fn track_point(
     if !(within(at[0], at[1], w, h, 0.0)) {
         return lost(Status::OutOfImage, at);
     }
-    let at_padded = [at[0] + PAD_F, at[1] + PAD_F];
-    let (Some(li), Some(lj)) = (prev.padded(0), next.padded(0)) else {
+    let Some(tv) = template else {
         return lost(Status::OutOfImage, p);
     };
-    let m = n * n;
+    // The level-0 window's centre in the next image (padded pixels).
+    let q = [c[0] + s.d[0], c[1] + s.d[1]];
+    let Some(lj) = next.padded(0) else {
+        return lost(Status::OutOfImage, p);
+    };
     let error = if generic {
-        // Final comparison (tw still holds the level-0 template).
-        sample_window(0, &lj, at_padded, &s, n, &mut j, &mut cubic);
+        // Final comparison with the level-0 template.
+        sample_window(0, &lj, q, &s, n, &mut sc.j, &mut sc.cubic);
         let mut sum = 0.0f32;
-        for (jk, tk) in j[..m].iter().zip(&tw[..m]) {
-            sum += libm::fabsf(jk - (s.gain * tk + s.bias));
-        }
-        sum / m as f32
-    } else {
-        // One Gauss–Newton step with bicubic sampling removes the bias of the bilinear
-        // iterations; the template is resampled only when the point is not on a pixel.
-        let c = [p[0] + PAD_F, p[1] + PAD_F];
-        if libm::floorf(p[0]) != p[0] || libm::floorf(p[1]) != p[1] {
-            grid(
-                true,
-                &li,
-                c[0] - half - 1.0,
-                c[1] - half - 1.0,
-                n + 2,
-                &mut t,
-                &mut cubic,
-            );
-            scharr(&t, n, &mut gx, &mut gy);
-            for jy in 0..n {
-                let src = &t[(jy + 1) * (n + 2) + 1..(jy + 1) * (n + 2) + 1 + n];
-                tw[jy * n..(jy + 1) * n].copy_from_slice(src);
+        for jy in 0..n {
+            let row = jy * ws..jy * ws + n;
+            for (jk, tk) in sc.j[row].iter().zip(template_row(&tv, jy, n)) {
+                sum += libm::fabsf(jk - (s.gain * tk + s.bias));
             }
         }
-        let [sxx, sxy, syy] = tensor_sums(&gx[..m], &gy[..m]);
+        sum / (n * n) as f32
+    } else {
+        // One Gauss–Newton step with bicubic sampling removes the bias of the bilinear
+        // iterations.
+        let [sxx, sxy, syy] = tensor;
         let det = sxx * syy - sxy * sxy;
         grid(
             true,
             &lj,
-            at_padded[0] - half,
-            at_padded[1] - half,
+            q[0] - half,
+            q[1] - half,
+            ws,
             n,
-            &mut j,
-            &mut cubic,
+            &mut sc.j,
+            &mut sc.cubic,
         );
-        let [bx, by] = residual_sums(&tw[..m], &mut j[..m], &gx[..m], &gy[..m]);
+        subtract_from_template(&tv, n, ws, &mut sc.j);
+        let [bx, by] = [dot(&sc.gx[..m], &sc.j[..m]), dot(&sc.gy[..m], &sc.j[..m])];
         let (mut dx, mut dy) = (0.0, 0.0);
         if det > f32::EPSILON {
             dx = (syy * bx - sxy * by) / det;
@@ -421,10 +492,14 @@ fn track_point(
         }
         // j holds T − J before the step; after it, T − J ≈ (T − J) − ∇T·δ.
         let mut sum = 0.0f32;
-        for ((e, x), y) in j[..m].iter().zip(&gx[..m]).zip(&gy[..m]) {
-            sum += libm::fabsf(e - (x * dx + y * dy));
+        for jy in 0..n {
+            let row = jy * ws..jy * ws + n;
+            let e = sc.j[row.clone()].iter();
+            for ((e, x), y) in e.zip(&sc.gx[row.clone()]).zip(&sc.gy[row]) {
+                sum += libm::fabsf(e - (x * dx + y * dy));
+            }
         }
-        sum / m as f32
+        sum / (n * n) as f32
     };
     if !(within(at[0], at[1], w, h, 0.0)) {
         return lost(Status::OutOfImage, at);
@@ -442,24 +517,27 @@ fn track_point(
     }
 }
 
-/// Samples an `n × n` grid, bicubic or bilinear.
+/// Samples a `cols × rows` grid, bicubic or bilinear.
+#[allow(clippy::too_many_arguments)]
 fn grid(
     bicubic: bool,
     img: &ImageView<'_, f32>,
     x0: f32,
     y0: f32,
-    n: usize,
+    cols: usize,
+    rows: usize,
     out: &mut [f32],
     scratch: &mut [f32; CUBIC_SCRATCH],
 ) {
     if bicubic {
-        sample_grid_cubic(img, x0, y0, n, out, scratch);
+        sample_grid_cubic(img, x0, y0, cols, rows, out, scratch);
     } else {
-        sample_grid(img, x0, y0, n, out);
+        sample_grid(img, x0, y0, cols, rows, out);
     }
 }
 
-/// The next window at centre `q` (pixels of level `level`) under the state's deformation.
+/// The next window at centre `q` (pixels of level `level`) under the state's deformation,
+/// row stride `n.next_multiple_of(LANES)`.
 fn sample_window(
     level: usize,
     img: &ImageView<'_, f32>,
@@ -470,8 +548,9 @@ fn sample_window(
     scratch: &mut [f32; CUBIC_SCRATCH],
 ) {
     let half = (n / 2) as f32;
+    let ws = n.next_multiple_of(LANES);
     if s.a == [0.0; 4] {
-        grid(level == 0, img, q[0] - half, q[1] - half, n, out, scratch);
+        grid(level == 0, img, q[0] - half, q[1] - half, ws, n, out, scratch);
         return;
     }
     for jy in 0..n {
@@ -480,7 +559,7 @@ fn sample_window(
             let u = ix as f32 - half;
             let x = q[0] + (1.0 + s.a[0]) * u + s.a[1] * v;
             let y = q[1] + s.a[2] * u + (1.0 + s.a[3]) * v;
-            out[jy * n + ix] = if level == 0 {
+            out[jy * ws + ix] = if level == 0 {
                 cubic_clamped(img, x, y)
             } else {
                 bilinear_clamped(img, x, y)
@@ -496,7 +575,7 @@ fn generic_step(
     s: &mut State,
     config: &KltConfig,
     n: usize,
-    template: &[f32],
+    template: &ImageView<'_, f32>,
     gx: &[f32],
     gy: &[f32],
     j: &[f32],
@@ -507,8 +586,9 @@ fn generic_step(
     let mut hm = [[0.0f64; 8]; 8];
     let mut g = [0.0f64; 8];
     let half = (n / 2) as f32;
-    for k in 0..n * n {
-        let tk = template[k];
+    let ws = n.next_multiple_of(LANES);
+    for k in (0..n * ws).filter(|k| k % ws < n) {
+        let tk = template_row(template, k / ws, n).get(k % ws).copied().unwrap_or(0.0);
         let r = f64::from(j[k] - (s.gain * tk + s.bias));
         let (ax, ay) = (s.gain * gx[k], s.gain * gy[k]);
         let mut jac = [0.0f64; 8];
@@ -516,7 +596,7 @@ fn generic_step(
         jac[1] = f64::from(ay);
         let mut i = 2;
         if affine {
-            let (u, v) = ((k % n) as f32 - half, (k / n) as f32 - half);
+            let (u, v) = ((k % ws) as f32 - half, (k / ws) as f32 - half);
             jac[2] = f64::from(ax * u);
             jac[3] = f64::from(ax * v);
             jac[4] = f64::from(ay * u);
@@ -567,7 +647,7 @@ fn tensor_sums(gx: &[f32], gy: &[f32]) -> [f32; 3] {
 }
 
 /// Σ a·b with eight lane accumulators (a reduction that vectorises).
-fn dot(a: &[f32], b: &[f32]) -> f32 {
+pub(crate) fn dot(a: &[f32], b: &[f32]) -> f32 {
     let mut acc = [0.0f32; 8];
     let (ca, cb) = (a.chunks_exact(8), b.chunks_exact(8));
     let tail: f32 = ca
@@ -582,12 +662,4 @@ fn dot(a: &[f32], b: &[f32]) -> f32 {
         }
     }
     acc.iter().sum::<f32>() + tail
-}
-
-/// Σ gx (T − J) and Σ gy (T − J); `j` is overwritten with T − J.
-fn residual_sums(t: &[f32], j: &mut [f32], gx: &[f32], gy: &[f32]) -> [f32; 2] {
-    for (e, tk) in j.iter_mut().zip(t) {
-        *e = tk - *e;
-    }
-    [dot(gx, j), dot(gy, j)]
 }
