@@ -127,7 +127,10 @@ pub(crate) fn bilinear_residual(
         }
     }
     let m = rows * cols;
-    Some([crate::track::dot(&gx[..m], &e[..m]), crate::track::dot(&gy[..m], &e[..m])])
+    Some([
+        crate::track::dot(&gx[..m], &e[..m]),
+        crate::track::dot(&gy[..m], &e[..m]),
+    ])
 }
 
 /// Scharr derivatives (normalised: a unit ramp gives 1 per pixel) of the inner

@@ -11,8 +11,9 @@ pub const MAX_LEVELS: usize = 8;
 /// the image edge are read like interior ones: half the largest window (its rows padded
 /// to whole lanes on the right) plus the ring of the template and the reach of the
 /// bicubic taps.
-pub(crate) const PAD: usize =
-    crate::track::MAX_WINDOW.next_multiple_of(crate::patch::LANES) - crate::track::MAX_WINDOW / 2 + 4;
+pub(crate) const PAD: usize = crate::track::MAX_WINDOW.next_multiple_of(crate::patch::LANES)
+    - crate::track::MAX_WINDOW / 2
+    + 4;
 
 #[derive(Debug, Clone, Copy, Default)]
 struct Level {

@@ -272,7 +272,9 @@ impl Scratch {
 /// Template row `j` of an `n`-row window (`cols` wide) held in `tv`, its patch with the
 /// one-pixel ring.
 fn template_row<'t>(tv: &ImageView<'t, f32>, j: usize, cols: usize) -> &'t [f32] {
-    tv.row(j + 1).and_then(|r| r.get(1..cols + 1)).unwrap_or(&[])
+    tv.row(j + 1)
+        .and_then(|r| r.get(1..cols + 1))
+        .unwrap_or(&[])
 }
 
 /// The template's gradients into `gx`, `gy` (stride `ws`, zero in the padding columns)
@@ -329,11 +331,14 @@ fn track_point(
     let ws = n.next_multiple_of(LANES);
     let m = n * ws;
     let half = (n / 2) as f32;
-    // The translation model puts each level's window on the pixel grid (centred on the
+    // The translation model puts the level-0 window on the pixel grid (centred on the
     // pixel nearest the point: a translation is the same for every pixel of the patch,
-    // so the template is read, not interpolated), iterates with bilinear moved windows
-    // and ends with one bicubic step (below). The affine and photometric models centre
-    // the window on the point and sample level 0 bicubically throughout.
+    // so the template is read in place, not interpolated), iterates with bilinear moved
+    // windows and ends with one bicubic step (below). The coarser levels centre their
+    // windows on the point itself (rounding there moves the window by up to 2^ℓ / 2
+    // level-0 pixels, which measurably costs reach at large motions). The affine and
+    // photometric models centre every window on the point and sample level 0
+    // bicubically throughout.
     let generic = config.photometric || config.motion == Motion::Affine;
     let mut tensor = [0.0f32; 3];
     let mut c = [0.0f32; 2];
@@ -350,7 +355,7 @@ fn track_point(
         c = [p[0] / scale + PAD_F, p[1] / scale + PAD_F];
         // Top-left of the template patch (with its ring).
         let origin = |c: f32| c - half - 1.0;
-        let in_place = if generic {
+        let in_place = if generic || level > 0 {
             None
         } else {
             c = [libm::roundf(c[0]), libm::roundf(c[1])];
@@ -550,7 +555,16 @@ fn sample_window(
     let half = (n / 2) as f32;
     let ws = n.next_multiple_of(LANES);
     if s.a == [0.0; 4] {
-        grid(level == 0, img, q[0] - half, q[1] - half, ws, n, out, scratch);
+        grid(
+            level == 0,
+            img,
+            q[0] - half,
+            q[1] - half,
+            ws,
+            n,
+            out,
+            scratch,
+        );
         return;
     }
     for jy in 0..n {
@@ -588,7 +602,10 @@ fn generic_step(
     let half = (n / 2) as f32;
     let ws = n.next_multiple_of(LANES);
     for k in (0..n * ws).filter(|k| k % ws < n) {
-        let tk = template_row(template, k / ws, n).get(k % ws).copied().unwrap_or(0.0);
+        let tk = template_row(template, k / ws, n)
+            .get(k % ws)
+            .copied()
+            .unwrap_or(0.0);
         let r = f64::from(j[k] - (s.gain * tk + s.bias));
         let (ax, ay) = (s.gain * gx[k], s.gain * gy[k]);
         let mut jac = [0.0f64; 8];

@@ -435,8 +435,14 @@ fn pyramid_levels_are_smoothed_halvings() {
 proptest! {
     #![proptest_config(ProptestConfig::with_cases(24))]
     #[test]
-    fn any_moderate_translation_is_exact(dx in -12.0f64..12.0, dy in -12.0f64..12.0) {
-        let pts = grid();
+    fn any_moderate_translation_from_any_start_is_exact(
+        dx in -12.0f64..12.0,
+        dy in -12.0f64..12.0,
+        ox in -0.5f32..0.5,
+        oy in -0.5f32..0.5,
+    ) {
+        // Sub-pixel starts too: the level-0 window sits on the pixel grid, the point not.
+        let pts: Vec<[f32; 2]> = grid().iter().map(|p| [p[0] + ox, p[1] + oy]).collect();
         let mut pair = Pair::new(3);
         let out = pair.run(&smooth_f32(0.0, 0.0), &smooth_f32(dx, dy), 3, &pts, None, &KltConfig::default());
         let e = worst_error(&out, &pts, dx as f32, dy as f32);
