@@ -129,7 +129,7 @@ impl<'a> Pyramid<'a> {
     ///
     /// # Errors
     /// [`KltError::InvalidLevels`], [`KltError::BufferTooSmall`].
-    pub fn build<T: Copy + Into<f32>>(
+    pub fn build<T: Pixel>(
         image: &ImageView<'_, T>,
         levels: usize,
         buffer: &'a mut [f32],
@@ -159,6 +159,14 @@ impl<'a> Pyramid<'a> {
         }
         for l in 1..levels {
             let (src, dst) = (lv[l - 1], lv[l]);
+            if l == 1 {
+                let (_, above) = levels_data.split_at_mut(dst.offset);
+                let dst_data = &mut above[..dst.len()];
+                if T::decimate_input(image, dst_data, dst.width, dst.height) {
+                    fill_border(dst_data, dst.width, dst.height);
+                    continue;
+                }
+            }
             let (below, above) = levels_data.split_at_mut(dst.offset);
             let src_data = &below[src.offset..src.offset + src.len()];
             let dst_data = &mut above[..dst.len()];
@@ -221,6 +229,103 @@ impl<'a> Pyramid<'a> {
     }
 }
 
+mod sealed {
+    pub trait Sealed {}
+    impl Sealed for u8 {}
+    impl Sealed for u16 {}
+    impl Sealed for f32 {}
+}
+
+/// Pixel types a [`Pyramid`] is built from: u8 and u16 grey levels, or f32 (rendered or
+/// high dynamic range input).
+pub trait Pixel: Copy + Into<f32> + sealed::Sealed {
+    /// Writes level 1 (`dw × dh`, into the interior of the padded level `dst`) straight
+    /// from the input when the type has a faster way than decimating the f32 copy of
+    /// level 0; returns whether it did.
+    #[doc(hidden)]
+    fn decimate_input(image: &ImageView<'_, Self>, dst: &mut [f32], dw: usize, dh: usize) -> bool {
+        let _ = (image, dst, dw, dh);
+        false
+    }
+}
+
+impl Pixel for u8 {
+    fn decimate_input(image: &ImageView<'_, u8>, dst: &mut [f32], dw: usize, dh: usize) -> bool {
+        pyr_down_u8(image, dst, dw, dh);
+        true
+    }
+}
+
+impl Pixel for u16 {}
+
+impl Pixel for f32 {}
+
+/// Outputs per column chunk of [`pyr_down_u8`].
+const CHUNK: usize = 128;
+
+/// The first decimation of a u8 image in 16-bit integers, eight or sixteen lanes per
+/// instruction: the 5×5 binomial sums of 0–255 values stay below 2^16 (16 · 16 · 255),
+/// so the result is the f32 computation's exactly (the sum / 256). Columns are done in
+/// chunks of [`CHUNK`] outputs through stack rows, edge pixels repeated.
+fn pyr_down_u8(image: &ImageView<'_, u8>, dst: &mut [f32], dw: usize, dh: usize) {
+    let (sw, sh) = (image.width(), image.height());
+    let ds = dw + 2 * PAD;
+    let mut v = [0u16; 2 * CHUNK + 4];
+    let mut even = [0u16; CHUNK + 2];
+    let mut odd = [0u16; CHUNK + 2];
+    for y in 0..dh {
+        let row = |k: usize| {
+            let ry = (2 * y + k).saturating_sub(2).min(sh - 1);
+            image.row(ry).unwrap_or(&[])
+        };
+        let r = [row(0), row(1), row(2), row(3), row(4)];
+        if r.iter().any(|r| r.len() < sw) {
+            continue;
+        }
+        let Some(out) = dst.get_mut((y + PAD) * ds + PAD..(y + PAD) * ds + PAD + dw) else {
+            continue;
+        };
+        for x0 in (0..dw).step_by(CHUNK) {
+            let cw = CHUNK.min(dw - x0);
+            // Source columns 2·x0 − 2 .. 2·(x0 + cw) + 2, of which lo..hi are in the image.
+            let count = 2 * cw + 4;
+            let first = 2 * x0;
+            let (lo, off) = if first >= 2 {
+                (first - 2, 0)
+            } else {
+                (0, 2 - first)
+            };
+            let hi = (first + count - 2).min(sw).max(lo + 1);
+            let n = hi - lo;
+            let cols = |k: usize| &r[k][lo..hi];
+            let taps = cols(0)
+                .iter()
+                .zip(cols(1))
+                .zip(cols(2))
+                .zip(cols(3))
+                .zip(cols(4));
+            for (t, ((((a, b), c), d), e)) in v[off..off + n].iter_mut().zip(taps) {
+                let w = |p: &u8| u16::from(*p);
+                *t = w(a) + w(e) + 4 * (w(b) + w(d)) + 6 * w(c);
+            }
+            let (left, right) = (v[off], v[off + n - 1]);
+            v[..off].fill(left);
+            v[off + n..count].fill(right);
+            for ((pair, e), o) in v[..count].chunks_exact(2).zip(&mut even).zip(&mut odd) {
+                *e = pair[0];
+                *o = pair[1];
+            }
+            let (e0, e1, e2) = (&even[..cw], &even[1..cw + 1], &even[2..cw + 2]);
+            let (o0, o1) = (&odd[..cw], &odd[1..cw + 1]);
+            let outs = out[x0..x0 + cw].iter_mut();
+            for (((((q, a), b), c), p), m) in outs.zip(e0).zip(e1).zip(e2).zip(o0).zip(o1) {
+                let sum = a + c + 4 * (p + m) + 6 * b;
+                *q = f32::from(sum) * (1.0 / 256.0);
+            }
+        }
+    }
+}
+
 /// One decimation step from a padded level (interior `sw` wide) into the interior of a
 /// padded `dw × dh` level: 5×5 binomial smoothing sampled at the even pixels. The source
 /// border supplies the reflected taps, so no pixel needs a branch.
@@ -263,6 +368,25 @@ fn pyr_down(src: &[f32], sw: usize, dst: &mut [f32], dw: usize, dh: usize, tmp: 
 mod tests {
     use super::{Pyramid, PAD};
     use relais_features::ImageView;
+
+    #[test]
+    fn the_integer_decimation_of_u8_input_equals_the_f32_one_exactly() {
+        // Odd and even sizes, one to three column chunks, 1-pixel-wide images.
+        for (w, h) in [(7usize, 5usize), (1, 9), (8, 1), (300, 7), (517, 12)] {
+            let img: Vec<u8> = (0..w * h).map(|i| ((i * 37 + i / 3) % 256) as u8).collect();
+            let img_f: Vec<f32> = img.iter().map(|&v| f32::from(v)).collect();
+            let n = Pyramid::buffer_len(w, h, 4).unwrap();
+            let (mut b8, mut bf) = (vec![0.0; n], vec![0.0; n]);
+            let p8 = Pyramid::build(&ImageView::new(&img, w, h, w).unwrap(), 4, &mut b8).unwrap();
+            let pf = Pyramid::build(&ImageView::new(&img_f, w, h, w).unwrap(), 4, &mut bf).unwrap();
+            for l in 0..4 {
+                let (a, b) = (p8.level(l).unwrap(), pf.level(l).unwrap());
+                for y in 0..a.height() {
+                    assert_eq!(a.row(y), b.row(y), "{w}x{h} level {l} row {y}");
+                }
+            }
+        }
+    }
 
     #[test]
     fn the_border_repeats_the_edge_pixels() {

@@ -68,7 +68,7 @@ impl Pair {
         }
     }
 
-    fn run<T: Copy + Into<f32>>(
+    fn run<T: relais_klt::Pixel>(
         &mut self,
         a: &[T],
         b: &[T],
