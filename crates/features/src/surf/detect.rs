@@ -4,7 +4,7 @@
 
 use super::hessian::{responses, Kernel};
 use super::{filter_size, orientation, Keypoint, SurfConfig, INTERVALS};
-use crate::strongest::insert_strongest;
+use crate::strongest::{insert_strongest, push_strongest, sort_strongest};
 use crate::zone::Rect;
 use crate::{ImageError, IntegralImage, Zone};
 use heapless::Vec;
@@ -29,6 +29,7 @@ pub fn detect<const N: usize>(
         buffer,
         &mut out,
     )?;
+    sort_strongest(&mut out, |k| k.response);
     Ok(out)
 }
 
@@ -49,6 +50,7 @@ pub fn detect_in_zones<const N: usize>(
         let rect = zone.rect(ii.width(), ii.height(), 0)?;
         let mut found: Vec<Keypoint, N> = Vec::new();
         detect_rect(ii, config, rect, buffer, &mut found)?;
+        sort_strongest(&mut found, |k| k.response);
         for k in found {
             let dup = out.iter().any(|o| {
                 (o.x - k.x).abs() < 0.5
@@ -63,6 +65,42 @@ pub fn detect_in_zones<const N: usize>(
     Ok(out)
 }
 
+/// Fills this octave's layers 0 and 1 (grid `now` = (k0x, k0y, nx, ny), spacing 2^o)
+/// from the previous octave's layers 1 and 3 (grid `before`, half the spacing), which
+/// hold the same filter sizes at every other sample; returns how many layers it filled
+/// (0 when the grids do not nest or the planes would overlap, as on tiny images).
+fn reuse_layers(
+    buffer: &mut [f32],
+    before: (usize, usize, usize, usize),
+    now: (usize, usize, usize, usize),
+) -> usize {
+    let ((bx, by, bnx, bny), (kx0, ky0, nx, ny)) = (before, now);
+    let (old_plane, plane) = (bnx * bny, nx * ny);
+    // Sample k of this grid is sample 2 (k0 + k) − b0 of the previous one.
+    let fits = 2 * kx0 >= bx
+        && 2 * ky0 >= by
+        && 2 * (kx0 + nx - 1) - bx < bnx
+        && 2 * (ky0 + ny - 1) - by < bny
+        // New layer 0 must not overwrite old layer 1 before it is read, nor new layer 1
+        // old layer 3.
+        && plane <= old_plane
+        && 2 * plane <= 3 * old_plane
+        && buffer.len() >= 4 * old_plane;
+    if !fits {
+        return 0;
+    }
+    for (dst_layer, src_layer) in [(0usize, 1usize), (1, 3)] {
+        for ky in 0..ny {
+            let src_row = src_layer * old_plane + (2 * (ky0 + ky) - by) * bnx;
+            let dst_row = dst_layer * plane + ky * nx;
+            for kx in 0..nx {
+                buffer[dst_row + kx] = buffer[src_row + 2 * (kx0 + kx) - bx];
+            }
+        }
+    }
+    2
+}
+
 fn detect_rect<const N: usize>(
     ii: &IntegralImage<'_>,
     config: &SurfConfig,
@@ -71,6 +109,9 @@ fn detect_rect<const N: usize>(
     out: &mut Vec<Keypoint, N>,
 ) -> Result<(), ImageError> {
     let (w, h) = (ii.width() as isize, ii.height() as isize);
+    // The previous octave's grid (k0x, k0y, nx, ny): its layers 1 and 3 have this octave's
+    // filter sizes 0 and 1 at half the spacing, so they are subsampled, not recomputed.
+    let mut previous: Option<(usize, usize, usize, usize)> = None;
     for octave in 0..config.octaves {
         let step = config.initial_step << octave;
         let sizes: [usize; INTERVALS] = core::array::from_fn(|i| filter_size(octave, i));
@@ -96,7 +137,12 @@ fn detect_rect<const N: usize>(
         }
         let table = ii.table();
         let table_stride = ii.width() + 1;
-        for (i, &size) in sizes.iter().enumerate() {
+        let reused = match previous {
+            Some(grid) => reuse_layers(buffer, grid, (k0x, k0y, nx, ny)),
+            None => 0,
+        };
+        previous = Some((k0x, k0y, nx, ny));
+        for (i, &size) in sizes.iter().enumerate().skip(reused) {
             let half = (size as isize - 1) / 2;
             let kernel = Kernel::new(size, table_stride);
             let layer = &mut buffer[i * plane..(i + 1) * plane];
@@ -205,7 +251,7 @@ fn detect_rect<const N: usize>(
                     if !config.upright {
                         k.angle = orientation(ii, k.x, k.y, k.scale);
                     }
-                    insert_strongest(out, k, |k| k.response);
+                    push_strongest(out, k, |k| k.response);
                 }
             }
         }

@@ -173,7 +173,8 @@ impl Kernel {
 }
 
 /// [`haar`] by direct table lookups, for a wavelet known to lie inside the image
-/// (x − size/2 ≥ 0, x + size/2 ≤ width, same for y): six lookups per direction.
+/// (x − size/2 ≥ 0, x + size/2 ≤ width, same for y): the two wavelets share their
+/// corners, eight lookups for both.
 pub(crate) fn haar_inside(
     table: &[u32],
     stride: usize,
@@ -185,17 +186,23 @@ pub(crate) fn haar_inside(
     let (x0, x1, x2) = (x - h, x, x + h);
     let (y0, y1, y2) = (y - h, y, y + h);
     let t = |x: usize, y: usize| table[y * stride + x];
-    // Box [xa, xb) × [ya, yb) with wrapping arithmetic (exact: the sums are small).
-    let b = |xa: usize, ya: usize, xb: usize, yb: usize| {
-        i64::from(
-            t(xb, yb)
-                .wrapping_sub(t(xa, yb))
-                .wrapping_sub(t(xb, ya))
-                .wrapping_add(t(xa, ya)),
-        )
-    };
-    let dx = b(x1, y0, x2, y2) - b(x0, y0, x1, y2);
-    let dy = b(x0, y1, x2, y2) - b(x0, y0, x2, y1);
+    let (t00, t10, t20) = (t(x0, y0), t(x1, y0), t(x2, y0));
+    let (t01, t21) = (t(x0, y1), t(x2, y1));
+    let (t02, t12, t22) = (t(x0, y2), t(x1, y2), t(x2, y2));
+    // Right minus left half, bottom minus top half, in wrapping arithmetic: exact, since
+    // the true values are far below 2³¹ in magnitude.
+    let dx = t22
+        .wrapping_sub(t12.wrapping_mul(2))
+        .wrapping_sub(t20)
+        .wrapping_add(t10.wrapping_mul(2))
+        .wrapping_add(t02)
+        .wrapping_sub(t00) as i32;
+    let dy = t22
+        .wrapping_sub(t02)
+        .wrapping_sub(t21.wrapping_mul(2))
+        .wrapping_add(t01.wrapping_mul(2))
+        .wrapping_add(t20)
+        .wrapping_sub(t00) as i32;
     (dx as f32, dy as f32)
 }
 

@@ -48,20 +48,13 @@ pub fn orientation(ii: &IntegralImage<'_>, x: f32, y: f32, scale: f32) -> f32 {
         }
     }
     let samples = &mut samples[..n];
-    // Insertion sort by angle (at most 109 elements).
-    for k in 1..samples.len() {
-        let mut m = k;
-        while m > 0 && samples[m - 1].0 > samples[m].0 {
-            samples.swap(m - 1, m);
-            m -= 1;
-        }
-    }
+    samples.sort_unstable_by(|a, b| a.0.total_cmp(&b.0));
     if samples.is_empty() {
         return 0.0;
     }
     // Two pointers over the circle: the window [θ_start, θ_start + π/3).
     let (mut sx, mut sy) = (0.0f32, 0.0f32);
-    let (mut best, mut best_angle) = (-1.0f32, 0.0f32);
+    let (mut best, mut best_sum) = (-1.0f32, (0.0f32, 0.0f32));
     let mut end = 0; // samples start..start+count are in the window (indices modulo n)
     let mut count = 0;
     for start in 0..n {
@@ -91,10 +84,10 @@ pub fn orientation(ii: &IntegralImage<'_>, x: f32, y: f32, scale: f32) -> f32 {
         let length = sx * sx + sy * sy;
         if length > best {
             best = length;
-            best_angle = libm::atan2f(sy, sx);
+            best_sum = (sx, sy);
         }
     }
-    best_angle
+    libm::atan2f(best_sum.1, best_sum.0)
 }
 
 /// atan2 to about 2e-4 rad (a polynomial after reduction to [0, 1]): the window
