@@ -147,8 +147,19 @@ fn response_rect(
             &mut syy[ox..ox + n],
             &mut sxy[ox..ox + n],
         );
+        // Ring slots of the window rows lo..hi, by wrapping increments: a division per
+        // row access cost about a seventh of the time on 31 × 31 zones.
+        let mut slots = [0usize; 2 * MAX_RADIUS + 1];
+        let mut sl = slot(lo);
+        for v in slots.iter_mut().take(hi - lo) {
+            *v = sl;
+            sl += 1;
+            if sl == ring_rows {
+                sl = 0;
+            }
+        }
         let plane = |yy: usize, p: usize| {
-            let s = slot(yy) * 3 * pw + p * pw + ox;
+            let s = slots[yy - lo] * 3 * pw + p * pw + ox;
             &ring[s..s + n]
         };
         let mut total = 1.0;
@@ -389,6 +400,10 @@ pub fn best_corners<const N: usize>(
         for x in rect.x0.max(1)..rect.x1.min(w.saturating_sub(1)) {
             let v = row[x];
             if !(v > min_response) {
+                continue;
+            }
+            // Once N are kept, only a stronger response can enter: skip the rest early.
+            if best.is_full() && best.last().is_some_and(|c: &Corner| !(c.response < v)) {
                 continue;
             }
             // Strict 3×3 maximum, on the three rows directly.
