@@ -390,53 +390,77 @@ pub fn best_corners<const N: usize>(
         Some(z) => z.rect(w, h, 0)?,
         None => Rect::full(w, h),
     };
-    let mut best = Vec::new();
+    let mut best: Vec<Corner, N> = Vec::new();
+    let (first, last) = (rect.x0.max(1), rect.x1.min(w.saturating_sub(1)));
     for y in rect.y0.max(1)..rect.y1.min(h.saturating_sub(1)) {
         let (Some(up), Some(row), Some(down)) =
             (response.row(y - 1), response.row(y), response.row(y + 1))
         else {
             continue;
         };
-        for x in rect.x0.max(1)..rect.x1.min(w.saturating_sub(1)) {
-            let v = row[x];
-            if !(v > min_response) {
-                continue;
+        let mut x0 = first;
+        while x0 < last {
+            // A run of columns at a time: the candidates (above the bar — the threshold,
+            // or the N-th best once N are kept — and strict 3×3 maxima) as a branch-free
+            // mask that vectorises, then the few candidates.
+            let x1 = (x0 + MASK_RUN).min(last);
+            let bar = match best.last() {
+                Some(c) if best.is_full() => c.response.max(min_response),
+                _ => min_response,
+            };
+            let mut mask = [false; MASK_RUN];
+            let m = x1 - x0;
+            let (l, c, r) = (&row[x0 - 1..x1 - 1], &row[x0..x1], &row[x0 + 1..x1 + 1]);
+            let (ul, uc, ur) = (&up[x0 - 1..x1 - 1], &up[x0..x1], &up[x0 + 1..x1 + 1]);
+            let (dl, dc, dr) = (&down[x0 - 1..x1 - 1], &down[x0..x1], &down[x0 + 1..x1 + 1]);
+            for i in 0..m {
+                let v = c[i];
+                mask[i] = (v > bar)
+                    & (v > l[i])
+                    & (v > r[i])
+                    & (v > ul[i])
+                    & (v > uc[i])
+                    & (v > ur[i])
+                    & (v > dl[i])
+                    & (v > dc[i])
+                    & (v > dr[i]);
             }
-            // Once N are kept, only a stronger response can enter: skip the rest early.
-            if best.is_full() && best.last().is_some_and(|c: &Corner| !(c.response < v)) {
-                continue;
-            }
-            // Strict 3×3 maximum, on the three rows directly.
-            let is_max = v > row[x - 1]
-                && v > row[x + 1]
-                && up[x - 1..=x + 1].iter().all(|n| v > *n)
-                && down[x - 1..=x + 1].iter().all(|n| v > *n);
-            if !is_max {
-                continue;
-            }
-            let at = |dx: isize, dy: isize| response.get_clamped(x as isize + dx, y as isize + dy);
-            let offset = |m: f32, c: f32, p: f32| {
-                let d = m - 2.0 * c + p;
-                if d < 0.0 {
-                    (0.5 * (m - p) / d).clamp(-0.5, 0.5)
-                } else {
-                    0.0
+            let candidates = (x0..x1).zip(mask).filter(|(_, k)| *k).map(|(x, _)| x);
+            x0 = x1;
+            for x in candidates {
+                let v = row[x];
+                // The bar may have risen since the mask: only a stronger response enters.
+                if best.is_full() && best.last().is_some_and(|c| !(c.response < v)) {
+                    continue;
                 }
-            };
-            let ox = offset(at(-1, 0), v, at(1, 0));
-            let oy = offset(at(0, -1), v, at(0, 1));
-            let corner = Corner {
-                x: x as f32 + ox,
-                y: y as f32 + oy,
-                response: v,
-            };
-            if zone.is_none_or(|z| z.contains(corner.x, corner.y)) {
-                insert_strongest(&mut best, corner, |c| c.response);
+                let at =
+                    |dx: isize, dy: isize| response.get_clamped(x as isize + dx, y as isize + dy);
+                let offset = |m: f32, c: f32, p: f32| {
+                    let d = m - 2.0 * c + p;
+                    if d < 0.0 {
+                        (0.5 * (m - p) / d).clamp(-0.5, 0.5)
+                    } else {
+                        0.0
+                    }
+                };
+                let ox = offset(at(-1, 0), v, at(1, 0));
+                let oy = offset(at(0, -1), v, at(0, 1));
+                let corner = Corner {
+                    x: x as f32 + ox,
+                    y: y as f32 + oy,
+                    response: v,
+                };
+                if zone.is_none_or(|z| z.contains(corner.x, corner.y)) {
+                    insert_strongest(&mut best, corner, |c| c.response);
+                }
             }
         }
     }
     Ok(best)
 }
+
+/// Columns per candidate mask of [`best_corners`].
+const MASK_RUN: usize = 64;
 
 /// The `N` strongest corners in `zone`, computing the response only there (the
 /// semi-automatic initialisation of SPEC §3 looks around each projected model point).
