@@ -44,12 +44,13 @@ pub struct KltConfig {
     /// stop at the larger of this and 0.05 px of their own, since they only seed the
     /// level below.
     pub epsilon: f32,
-    /// Smallest eigenvalue of the window's mean gradient structure tensor, (grey
-    /// level / pixel)², below which the point is untrackable (default 0.1, which is
-    /// OpenCV's `minEigThreshold` 1e-4 in its fixed-point scale).
+    /// Smallest eigenvalue of the window's mean gradient structure tensor (the mean over
+    /// the window's pixels inside the image), (grey level / pixel)², below which the
+    /// point is untrackable (default 0.1, which is OpenCV's `minEigThreshold` 1e-4 in
+    /// its fixed-point scale).
     pub min_eigenvalue: f32,
-    /// Mean absolute residual over the final window, grey levels, above which the point
-    /// is reported lost (default 40).
+    /// Mean absolute residual over the final window (its pixels inside the image), grey
+    /// levels, above which the point is reported lost (default 40).
     pub max_residual: f32,
     /// Window model (default translation).
     pub motion: Motion,
@@ -140,7 +141,8 @@ pub struct Track {
     pub y: f32,
     /// Outcome.
     pub status: Status,
-    /// Mean absolute residual over the final window, grey levels (after the gain/bias
+    /// Mean absolute residual over the final window's pixels inside the image, grey
+    /// levels (after the gain/bias
     /// correction when it is on); `None` when no final window was compared.
     pub error: Option<f32>,
 }
@@ -277,15 +279,32 @@ fn template_row<'t>(tv: &ImageView<'t, f32>, j: usize, cols: usize) -> &'t [f32]
         .unwrap_or(&[])
 }
 
-/// The template's gradients into `gx`, `gy` (stride `ws`, zero in the padding columns)
-/// and its structure tensor sums [Σgx², Σgxgy, Σgy²].
-fn gradients(tv: &ImageView<'_, f32>, n: usize, gx: &mut [f32], gy: &mut [f32]) -> [f32; 3] {
+/// The template's gradients into `gx`, `gy` (stride `ws`) and its structure tensor sums
+/// [Σgx², Σgxgy, Σgy²]. Only the window's columns and rows `inside` the image have a
+/// say: the gradients are zero in the lane padding and where the window hangs over the
+/// image edge (the repeated border there is no texture the next image can match; on a
+/// point that moves into view it pulled the window out of the image).
+fn gradients(
+    tv: &ImageView<'_, f32>,
+    n: usize,
+    inside: [core::ops::Range<usize>; 2],
+    gx: &mut [f32],
+    gy: &mut [f32],
+) -> [f32; 3] {
     let ws = n.next_multiple_of(LANES);
     scharr(tv, ws, n, gx, gy);
+    let [cols, rows] = inside;
     for jy in 0..n {
-        let row = jy * ws + n..(jy + 1) * ws;
-        gx[row.clone()].fill(0.0);
-        gy[row].fill(0.0);
+        let row = jy * ws..(jy + 1) * ws;
+        if rows.contains(&jy) {
+            gx[row.clone()][..cols.start].fill(0.0);
+            gy[row.clone()][..cols.start].fill(0.0);
+            gx[row.clone()][cols.end..].fill(0.0);
+            gy[row][cols.end..].fill(0.0);
+        } else {
+            gx[row.clone()].fill(0.0);
+            gy[row].fill(0.0);
+        }
     }
     let m = n * ws;
     tensor_sums(&gx[..m], &gy[..m])
@@ -342,6 +361,8 @@ fn track_point(
     let generic = config.photometric || config.motion == Motion::Affine;
     let mut tensor = [0.0f32; 3];
     let mut c = [0.0f32; 2];
+    // The current level's window columns and rows inside the image.
+    let mut valid = [0..0, 0..0];
     let patch = (ws + 2, n + 2);
     // The current level's template patch, in the pyramid or in `sc.t`.
     let mut template: Option<ImageView<'_, f32>> = None;
@@ -352,7 +373,8 @@ fn track_point(
         };
         let (lw, lh) = next.level_size(level);
         let scale = (1u32 << level) as f32;
-        c = [p[0] / scale + PAD_F, p[1] / scale + PAD_F];
+        let off = PAD_F;
+        c = [p[0] / scale + off, p[1] / scale + off];
         // Top-left of the template patch (with its ring).
         let origin = |c: f32| c - half - 1.0;
         let in_place = if generic || level > 0 {
@@ -377,10 +399,22 @@ fn track_point(
                 }
             }
         };
-        tensor = gradients(&tv, n, &mut sc.gx, &mut sc.gy);
+        // Window columns and rows inside the level: x within [0, lw − 1], and on level 0
+        // within [1, lw − 2] (the edge pixel's derivative reads the repeated border,
+        // which biases the final estimate; on the coarse levels that pixel's say helps
+        // the reach more than its bias hurts, measured on 30 px motions).
+        let edge = if level == 0 { 1.0 } else { 0.0 };
+        let span = |first: f32, len: usize| {
+            let lo = libm::ceilf(edge - first).clamp(0.0, n as f32) as usize;
+            let last = len as f32 - 1.0 - edge;
+            let hi = (libm::floorf(last - first) + 1.0).clamp(lo as f32, n as f32);
+            lo..hi as usize
+        };
+        valid = [span(c[0] - off - half, lw), span(c[1] - off - half, lh)];
+        tensor = gradients(&tv, n, valid.clone(), &mut sc.gx, &mut sc.gy);
         template = Some(tv);
         let [sxx, sxy, syy] = tensor;
-        let area = (n * n) as f32;
+        let area = (valid[0].len() * valid[1].len()).max(1) as f32;
         let half_tr = 0.5 * (sxx + syy);
         let disc = libm::sqrtf(0.25 * (sxx - syy) * (sxx - syy) + sxy * sxy);
         let min_eig = (half_tr - disc) / area;
@@ -456,17 +490,23 @@ fn track_point(
     let Some(lj) = next.padded(0) else {
         return lost(Status::OutOfImage, p);
     };
+    // The residual is a mean over the window's pixels inside the image (never empty here:
+    // level 0 passed the eigenvalue test).
+    let valid_area = (valid[0].len() * valid[1].len()).max(1) as f32;
     let error = if generic {
         // Final comparison with the level-0 template.
         sample_window(0, &lj, q, &s, n, &mut sc.j, &mut sc.cubic);
         let mut sum = 0.0f32;
-        for jy in 0..n {
-            let row = jy * ws..jy * ws + n;
-            for (jk, tk) in sc.j[row].iter().zip(template_row(&tv, jy, n)) {
+        for jy in valid[1].clone() {
+            let row = jy * ws + valid[0].start..jy * ws + valid[0].end;
+            let t = template_row(&tv, jy, n)
+                .get(valid[0].clone())
+                .unwrap_or(&[]);
+            for (jk, tk) in sc.j[row].iter().zip(t) {
                 sum += libm::fabsf(jk - (s.gain * tk + s.bias));
             }
         }
-        sum / (n * n) as f32
+        sum / valid_area
     } else {
         // One Gauss–Newton step with bicubic sampling removes the bias of the bilinear
         // iterations.
@@ -497,14 +537,14 @@ fn track_point(
         }
         // j holds T − J before the step; after it, T − J ≈ (T − J) − ∇T·δ.
         let mut sum = 0.0f32;
-        for jy in 0..n {
-            let row = jy * ws..jy * ws + n;
+        for jy in valid[1].clone() {
+            let row = jy * ws + valid[0].start..jy * ws + valid[0].end;
             let e = sc.j[row.clone()].iter();
             for ((e, x), y) in e.zip(&sc.gx[row.clone()]).zip(&sc.gy[row]) {
                 sum += libm::fabsf(e - (x * dx + y * dy));
             }
         }
-        sum / (n * n) as f32
+        sum / valid_area
     };
     if !(within(at[0], at[1], w, h, 0.0)) {
         return lost(Status::OutOfImage, at);

@@ -304,6 +304,48 @@ fn a_hint_carries_a_motion_beyond_the_pyramid() {
 }
 
 #[test]
+fn points_moving_into_view_from_the_edge_are_followed() {
+    // Smooth texture everywhere (periods of 30–90 px, so every level sees it); B is A moved right by 12.5 px and down by 4.25 px, with the
+    // band uncovered at the left black (as a warped or panning camera image has it).
+    let sines = |x: f64, y: f64| {
+        128.0
+            + 50.0 * (0.13 * x + 0.07 * y).sin()
+            + 40.0 * (0.11 * y - 0.09 * x + 1.0).sin()
+            + 30.0 * (0.21 * x + 0.17 * y + 2.0).sin()
+    };
+    let (dx, dy) = (12.5, 4.25);
+    let image = |f: &dyn Fn(usize, usize) -> f64| -> Vec<u8> {
+        (0..W * H)
+            .map(|i| f(i % W, i / W).round().clamp(0.0, 255.0) as u8)
+            .collect()
+    };
+    let a = image(&|x, y| sines(x as f64, y as f64));
+    let b = image(&|x, y| {
+        if (x as f64) < dx {
+            0.0
+        } else {
+            sines(x as f64 - dx, y as f64 - dy)
+        }
+    });
+    // Within half a window of the left edge: most of each window hangs over it.
+    let pts: Vec<[f32; 2]> = [2.0f32, 4.0, 6.0, 8.0]
+        .iter()
+        .flat_map(|&x| [30.0f32, 50.0, 70.0, 90.0].map(|y| [x, y]))
+        .collect();
+    let mut pair = Pair::new(3);
+    let out = pair.run(&a, &b, 3, &pts, None, &KltConfig::default());
+    for (t, p) in out.iter().zip(&pts) {
+        let e = libm_hypot(t.x - p[0] - dx as f32, t.y - p[1] - dy as f32);
+        // A third to a half of each window is inside at the start and the bicubic taps
+        // meet the black band's edge: a few tenths of the interior accuracy.
+        assert!(
+            t.status == Status::Tracked && e < 0.25,
+            "{t:?} from {p:?}: {e} px"
+        );
+    }
+}
+
+#[test]
 fn statuses_say_why_a_point_was_lost() {
     let mut pair = Pair::new(3);
     let mut a = smooth(0.0, 0.0);
