@@ -142,8 +142,8 @@ pub struct Track {
     /// Outcome.
     pub status: Status,
     /// Mean absolute residual over the final window's pixels inside the image, grey
-    /// levels (after the gain/bias
-    /// correction when it is on); `None` when no final window was compared.
+    /// levels (after the gain/bias correction when it is on); `None` when no final window
+    /// was compared.
     pub error: Option<f32>,
 }
 
