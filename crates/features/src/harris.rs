@@ -133,20 +133,23 @@ fn response_rect(
             let (pyy, pxy) = rest.split_at_mut(pw);
             sobel.products(image, next, pxx, pyy, pxy);
             let s = slot(next) * 3 * pw;
-            for (p, plane) in [&*pxx, &*pyy, &*pxy].into_iter().enumerate() {
-                let dst = &mut ring[s + p * pw..s + (p + 1) * pw];
-                blur_row(plane, dst, kernel, r, ox, ox + n);
+            let dst = &mut ring[s..s + 3 * pw];
+            if ox >= r && ox + n + r <= pw {
+                // No output column within r of the image edge: the three planes as one
+                // run from the first plane's outputs to the last's (the columns between
+                // them are computed and never read), a third of the loops.
+                blur_taps(raw, dst, kernel, r, ox, 2 * pw + ox + n);
+            } else {
+                for (p, plane) in raw.chunks_exact(pw).enumerate() {
+                    let dst = &mut dst[p * pw..(p + 1) * pw];
+                    blur_row(plane, dst, kernel, r, ox, ox + n);
+                }
             }
             next += 1;
         }
-        // Vertical window over the rows lo..hi, renormalised where truncated.
-        let (sxx, rest) = acc.split_at_mut(pw);
-        let (syy, sxy) = rest.split_at_mut(pw);
-        let (sxx, syy, sxy) = (
-            &mut sxx[ox..ox + n],
-            &mut syy[ox..ox + n],
-            &mut sxy[ox..ox + n],
-        );
+        // Vertical window over the rows lo..hi, renormalised where truncated: the three
+        // planes as one run (their outputs and the unread columns between them).
+        let run = ox..2 * pw + ox + n;
         // Ring slots of the window rows lo..hi, by wrapping increments: a division per
         // row access cost about a seventh of the time on 31 × 31 zones.
         let mut slots = [0usize; 2 * MAX_RADIUS + 1];
@@ -158,20 +161,21 @@ fn response_rect(
                 sl = 0;
             }
         }
-        let plane = |yy: usize, p: usize| {
-            let s = slots[yy - lo] * 3 * pw + p * pw + ox;
-            &ring[s..s + n]
+        let rows = |yy: usize| {
+            let s = slots[yy - lo] * 3 * pw;
+            &ring[s + run.start..s + run.end]
         };
         let mut total = 1.0;
-        for (p, acc) in [&mut *sxx, &mut *syy, &mut *sxy].into_iter().enumerate() {
+        {
+            let acc = &mut acc[run.clone()];
             if hi - lo == ring_rows {
                 // Full window: the centre row, then the rows in symmetric pairs.
-                for (a, v) in acc.iter_mut().zip(plane(y, p)) {
+                for (a, v) in acc.iter_mut().zip(rows(y)) {
                     *a = kernel[r] * v;
                 }
                 for t in 1..=r {
                     let kk = kernel[r + t];
-                    for ((a, u), d) in acc.iter_mut().zip(plane(y - t, p)).zip(plane(y + t, p)) {
+                    for ((a, u), d) in acc.iter_mut().zip(rows(y - t)).zip(rows(y + t)) {
                         *a += kk * (u + d);
                     }
                 }
@@ -181,12 +185,17 @@ fn response_rect(
                 for yy in lo..hi {
                     let k = kernel[yy + r - y];
                     total += k;
-                    for (a, v) in acc.iter_mut().zip(plane(yy, p)) {
+                    for (a, v) in acc.iter_mut().zip(rows(yy)) {
                         *a += k * v;
                     }
                 }
             }
         }
+        let (sxx, syy, sxy) = (
+            &acc[ox..ox + n],
+            &acc[pw + ox..pw + ox + n],
+            &acc[2 * pw + ox..2 * pw + ox + n],
+        );
         // The measure is scale-covariant: renormalise it once instead of the three sums.
         let inv = 1.0 / total;
         let o = (y - rect.y0) * out_stride;
@@ -324,20 +333,7 @@ fn blur_row(row: &[f32], out: &mut [f32], kernel: &[f32], r: usize, from: usize,
     let lo = from.max(r);
     let hi = to.min(w.saturating_sub(r));
     if hi > lo {
-        // Tap pair by tap pair over the interior: element-wise, so it vectorises.
-        let n = hi - lo;
-        let dst = &mut out[lo..hi];
-        let kc = kernel[r];
-        for (d, v) in dst.iter_mut().zip(&row[lo..hi]) {
-            *d = kc * v;
-        }
-        for t in 1..=r {
-            let kk = kernel[r + t];
-            let (left, right) = (&row[lo - t..lo - t + n], &row[lo + t..lo + t + n]);
-            for ((d, l), q) in dst.iter_mut().zip(left).zip(right) {
-                *d += kk * (l + q);
-            }
-        }
+        blur_taps(row, out, kernel, r, lo, hi);
     }
     for x in (from..lo.min(to)).chain(hi.max(lo).max(from)..to) {
         let a = x.saturating_sub(r);
@@ -349,6 +345,24 @@ fn blur_row(row: &[f32], out: &mut [f32], kernel: &[f32], r: usize, from: usize,
             n += k;
         }
         out[x] = s / n;
+    }
+}
+
+/// The symmetric kernel's taps over `row[lo..hi]` into `out[lo..hi]`, all taps inside
+/// (lo ≥ r, hi + r ≤ row.len()): tap pair by tap pair, element-wise, so it vectorises.
+fn blur_taps(row: &[f32], out: &mut [f32], kernel: &[f32], r: usize, lo: usize, hi: usize) {
+    let n = hi - lo;
+    let dst = &mut out[lo..hi];
+    let kc = kernel[r];
+    for (d, v) in dst.iter_mut().zip(&row[lo..hi]) {
+        *d = kc * v;
+    }
+    for t in 1..=r {
+        let kk = kernel[r + t];
+        let (left, right) = (&row[lo - t..lo - t + n], &row[lo + t..lo + t + n]);
+        for ((d, l), q) in dst.iter_mut().zip(left).zip(right) {
+            *d += kk * (l + q);
+        }
     }
 }
 
