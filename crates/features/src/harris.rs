@@ -203,7 +203,7 @@ fn response_rect(
         match config.measure {
             CornerMeasure::Harris { k } => {
                 let s = inv * inv;
-                for (((o, a), b), c) in row.iter_mut().zip(&*sxx).zip(&*syy).zip(&*sxy) {
+                for (((o, a), b), c) in row.iter_mut().zip(sxx).zip(syy).zip(sxy) {
                     let tr = a + b;
                     *o = s * (a * b - c * c - k * tr * tr);
                 }
