@@ -442,7 +442,7 @@ fn track_point(
             }
             let step = if generic {
                 sample_window(level, &lj, q, &s, n, &mut sc.j, &mut sc.cubic);
-                match generic_step(&mut s, config, n, &valid, &tv, &sc.gx, &sc.gy, &sc.j) {
+                match generic_step(&mut s, config, n, &tv, &sc.gx, &sc.gy, &sc.j) {
                     Some(step) => step,
                     None => break,
                 }
@@ -629,7 +629,6 @@ fn generic_step(
     s: &mut State,
     config: &KltConfig,
     n: usize,
-    inside: &[core::ops::Range<usize>; 2],
     template: &ImageView<'_, f32>,
     gx: &[f32],
     gy: &[f32],
@@ -642,10 +641,7 @@ fn generic_step(
     let mut g = [0.0f64; 8];
     let half = (n / 2) as f32;
     let ws = n.next_multiple_of(LANES);
-    // The window's pixels inside the image (the gain and bias too must not fit the
-    // repeated border).
-    let [cols, rows] = inside;
-    for k in (0..n * ws).filter(|k| cols.contains(&(k % ws)) && rows.contains(&(k / ws))) {
+    for k in (0..n * ws).filter(|k| k % ws < n) {
         let tk = template_row(template, k / ws, n)
             .get(k % ws)
             .copied()

@@ -332,8 +332,6 @@ fn points_moving_into_view_from_the_edge_are_followed() {
         .iter()
         .flat_map(|&x| [30.0f32, 50.0, 70.0, 90.0].map(|y| [x, y]))
         .collect();
-    // (The gain/bias model is not asked to: from the start its moved window lies on the
-    // black band, and the gain it fits there shrinks its steps to nothing.)
     let mut pair = Pair::new(3);
     let out = pair.run(&a, &b, 3, &pts, None, &KltConfig::default());
     for (t, p) in out.iter().zip(&pts) {
