@@ -305,8 +305,9 @@ fn a_hint_carries_a_motion_beyond_the_pyramid() {
 
 #[test]
 fn points_moving_into_view_from_the_edge_are_followed() {
-    // Smooth texture everywhere (periods of 30–90 px, so every level sees it); B is A moved right by 12.5 px and down by 4.25 px, with the
-    // band uncovered at the left black (as a warped or panning camera image has it).
+    // Smooth texture everywhere (periods of 30–90 px, so every level sees it); B is A
+    // moved right by 12.5 px and down by 4.25 px, with the band uncovered at the left
+    // black (as a warped or panning camera image has it).
     let sines = |x: f64, y: f64| {
         128.0
             + 50.0 * (0.13 * x + 0.07 * y).sin()
