@@ -241,7 +241,7 @@ mod sealed {
 pub trait Pixel: Copy + Into<f32> + sealed::Sealed {
     /// Writes level 1 (`dw × dh`, into the interior of the padded level `dst`) straight
     /// from the input when the type has a faster way than decimating the f32 copy of
-    /// level 0; returns whether it did.
+    /// level 0; returns whether it did (never for sizes other than the build's).
     #[doc(hidden)]
     fn decimate_input(image: &ImageView<'_, Self>, dst: &mut [f32], dw: usize, dh: usize) -> bool {
         let _ = (image, dst, dw, dh);
@@ -251,8 +251,17 @@ pub trait Pixel: Copy + Into<f32> + sealed::Sealed {
 
 impl Pixel for u8 {
     fn decimate_input(image: &ImageView<'_, u8>, dst: &mut [f32], dw: usize, dh: usize) -> bool {
-        pyr_down_u8(image, dst, dw, dh);
-        true
+        // Only the level `Pyramid::build` lays out: half the input rounded up, padded.
+        let (sw, sh) = (image.width(), image.height());
+        let fits = sw > 0
+            && sh > 0
+            && dw == sw.div_ceil(2)
+            && dh == sh.div_ceil(2)
+            && dst.len() >= (dw + 2 * PAD) * (dh + 2 * PAD);
+        if fits {
+            pyr_down_u8(image, dst, dw, dh);
+        }
+        fits
     }
 }
 
@@ -386,6 +395,18 @@ mod tests {
                 }
             }
         }
+    }
+
+    #[test]
+    fn the_integer_decimation_refuses_sizes_the_build_would_not_ask_for() {
+        use super::Pixel;
+        let img = [7u8; 6 * 4];
+        let view = ImageView::new(&img, 6, 4, 6).unwrap();
+        let mut dst = vec![0.0f32; (3 + 2 * PAD) * (2 + 2 * PAD)];
+        assert!(u8::decimate_input(&view, &mut dst, 3, 2));
+        assert!(!u8::decimate_input(&view, &mut dst, 9, 2));
+        assert!(!u8::decimate_input(&view, &mut dst, 3, 7));
+        assert!(!u8::decimate_input(&view, &mut dst[..10], 3, 2));
     }
 
     #[test]

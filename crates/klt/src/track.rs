@@ -373,8 +373,7 @@ fn track_point(
         };
         let (lw, lh) = next.level_size(level);
         let scale = (1u32 << level) as f32;
-        let off = PAD_F;
-        c = [p[0] / scale + off, p[1] / scale + off];
+        c = [p[0] / scale + PAD_F, p[1] / scale + PAD_F];
         // Top-left of the template patch (with its ring).
         let origin = |c: f32| c - half - 1.0;
         let in_place = if generic || level > 0 {
@@ -410,7 +409,7 @@ fn track_point(
             let hi = (libm::floorf(last - first) + 1.0).clamp(lo as f32, n as f32);
             lo..hi as usize
         };
-        valid = [span(c[0] - off - half, lw), span(c[1] - off - half, lh)];
+        valid = [span(c[0] - PAD_F - half, lw), span(c[1] - PAD_F - half, lh)];
         tensor = gradients(&tv, n, valid.clone(), &mut sc.gx, &mut sc.gy);
         template = Some(tv);
         let [sxx, sxy, syy] = tensor;
