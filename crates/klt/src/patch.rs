@@ -2,6 +2,7 @@
 //! derivatives.
 
 use relais_features::ImageView;
+use wide::f32x8;
 
 /// Value at a real position with the edge replicated outside the image.
 pub(crate) fn bilinear_clamped(img: &ImageView<'_, f32>, x: f32, y: f32) -> f32 {
@@ -82,15 +83,16 @@ pub(crate) fn sample_grid(
     }
 }
 
-/// Lanes of the window kernels: window rows are padded to a multiple of this.
+/// Lanes of the window kernels (`wide::f32x8`: two SSE vectors on baseline x86-64, one
+/// AVX vector where the target has it): window rows are padded to a multiple of this.
 pub(crate) const LANES: usize = 8;
 
 /// The Gauss–Newton right-hand side of the translation model: Σ gx (T − J) and
 /// Σ gy (T − J), J the bilinear samples of the `cols × rows` grid at (x0, y0), T the
-/// inner pixels of the patch `t` (the window with a one-pixel ring); `e` receives T − J
-/// (the subtraction fused into the sampling). `gx`, `gy`, `e` have row stride `cols`, a
-/// multiple of [`LANES`] (the gradients are zero in the padding columns). `None` when
-/// the grid reaches outside `img` (use [`sample_grid`], which replicates the edge).
+/// inner pixels of the patch `t` (the window with a one-pixel ring), in one pass: the
+/// residual is never stored. `gx`, `gy` have row stride `cols`, a multiple of [`LANES`]
+/// (the gradients are zero in the padding columns). `None` when the grid reaches
+/// outside `img` (use [`sample_grid`], which replicates the edge).
 #[allow(clippy::too_many_arguments)]
 pub(crate) fn bilinear_residual(
     img: &ImageView<'_, f32>,
@@ -101,7 +103,6 @@ pub(crate) fn bilinear_residual(
     t: &ImageView<'_, f32>,
     gx: &[f32],
     gy: &[f32],
-    e: &mut [f32],
 ) -> Option<[f32; 2]> {
     let (fx0, fy0) = (libm::floorf(x0), libm::floorf(y0));
     let inside = fx0 >= 0.0
@@ -115,70 +116,95 @@ pub(crate) fn bilinear_residual(
     let (w00, w01) = ((1.0 - fx) * (1.0 - fy), fx * (1.0 - fy));
     let (w10, w11) = ((1.0 - fx) * fy, fx * fy);
     let (ix, iy) = (fx0 as usize, fy0 as usize);
+    let (w00, w01, w10, w11) = (
+        f32x8::splat(w00),
+        f32x8::splat(w01),
+        f32x8::splat(w10),
+        f32x8::splat(w11),
+    );
+    let (mut bx, mut by) = (f32x8::ZERO, f32x8::ZERO);
     for j in 0..rows {
         let (r0, r1) = (img.row(iy + j)?, img.row(iy + j + 1)?);
-        let (a0, a1) = (&r0[ix..ix + cols], &r0[ix + 1..ix + cols + 1]);
-        let (b0, b1) = (&r1[ix..ix + cols], &r1[ix + 1..ix + cols + 1]);
+        let (a0, a1) = (r0.get(ix..ix + cols)?, r0.get(ix + 1..ix + cols + 1)?);
+        let (b0, b1) = (r1.get(ix..ix + cols)?, r1.get(ix + 1..ix + cols + 1)?);
         let tr = t.row(j + 1)?.get(1..cols + 1)?;
-        let samples = a0.iter().zip(a1).zip(b0).zip(b1);
-        let dst = &mut e[j * cols..(j + 1) * cols];
-        for (o, (tk, (((p, q), r), s))) in dst.iter_mut().zip(tr.iter().zip(samples)) {
-            *o = tk - (w00 * p + w01 * q + w10 * r + w11 * s);
+        let (gxr, gyr) = (
+            gx.get(j * cols..(j + 1) * cols)?,
+            gy.get(j * cols..(j + 1) * cols)?,
+        );
+        let samples = lanes(a0).zip(lanes(a1)).zip(lanes(b0)).zip(lanes(b1));
+        let weights = lanes(tr).zip(lanes(gxr)).zip(lanes(gyr));
+        for ((((p, q), r), s), ((tk, gxk), gyk)) in samples.zip(weights) {
+            let e = tk - w11.mul_add(s, w10.mul_add(r, w01.mul_add(q, w00 * p)));
+            bx = gxk.mul_add(e, bx);
+            by = gyk.mul_add(e, by);
         }
     }
-    let m = rows * cols;
-    Some([
-        crate::track::dot(&gx[..m], &e[..m]),
-        crate::track::dot(&gy[..m], &e[..m]),
-    ])
+    Some([bx.reduce_add(), by.reduce_add()])
+}
+
+/// The slice as whole 8-lane vectors (a remainder is left out: callers pass multiples
+/// of [`LANES`]).
+pub(crate) fn lanes(s: &[f32]) -> impl Iterator<Item = f32x8> + '_ {
+    s.chunks_exact(8)
+        .map(|c| f32x8::new(c.try_into().unwrap_or([0.0; 8])))
 }
 
 /// Scharr derivatives (normalised: a unit ramp gives 1 per pixel) of the inner
-/// `cols × rows` pixels of the `(cols + 2) × (rows + 2)` patch `t`, into `gx`, `gy`
-/// (row stride `cols`).
-pub(crate) fn scharr(
+/// `cols × rows` pixels of the `(cols + 2) × (rows + 2)` patch `t`, into `gx`, `gy` (row
+/// stride `cols`, a multiple of [`LANES`]), zero outside the columns and rows `valid`;
+/// returns the structure tensor sums [Σgx², Σgx gy, Σgy²] over the valid pixels.
+pub(crate) fn scharr_tensor(
     t: &ImageView<'_, f32>,
     cols: usize,
     rows: usize,
+    valid: [core::ops::Range<usize>; 2],
     gx: &mut [f32],
     gy: &mut [f32],
-) {
-    let n = cols;
-    const A: f32 = 3.0 / 32.0;
-    const B: f32 = 10.0 / 32.0;
-    let row = |j: usize| t.row(j).and_then(|r| r.get(..n + 2)).unwrap_or(&[]);
+) -> [f32; 3] {
+    let (a, b) = (f32x8::splat(3.0 / 32.0), f32x8::splat(10.0 / 32.0));
+    let [vc, vr] = valid;
+    let mut mask = [0.0f32; GRID_COLS];
+    for (i, m) in mask.iter_mut().enumerate().take(cols) {
+        *m = if vc.contains(&i) { 1.0 } else { 0.0 };
+    }
+    let mask = mask.get(..cols).unwrap_or(&[]);
+    let (mut sxx, mut sxy, mut syy) = (f32x8::ZERO, f32x8::ZERO, f32x8::ZERO);
+    let row = |j: usize| t.row(j).and_then(|r| r.get(..cols + 2));
     for j in 0..rows {
-        let (r0, r1, r2) = (row(j), row(j + 1), row(j + 2));
-        if r0.len() < n + 2 || r1.len() < n + 2 || r2.len() < n + 2 {
+        let (Some(ox), Some(oy)) = (
+            gx.get_mut(j * cols..(j + 1) * cols),
+            gy.get_mut(j * cols..(j + 1) * cols),
+        ) else {
             continue;
-        }
-        let (ox, oy) = (&mut gx[j * n..(j + 1) * n], &mut gy[j * n..(j + 1) * n]);
-        // Horizontal difference and vertical difference rows, then the 3-tap smoothing
-        // across them; slices of equal length so the loops vectorise.
-        let (l0, q0, c0) = (&r0[..n], &r0[2..n + 2], &r0[1..n + 1]);
-        let (l1, q1) = (&r1[..n], &r1[2..n + 2]);
-        let (l2, q2, c2) = (&r2[..n], &r2[2..n + 2], &r2[1..n + 1]);
-        for (((((o, a0), b0), a1), b1), (a2, b2)) in ox
-            .iter_mut()
-            .zip(q0)
-            .zip(l0)
-            .zip(q1)
-            .zip(l1)
-            .zip(q2.iter().zip(l2))
+        };
+        let (true, Some(r0), Some(r1), Some(r2)) =
+            (vr.contains(&j), row(j), row(j + 1), row(j + 2))
+        else {
+            ox.fill(0.0);
+            oy.fill(0.0);
+            continue;
+        };
+        let (l0, c0, q0) = (&r0[..cols], &r0[1..cols + 1], &r0[2..cols + 2]);
+        let (l1, q1) = (&r1[..cols], &r1[2..cols + 2]);
+        let (l2, c2, q2) = (&r2[..cols], &r2[1..cols + 1], &r2[2..cols + 2]);
+        let top = lanes(l0).zip(lanes(c0)).zip(lanes(q0));
+        let bottom = lanes(l2).zip(lanes(c2)).zip(lanes(q2));
+        let middle = lanes(l1).zip(lanes(q1)).zip(lanes(mask));
+        let out = ox.chunks_exact_mut(8).zip(oy.chunks_exact_mut(8));
+        for (((((l0, c0), q0), ((l2, c2), q2)), ((l1, q1), m)), (ox, oy)) in
+            top.zip(bottom).zip(middle).zip(out)
         {
-            *o = A * (a0 - b0 + a2 - b2) + B * (a1 - b1);
-        }
-        for (((((o, a0), b0), a2), b2), (m2, m0)) in oy
-            .iter_mut()
-            .zip(l2)
-            .zip(l0)
-            .zip(q2)
-            .zip(q0)
-            .zip(c2.iter().zip(c0))
-        {
-            *o = A * (a0 - b0 + a2 - b2) + B * (m2 - m0);
+            let dx = m * a.mul_add((q0 - l0) + (q2 - l2), b * (q1 - l1));
+            let dy = m * a.mul_add((l2 - l0) + (q2 - q0), b * (c2 - c0));
+            ox.copy_from_slice(&dx.to_array());
+            oy.copy_from_slice(&dy.to_array());
+            sxx = dx.mul_add(dx, sxx);
+            sxy = dx.mul_add(dy, sxy);
+            syy = dy.mul_add(dy, syy);
         }
     }
+    [sxx.reduce_add(), sxy.reduce_add(), syy.reduce_add()]
 }
 
 /// Widest grid sampled: a template row of the widest window, padded to whole lanes,

@@ -3,12 +3,13 @@
 //! previous image and the moved window in the next one.
 
 use crate::patch::{
-    bilinear_clamped, bilinear_residual, cubic_clamped, sample_grid, sample_grid_cubic, scharr,
-    CUBIC_SCRATCH, GRID_COLS, GRID_ROWS, LANES,
+    bilinear_clamped, bilinear_residual, cubic_clamped, lanes, sample_grid, sample_grid_cubic,
+    scharr_tensor, CUBIC_SCRATCH, GRID_COLS, GRID_ROWS, LANES,
 };
 use crate::solve::solve_spd;
 use crate::{KltError, Pyramid};
 use relais_features::ImageView;
+use wide::f32x8;
 
 /// Largest window side.
 pub const MAX_WINDOW: usize = 31;
@@ -291,23 +292,7 @@ fn gradients(
     gx: &mut [f32],
     gy: &mut [f32],
 ) -> [f32; 3] {
-    let ws = n.next_multiple_of(LANES);
-    scharr(tv, ws, n, gx, gy);
-    let [cols, rows] = inside;
-    for jy in 0..n {
-        let row = jy * ws..(jy + 1) * ws;
-        if rows.contains(&jy) {
-            gx[row.clone()][..cols.start].fill(0.0);
-            gy[row.clone()][..cols.start].fill(0.0);
-            gx[row.clone()][cols.end..].fill(0.0);
-            gy[row][cols.end..].fill(0.0);
-        } else {
-            gx[row.clone()].fill(0.0);
-            gy[row].fill(0.0);
-        }
-    }
-    let m = n * ws;
-    tensor_sums(&gx[..m], &gy[..m])
+    scharr_tensor(tv, n.next_multiple_of(LANES), n, inside, gx, gy)
 }
 
 /// `j` (the moved window, stride `cols`) becomes T − J.
@@ -447,11 +432,11 @@ fn track_point(
                 }
             } else {
                 let (x0, y0) = (q[0] - half, q[1] - half);
-                let fused = bilinear_residual(&lj, x0, y0, ws, n, &tv, &sc.gx, &sc.gy, &mut sc.j);
+                let fused = bilinear_residual(&lj, x0, y0, ws, n, &tv, &sc.gx, &sc.gy);
                 let [bx, by] = fused.unwrap_or_else(|| {
                     sample_grid(&lj, x0, y0, ws, n, &mut sc.j);
                     subtract_from_template(&tv, n, ws, &mut sc.j);
-                    [dot(&sc.gx[..m], &sc.j[..m]), dot(&sc.gy[..m], &sc.j[..m])]
+                    dot2(&sc.gx[..m], &sc.gy[..m], &sc.j[..m])
                 });
                 let dx = (syy * bx - sxy * by) / det;
                 let dy = (sxx * by - sxy * bx) / det;
@@ -522,7 +507,7 @@ fn track_point(
             &mut sc.cubic,
         );
         subtract_from_template(&tv, n, ws, &mut sc.j);
-        let [bx, by] = [dot(&sc.gx[..m], &sc.j[..m]), dot(&sc.gy[..m], &sc.j[..m])];
+        let [bx, by] = dot2(&sc.gx[..m], &sc.gy[..m], &sc.j[..m]);
         let (mut dx, mut dy) = (0.0, 0.0);
         if det > f32::EPSILON {
             dx = (syy * bx - sxy * by) / det;
@@ -697,25 +682,12 @@ fn generic_step(
     Some(step)
 }
 
-/// Σ gx², Σ gx gy, Σ gy².
-fn tensor_sums(gx: &[f32], gy: &[f32]) -> [f32; 3] {
-    [dot(gx, gx), dot(gx, gy), dot(gy, gy)]
-}
-
-/// Σ a·b with eight lane accumulators (a reduction that vectorises).
-pub(crate) fn dot(a: &[f32], b: &[f32]) -> f32 {
-    let mut acc = [0.0f32; 8];
-    let (ca, cb) = (a.chunks_exact(8), b.chunks_exact(8));
-    let tail: f32 = ca
-        .remainder()
-        .iter()
-        .zip(cb.remainder())
-        .map(|(x, y)| x * y)
-        .sum();
-    for (x, y) in ca.zip(cb) {
-        for l in 0..8 {
-            acc[l] += x[l] * y[l];
-        }
+/// [Σ gx·e, Σ gy·e] over slices of equal length, a multiple of [`LANES`].
+fn dot2(gx: &[f32], gy: &[f32], e: &[f32]) -> [f32; 2] {
+    let (mut bx, mut by) = (f32x8::ZERO, f32x8::ZERO);
+    for ((x, y), e) in lanes(gx).zip(lanes(gy)).zip(lanes(e)) {
+        bx = x.mul_add(e, bx);
+        by = y.mul_add(e, by);
     }
-    acc.iter().sum::<f32>() + tail
+    [bx.reduce_add(), by.reduce_add()]
 }
