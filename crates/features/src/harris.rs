@@ -7,6 +7,7 @@ use crate::strongest::insert_strongest;
 use crate::zone::Rect;
 use crate::{ImageError, ImageView, Zone};
 use heapless::Vec;
+use wide::f32x8;
 
 /// Which corner measure of the structure tensor M = [[Σ Ix², Σ IxIy], [Σ IxIy, Σ Iy²]].
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -49,13 +50,13 @@ const MAX_RADIUS: usize = 16;
 
 impl HarrisConfig {
     /// Scratch (f32 elements) the response of a `width × height` image or zone needs: a
-    /// ring of blurred gradient-product rows, so it grows with the width only (the height
-    /// is accepted for symmetry with the response buffer). Saturates at `usize::MAX` for
-    /// impossible sizes (no buffer is that long).
+    /// ring of blurred gradient-product rows and a few single rows, so it grows with the
+    /// width only (the height is accepted for symmetry with the response buffer).
+    /// Saturates at `usize::MAX` for impossible sizes (no buffer is that long).
     pub fn scratch_len(width: usize, _height: usize) -> usize {
         width
             .saturating_add(2 * MAX_RADIUS)
-            .saturating_mul(3 * (2 * MAX_RADIUS + 5))
+            .saturating_mul(3 * (2 * MAX_RADIUS + 5) + 1)
     }
 
     fn radius(&self) -> Result<usize, ImageError> {
@@ -109,7 +110,7 @@ fn response_rect(
     let gy1 = (rect.y1 + r).min(h);
     let pw = gx1 - gx0;
     let ring_rows = 2 * r + 1;
-    let needed = 3 * pw * (ring_rows + 4);
+    let needed = 3 * pw * (ring_rows + 4) + pw + 2;
     if scratch.len() < needed {
         return Err(ImageError::BufferTooSmall {
             needed,
@@ -119,7 +120,8 @@ fn response_rect(
     let (ring, rest) = scratch.split_at_mut(3 * pw * ring_rows);
     let (raw, rest) = rest.split_at_mut(3 * pw);
     let (acc, rest) = rest.split_at_mut(3 * pw);
-    let mut sobel = SobelRows::new(&mut rest[..6 * pw], gx0, gx1, config.gradient);
+    let (rows, line) = rest.split_at_mut(6 * pw);
+    let mut sobel = SobelRows::new(rows, &mut line[..pw + 2], gx0, gx1, config.gradient);
     let kernel = gaussian_kernel(config.sigma, r);
     let kernel = &kernel[..ring_rows];
     let slot = |y: usize| (y - gy0) % ring_rows;
@@ -165,6 +167,51 @@ fn response_rect(
             let s = slots[yy - lo] * 3 * pw;
             &ring[s + run.start..s + run.end]
         };
+        let o = (y - rect.y0) * out_stride;
+        if hi - lo == ring_rows && n >= LANES {
+            let done = match r {
+                1 => vertical_measure::<1>(
+                    &rows,
+                    y,
+                    kernel,
+                    pw,
+                    n,
+                    config.measure,
+                    &mut out[o..o + n],
+                ),
+                2 => vertical_measure::<2>(
+                    &rows,
+                    y,
+                    kernel,
+                    pw,
+                    n,
+                    config.measure,
+                    &mut out[o..o + n],
+                ),
+                3 => vertical_measure::<3>(
+                    &rows,
+                    y,
+                    kernel,
+                    pw,
+                    n,
+                    config.measure,
+                    &mut out[o..o + n],
+                ),
+                4 => vertical_measure::<4>(
+                    &rows,
+                    y,
+                    kernel,
+                    pw,
+                    n,
+                    config.measure,
+                    &mut out[o..o + n],
+                ),
+                _ => false,
+            };
+            if done {
+                continue;
+            }
+        }
         let mut total = 1.0;
         {
             let acc = &mut acc[run.clone()];
@@ -198,7 +245,6 @@ fn response_rect(
         );
         // The measure is scale-covariant: renormalise it once instead of the three sums.
         let inv = 1.0 / total;
-        let o = (y - rect.y0) * out_stride;
         let row = &mut out[o..o + n];
         match config.measure {
             CornerMeasure::Harris { k } => {
@@ -218,6 +264,66 @@ fn response_rect(
         }
     }
     Ok(())
+}
+
+/// The vertical window of radius `R` (all 2R + 1 rows present) over the three blurred
+/// product planes at row `y`, and the measure, into `out` (the `n` outputs): eight
+/// columns at a time, each plane's taps in registers, nothing stored in between. The
+/// same operations in the same order as the scalar path, so the same values. `rows(yy)`
+/// is the planes' run of ring row `yy`: plane p's outputs at p·pw..p·pw + n. Returns
+/// false (nothing written) for a run shorter than that.
+#[allow(clippy::too_many_arguments)]
+fn vertical_measure<'r, const R: usize>(
+    rows: &impl Fn(usize) -> &'r [f32],
+    y: usize,
+    kernel: &[f32],
+    pw: usize,
+    n: usize,
+    measure: CornerMeasure,
+    out: &mut [f32],
+) -> bool {
+    let mut k = [0.0f32; 5];
+    k[..=R].copy_from_slice(&kernel[R..=2 * R]);
+    let kv = k.map(f32x8::splat);
+    // Per window row (y − R..=y + R) and plane, the plane's n outputs.
+    let mut planes: [[&[f32]; 3]; 9] = [[&[]; 3]; 9];
+    for (i, dst) in planes.iter_mut().enumerate().take(2 * R + 1) {
+        let run = rows(y + i - R);
+        for (p, d) in dst.iter_mut().enumerate() {
+            match run.get(p * pw..p * pw + n) {
+                Some(s) => *d = s,
+                None => return false,
+            }
+        }
+    }
+    let last = n - LANES;
+    let mut x = 0;
+    loop {
+        let sum = |p: usize| {
+            let mut v = kv[0] * lane(planes[R][p], x);
+            for t in 1..=R {
+                v += kv[t] * (lane(planes[R - t][p], x) + lane(planes[R + t][p], x));
+            }
+            v
+        };
+        let (a, b, c) = (sum(0), sum(1), sum(2));
+        let v = match measure {
+            CornerMeasure::Harris { k } => {
+                let tr = a + b;
+                a * b - c * c - f32x8::splat(k) * tr * tr
+            }
+            CornerMeasure::ShiTomasi => {
+                let half = f32x8::splat(0.5);
+                let (half_tr, d) = (half * (a + b), half * (a - b));
+                half_tr - (d * d + c * c).sqrt()
+            }
+        };
+        put(out, x, v);
+        if x == last {
+            return true;
+        }
+        x = (x + LANES).min(last);
+    }
 }
 
 /// The normalised Gaussian of standard deviation `sigma` on −r..=r.
@@ -242,6 +348,8 @@ fn gaussian_kernel(sigma: f32, r: usize) -> [f32; 2 * MAX_RADIUS + 1] {
 /// converted once, not three times.
 struct SobelRows<'a> {
     rows: &'a mut [f32],
+    /// One image row's pixels as f32 (pw + 2 wide).
+    line: &'a mut [f32],
     held: [usize; 3],
     gx0: usize,
     gx1: usize,
@@ -250,10 +358,17 @@ struct SobelRows<'a> {
 }
 
 impl<'a> SobelRows<'a> {
-    fn new(rows: &'a mut [f32], gx0: usize, gx1: usize, gradient: Gradient) -> Self {
+    fn new(
+        rows: &'a mut [f32],
+        line: &'a mut [f32],
+        gx0: usize,
+        gx1: usize,
+        gradient: Gradient,
+    ) -> Self {
         let (a, b) = gradient.weights();
         SobelRows {
             rows,
+            line,
             held: [usize::MAX; 3],
             gx0,
             gx1,
@@ -278,12 +393,17 @@ impl<'a> SobelRows<'a> {
                 let hi = self.gx1.min(w.saturating_sub(1));
                 if hi > lo {
                     let n = hi - lo;
-                    let (l, c, q) = (&px[lo - 1..hi - 1], &px[lo..hi], &px[lo + 1..hi + 1]);
+                    // Each pixel converted once, then the taps read the f32 line.
+                    let line = &mut self.line[..n + 2];
+                    for (v, p) in line.iter_mut().zip(&px[lo - 1..hi + 1]) {
+                        *v = f(*p);
+                    }
+                    let (l, c, q) = (&line[..n], &line[1..n + 1], &line[2..n + 2]);
                     let off = lo - self.gx0;
                     let (dd, ss) = (&mut d[off..off + n], &mut s[off..off + n]);
                     for i in 0..n {
-                        dd[i] = f(q[i]) - f(l[i]);
-                        ss[i] = a * (f(l[i]) + f(q[i])) + b * f(c[i]);
+                        dd[i] = q[i] - l[i];
+                        ss[i] = a * (l[i] + q[i]) + b * c[i];
                     }
                 }
                 for x in (self.gx0..lo).chain(hi.max(lo)..self.gx1) {
@@ -315,12 +435,23 @@ impl<'a> SobelRows<'a> {
         let part = |slot: usize, k: usize| &self.rows[(2 * slot + k) * pw..(2 * slot + k + 1) * pw];
         let (d0, d1, d2) = (part(up, 0), part(mid, 0), part(down, 0));
         let (s0, s2) = (part(up, 1), part(down, 1));
-        for i in 0..pw {
-            let gx = a * (d0[i] + d2[i]) + b * d1[i];
-            let gy = s2[i] - s0[i];
-            oxx[i] = gx * gx;
-            oyy[i] = gy * gy;
-            oxy[i] = gx * gy;
+        if pw < LANES {
+            for i in 0..pw {
+                let gx = a * (d0[i] + d2[i]) + b * d1[i];
+                let gy = s2[i] - s0[i];
+                oxx[i] = gx * gx;
+                oyy[i] = gy * gy;
+                oxy[i] = gx * gy;
+            }
+            return;
+        }
+        let (av, bv) = (f32x8::splat(a), f32x8::splat(b));
+        for i in chunk_starts(pw) {
+            let gx = av * (lane(d0, i) + lane(d2, i)) + bv * lane(d1, i);
+            let gy = lane(s2, i) - lane(s0, i);
+            put(oxx, i, gx * gx);
+            put(oyy, i, gy * gy);
+            put(oxy, i, gx * gy);
         }
     }
 }
@@ -349,21 +480,96 @@ fn blur_row(row: &[f32], out: &mut [f32], kernel: &[f32], r: usize, from: usize,
 }
 
 /// The symmetric kernel's taps over `row[lo..hi]` into `out[lo..hi]`, all taps inside
-/// (lo ≥ r, hi + r ≤ row.len()): tap pair by tap pair, element-wise, so it vectorises.
+/// (lo ≥ r, hi + r ≤ row.len()). Per output, the same operations in the same order as
+/// the sum c·v(x) + Σₜ kₜ (v(x − t) + v(x + t)), t = 1..r.
 fn blur_taps(row: &[f32], out: &mut [f32], kernel: &[f32], r: usize, lo: usize, hi: usize) {
-    let n = hi - lo;
-    let dst = &mut out[lo..hi];
-    let kc = kernel[r];
-    for (d, v) in dst.iter_mut().zip(&row[lo..hi]) {
-        *d = kc * v;
-    }
-    for t in 1..=r {
-        let kk = kernel[r + t];
-        let (left, right) = (&row[lo - t..lo - t + n], &row[lo + t..lo + t + n]);
-        for ((d, l), q) in dst.iter_mut().zip(left).zip(right) {
-            *d += kk * (l + q);
+    match r {
+        1 => blur_taps_fixed::<1>(row, out, kernel, lo, hi),
+        2 => blur_taps_fixed::<2>(row, out, kernel, lo, hi),
+        3 => blur_taps_fixed::<3>(row, out, kernel, lo, hi),
+        4 => blur_taps_fixed::<4>(row, out, kernel, lo, hi),
+        _ => {
+            // Wide windows: tap pair by tap pair over the whole run.
+            let n = hi - lo;
+            let dst = &mut out[lo..hi];
+            let kc = kernel[r];
+            for (d, v) in dst.iter_mut().zip(&row[lo..hi]) {
+                *d = kc * v;
+            }
+            for t in 1..=r {
+                let kk = kernel[r + t];
+                let (left, right) = (&row[lo - t..lo - t + n], &row[lo + t..lo + t + n]);
+                for ((d, l), q) in dst.iter_mut().zip(left).zip(right) {
+                    *d += kk * (l + q);
+                }
+            }
         }
     }
+}
+
+/// [`blur_taps`] for radius `R`: eight outputs at a time with every tap in registers; a
+/// run not a multiple of eight ends with a chunk overlapping the one before, shorter
+/// runs go one by one.
+fn blur_taps_fixed<const R: usize>(
+    row: &[f32],
+    out: &mut [f32],
+    kernel: &[f32],
+    lo: usize,
+    hi: usize,
+) {
+    let mut k = [0.0f32; 5];
+    k[..=R].copy_from_slice(&kernel[R..=2 * R]);
+    if hi < lo + LANES {
+        for x in lo..hi {
+            let mut v = k[0] * row[x];
+            for t in 1..=R {
+                v += k[t] * (row[x - t] + row[x + t]);
+            }
+            out[x] = v;
+        }
+        return;
+    }
+    let kv = k.map(f32x8::splat);
+    let last = hi - LANES;
+    let mut x = lo;
+    loop {
+        // One bounds check per chunk: the taps are constant offsets into `win`.
+        let Some(win) = row.get(x - R..x + R + LANES) else {
+            return;
+        };
+        let mut v = kv[0] * lane(win, R);
+        for t in 1..=R {
+            v += kv[t] * (lane(win, R - t) + lane(win, R + t));
+        }
+        put(out, x, v);
+        if x == last {
+            return;
+        }
+        x = (x + LANES).min(last);
+    }
+}
+
+/// Lanes of the vector kernels.
+const LANES: usize = 8;
+
+/// `s[i..i + 8]` as a vector (callers stay inside `s`: a slice past its end panics).
+#[inline(always)]
+fn lane(s: &[f32], i: usize) -> f32x8 {
+    f32x8::new(<[f32; LANES]>::try_from(&s[i..i + LANES]).unwrap_or_default())
+}
+
+/// Stores `v` into `s[i..i + 8]` (callers stay inside `s`).
+#[inline(always)]
+fn put(s: &mut [f32], i: usize, v: f32x8) {
+    s[i..i + LANES].copy_from_slice(&v.to_array());
+}
+
+/// Starts of the 8-lane chunks covering 0..n, n ≥ 8: the multiples of 8 below n − 8,
+/// then n − 8, which overlaps the chunk before when n is not a multiple of 8 (the
+/// element-wise kernels recompute those elements to the same values).
+fn chunk_starts(n: usize) -> impl Iterator<Item = usize> {
+    let last = n.saturating_sub(LANES);
+    (0..last).step_by(LANES).chain(core::iter::once(last))
 }
 
 /// Corner response of every pixel into `response` (w × h, row stride w).
@@ -415,31 +621,57 @@ pub fn best_corners<const N: usize>(
         let mut x0 = first;
         while x0 < last {
             // A run of columns at a time: the candidates (above the bar — the threshold,
-            // or the N-th best once N are kept — and strict 3×3 maxima) as a branch-free
-            // mask that vectorises, then the few candidates.
+            // or the N-th best once N are kept — and strict 3×3 maxima) as a bit mask,
+            // eight columns per vector comparison, then the few candidates by their bits.
             let x1 = (x0 + MASK_RUN).min(last);
             let bar = match best.last() {
                 Some(c) if best.is_full() => c.response.max(min_response),
                 _ => min_response,
             };
-            let mut mask = [false; MASK_RUN];
             let m = x1 - x0;
-            let (l, c, r) = (&row[x0 - 1..x1 - 1], &row[x0..x1], &row[x0 + 1..x1 + 1]);
-            let (ul, uc, ur) = (&up[x0 - 1..x1 - 1], &up[x0..x1], &up[x0 + 1..x1 + 1]);
-            let (dl, dc, dr) = (&down[x0 - 1..x1 - 1], &down[x0..x1], &down[x0 + 1..x1 + 1]);
-            for i in 0..m {
-                let v = c[i];
-                mask[i] = (v > bar)
-                    & (v > l[i])
-                    & (v > r[i])
-                    & (v > ul[i])
-                    & (v > uc[i])
-                    & (v > ur[i])
-                    & (v > dl[i])
-                    & (v > dc[i])
-                    & (v > dr[i]);
+            let (u, c, d) = (
+                &up[x0 - 1..x1 + 1],
+                &row[x0 - 1..x1 + 1],
+                &down[x0 - 1..x1 + 1],
+            );
+            let mut bits = 0u64;
+            if m >= LANES {
+                // Eight columns at a time (the last chunk overlaps the one before).
+                let bar = f32x8::splat(bar);
+                for i in chunk_starts(m) {
+                    let v = lane(c, i + 1);
+                    let gt = v.simd_gt(bar)
+                        & v.simd_gt(lane(c, i))
+                        & v.simd_gt(lane(c, i + 2))
+                        & v.simd_gt(lane(u, i))
+                        & v.simd_gt(lane(u, i + 1))
+                        & v.simd_gt(lane(u, i + 2))
+                        & v.simd_gt(lane(d, i))
+                        & v.simd_gt(lane(d, i + 1))
+                        & v.simd_gt(lane(d, i + 2));
+                    bits |= u64::from(gt.to_bitmask()) << i;
+                }
+            } else {
+                for i in 0..m {
+                    let v = c[i + 1];
+                    let max = (v > bar)
+                        & (v > c[i])
+                        & (v > c[i + 2])
+                        & (v > u[i])
+                        & (v > u[i + 1])
+                        & (v > u[i + 2])
+                        & (v > d[i])
+                        & (v > d[i + 1])
+                        & (v > d[i + 2]);
+                    bits |= u64::from(max) << i;
+                }
             }
-            let candidates = (x0..x1).zip(mask).filter(|(_, k)| *k).map(|(x, _)| x);
+            let base = x0;
+            let candidates = core::iter::successors((bits != 0).then_some(bits), |b| {
+                let rest = b & (b - 1);
+                (rest != 0).then_some(rest)
+            })
+            .map(move |b| base + b.trailing_zeros() as usize);
             x0 = x1;
             for x in candidates {
                 let v = row[x];

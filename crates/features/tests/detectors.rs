@@ -3,8 +3,8 @@
 use nalgebra::{Matrix3, Vector2};
 use relais_features::surf::{self, describe, Keypoint, SurfConfig};
 use relais_features::{
-    best_corners, corners_in_zone, harris_response, HarrisConfig, ImageError, ImageView,
-    IntegralImage, Zone,
+    best_corners, corners_in_zone, harris_response, CornerMeasure, HarrisConfig, ImageError,
+    ImageView, IntegralImage, Zone,
 };
 use relais_test_support::{texture, warp};
 
@@ -52,7 +52,9 @@ fn harris_finds_checkerboard_corners_to_subpixel() {
 
 /// The response from its definition, in f64: clamped Sobel gradients, products, a 2-D
 /// Gaussian window (truncated at ⌈2.5σ⌉, renormalised where it leaves the image).
-fn harris_by_definition(img: &[u8], w: usize, h: usize, sigma: f64, k: f64) -> Vec<f64> {
+/// The corner measure by its definition, in f64: Harris det − k tr² when `k` is given,
+/// else Shi–Tomasi's smaller eigenvalue.
+fn harris_by_definition(img: &[u8], w: usize, h: usize, sigma: f64, k: Option<f64>) -> Vec<f64> {
     let px = |x: isize, y: isize| {
         f64::from(
             img[(y.clamp(0, h as isize - 1) as usize) * w + x.clamp(0, w as isize - 1) as usize],
@@ -90,7 +92,10 @@ fn harris_by_definition(img: &[u8], w: usize, h: usize, sigma: f64, k: f64) -> V
                 }
             }
             let [a, b, c] = m.map(|v| v / total);
-            out[y as usize * w + x as usize] = a * b - c * c - k * (a + b) * (a + b);
+            out[y as usize * w + x as usize] = match k {
+                Some(k) => a * b - c * c - k * (a + b) * (a + b),
+                None => 0.5 * (a + b) - (0.25 * (a - b) * (a - b) + c * c).sqrt(),
+            };
         }
     }
     out
@@ -98,20 +103,26 @@ fn harris_by_definition(img: &[u8], w: usize, h: usize, sigma: f64, k: f64) -> V
 
 #[test]
 fn harris_response_matches_its_definition() {
-    for (w, h, sigma) in [(97, 61, 1.0f32), (40, 9, 1.5), (7, 30, 0.7)] {
+    // Window radii 3, 4, 2 and 5 (the vector kernels take 1 to 4, wider ones the loops).
+    let cases = [(97, 61, 1.0f32), (40, 9, 1.5), (7, 30, 0.7), (53, 44, 2.0)];
+    for ((w, h, sigma), k) in cases.into_iter().flat_map(|c| [(c, Some(0.04)), (c, None)]) {
         let img = texture(w, h, 8);
         let view = ImageView::new(&img, w, h, w).unwrap();
         let mut config = HarrisConfig::default();
         config.sigma = sigma;
+        config.measure = match k {
+            Some(k) => CornerMeasure::Harris { k: k as f32 },
+            None => CornerMeasure::ShiTomasi,
+        };
         let mut scratch = vec![0.0; HarrisConfig::scratch_len(w, h)];
         let mut response = vec![0.0; w * h];
         harris_response(&view, &config, &mut scratch, &mut response).unwrap();
-        let expected = harris_by_definition(&img, w, h, f64::from(sigma), 0.04);
+        let expected = harris_by_definition(&img, w, h, f64::from(sigma), k);
         let scale = expected.iter().fold(0.0f64, |m, v| m.max(v.abs()));
         for (i, (got, want)) in response.iter().zip(&expected).enumerate() {
             assert!(
                 (f64::from(*got) - want).abs() <= 1e-4 * scale,
-                "{w}x{h} σ {sigma}: pixel ({}, {}) {got} vs {want}",
+                "{w}x{h} σ {sigma} {k:?}: pixel ({}, {}) {got} vs {want}",
                 i % w,
                 i / w
             );
