@@ -3,7 +3,7 @@
 //! keypoint's frame and Gaussian-weighted (σ = 3.3s); per sub-region Σdx, Σ|dx|, Σdy,
 //! Σ|dy|; normalised to unit length (invariance to contrast).
 
-use super::hessian::{haar, haar_inside};
+use super::hessian::{haar_at, haar_inside};
 use super::Keypoint;
 use crate::IntegralImage;
 
@@ -92,7 +92,7 @@ pub fn describe_with(
                 if inside {
                     haar_inside(table, stride, x as usize, y as usize, size as usize)
                 } else {
-                    haar(ii, x as isize, y as isize, size)
+                    haar_at(ii, x, y, size as usize)
                 }
             };
             let (hx, hy) = match sampling {

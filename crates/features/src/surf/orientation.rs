@@ -2,7 +2,7 @@
 //! 6s of the keypoint (step s), Gaussian-weighted (σ = 2s), summed in a sliding window of
 //! π/3; the longest sum gives the orientation.
 
-use super::hessian::{corner_of, haar, haar_inside};
+use super::hessian::{corner_of, haar_at, haar_inside};
 use crate::IntegralImage;
 use core::f32::consts::PI;
 
@@ -36,7 +36,7 @@ pub fn orientation(ii: &IntegralImage<'_>, x: f32, y: f32, scale: f32) -> f32 {
             let (hx, hy) = if inside {
                 haar_inside(table, stride, px as usize, py as usize, size as usize)
             } else {
-                haar(ii, px as isize, py as isize, size)
+                haar_at(ii, px, py, size as usize)
             };
             let w = gauss[r2 as usize];
             let (dx, dy) = (w * hx, w * hy);
