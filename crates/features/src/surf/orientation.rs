@@ -47,15 +47,31 @@ pub fn orientation(ii: &IntegralImage<'_>, x: f32, y: f32, scale: f32) -> f32 {
             n += 1;
         }
     }
-    let samples = &mut samples[..n];
-    samples.sort_unstable_by(|a, b| a.0.total_cmp(&b.0));
-    if samples.is_empty() {
+    if n == 0 {
         return 0.0;
     }
+    // Sorted by angle through integer keys (the angle's bits in total order, then the
+    // sample's index): a sort of plain u64s, several times faster than comparing the
+    // tuples' floats.
+    let mut keys = [0u64; SAMPLES];
+    for (k, (i, s)) in keys.iter_mut().zip(samples[..n].iter().enumerate()) {
+        *k = (u64::from(order_key(s.0)) << 32) | i as u64;
+    }
+    let keys = &mut keys[..n];
+    keys.sort_unstable();
+    let unsorted = samples;
+    let mut samples = [(0.0f32, 0.0f32, 0.0f32); SAMPLES];
+    for (s, k) in samples.iter_mut().zip(keys.iter()) {
+        *s = unsorted[(*k & 0xffff_ffff) as usize];
+    }
+    let samples = &samples[..n];
     // Two pointers over the circle: the window [θ_start, θ_start + π/3).
     let (mut sx, mut sy) = (0.0f32, 0.0f32);
     let (mut best, mut best_sum) = (-1.0f32, (0.0f32, 0.0f32));
-    let mut end = 0; // samples start..start+count are in the window (indices modulo n)
+    // Samples start..start + count (indices modulo n) are in the window; `end` is the
+    // index after the last, wrapped by comparison (a division per step cost most of
+    // this loop).
+    let mut end = 0;
     let mut count = 0;
     for start in 0..n {
         if start > 0 {
@@ -68,7 +84,7 @@ pub fn orientation(ii: &IntegralImage<'_>, x: f32, y: f32, scale: f32) -> f32 {
             if count >= n {
                 break;
             }
-            let (a, dx, dy) = samples[end % n];
+            let (a, dx, dy) = samples[end];
             let mut d = a - samples[start].0;
             if d < 0.0 {
                 d += 2.0 * PI;
@@ -79,6 +95,9 @@ pub fn orientation(ii: &IntegralImage<'_>, x: f32, y: f32, scale: f32) -> f32 {
             sx += dx;
             sy += dy;
             end += 1;
+            if end == n {
+                end = 0;
+            }
             count += 1;
         }
         let length = sx * sx + sy * sy;
@@ -88,6 +107,16 @@ pub fn orientation(ii: &IntegralImage<'_>, x: f32, y: f32, scale: f32) -> f32 {
         }
     }
     libm::atan2f(best_sum.1, best_sum.0)
+}
+
+/// `v`'s bits as a u32 whose unsigned order is `f32::total_cmp`'s.
+fn order_key(v: f32) -> u32 {
+    let b = v.to_bits();
+    if b & 0x8000_0000 != 0 {
+        !b
+    } else {
+        b | 0x8000_0000
+    }
 }
 
 /// atan2 to about 2e-4 rad (a polynomial after reduction to [0, 1]): the window
