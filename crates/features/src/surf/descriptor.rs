@@ -3,7 +3,7 @@
 //! keypoint's frame and Gaussian-weighted (σ = 3.3s); per sub-region Σdx, Σ|dx|, Σdy,
 //! Σ|dy|; normalised to unit length (invariance to contrast).
 
-use super::hessian::{haar_at, haar_inside};
+use super::hessian::{haar_at, haar_inside, haar_quad_inside};
 use super::Keypoint;
 use crate::IntegralImage;
 
@@ -98,12 +98,24 @@ pub fn describe_with(
             let (hx, hy) = match sampling {
                 Sampling::Nearest => at(libm::roundf(cx), libm::roundf(cy)),
                 Sampling::Bilinear => {
-                    let (a, b) = (at(x0, y0), at(x0 + 1.0, y0));
-                    let (c, e) = (at(x0, y0 + 1.0), at(x0 + 1.0, y0 + 1.0));
-                    let blend = |p: f32, q: f32, r: f32, t: f32| {
+                    // The 2 × 2 block's footprint inside: one four-lane evaluation.
+                    let h = (size / 2) as f32;
+                    let block_inside = inside
+                        || (x0 - h >= 0.0
+                            && y0 - h >= 0.0
+                            && x0 + 1.0 + h <= ii.width() as f32
+                            && y0 + 1.0 + h <= ii.height() as f32);
+                    let (hx, hy) = if block_inside {
+                        haar_quad_inside(table, stride, x0 as usize, y0 as usize, size as usize)
+                    } else {
+                        let (a, b) = (at(x0, y0), at(x0 + 1.0, y0));
+                        let (c, e) = (at(x0, y0 + 1.0), at(x0 + 1.0, y0 + 1.0));
+                        ([a.0, b.0, c.0, e.0], [a.1, b.1, c.1, e.1])
+                    };
+                    let blend = |[p, q, r, t]: [f32; 4]| {
                         (p * (1.0 - fx) + q * fx) * (1.0 - fy) + (r * (1.0 - fx) + t * fx) * fy
                     };
-                    (blend(a.0, b.0, c.0, e.0), blend(a.1, b.1, c.1, e.1))
+                    (blend(hx), blend(hy))
                 }
             };
             let w = g[i] * g[j];

@@ -2,6 +2,7 @@
 //! for a filter of size L = 3l (l the lobe), centred on a pixel.
 
 use crate::IntegralImage;
+use wide::{f32x4, i32x4};
 
 /// Scale of Dxx / Dyy (one lobe's area, l (2l − 1)) and of Dxy (one quadrant's, l²):
 /// each lobe's sum becomes its mean, which keeps the response independent of the filter
@@ -204,6 +205,38 @@ pub(crate) fn haar_inside(
         .wrapping_add(t20)
         .wrapping_sub(t00) as i32;
     (dx as f32, dy as f32)
+}
+
+/// [`haar_inside`] at the four corners (x, y), (x + 1, y), (x, y + 1), (x + 1, y + 1) at
+/// once (the bilinear descriptor's samples), the same values: each lookup reads two
+/// adjacent table entries in two adjacent rows into the four lanes. The caller keeps
+/// the block's footprint inside the image (x ≥ size/2, x + 1 + size/2 ≤ width, and the
+/// same for y).
+pub(crate) fn haar_quad_inside(
+    table: &[u32],
+    stride: usize,
+    x: usize,
+    y: usize,
+    size: usize,
+) -> ([f32; 4], [f32; 4]) {
+    let h = size / 2;
+    let (x0, x1, x2) = (x - h, x, x + h);
+    let (y0, y1, y2) = (y - h, y, y + h);
+    let t = |x: usize, y: usize| {
+        let i = y * stride + x;
+        let (a, b) = (&table[i..i + 2], &table[i + stride..i + stride + 2]);
+        // Two's complement reinterpretation: the sums below wrap like haar_inside's.
+        i32x4::new([a[0], a[1], b[0], b[1]].map(|v| v as i32))
+    };
+    let (t00, t10, t20) = (t(x0, y0), t(x1, y0), t(x2, y0));
+    let (t01, t21) = (t(x0, y1), t(x2, y1));
+    let (t02, t12, t22) = (t(x0, y2), t(x1, y2), t(x2, y2));
+    let dx = t22 - (t12 + t12) - t20 + (t10 + t10) + t02 - t00;
+    let dy = t22 - t02 - (t21 + t21) + (t01 + t01) + t20 - t00;
+    (
+        f32x4::from_i32x4(dx).to_array(),
+        f32x4::from_i32x4(dy).to_array(),
+    )
 }
 
 /// [`haar`] at the integer corner (x, y), through [`haar_inside`] when the wavelet's
