@@ -25,6 +25,32 @@ impl Descriptor {
     }
 }
 
+/// The Gaussian weight of the samples (σ = 3.3 s), separable: g(u) g(v), for
+/// u = i − 9.5, i = 0..20 — exp(−u² / (2 · 3.3²)) as libm's `expf` gives it (a test checks
+/// every bit; computing it cost 20 `expf` calls per keypoint).
+const WEIGHT: [f32; 20] = [
+    0.015863884,
+    0.036251888,
+    0.07557387,
+    0.14372505,
+    0.24935219,
+    0.39465153,
+    0.5698155,
+    0.7505413,
+    0.9018512,
+    0.9885872,
+    0.9885872,
+    0.9018512,
+    0.7505413,
+    0.5698155,
+    0.39465153,
+    0.24935219,
+    0.14372505,
+    0.07557387,
+    0.036251888,
+    0.015863884,
+];
+
 /// How the descriptor's 400 Haar samples are taken.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 #[non_exhaustive]
@@ -61,12 +87,7 @@ pub fn describe_with(
     });
     let size = (2.0 * libm::roundf(s)).max(2.0) as isize;
     let mut d = [0.0f32; DESCRIPTOR_LEN];
-    // The Gaussian weight (σ = 3.3 s) is separable: g(u) g(v).
-    let inv_2sigma2 = 1.0 / (2.0 * 3.3 * 3.3);
-    let g: [f32; 20] = core::array::from_fn(|i| {
-        let u = i as f32 - 9.5;
-        libm::expf(-u * u * inv_2sigma2)
-    });
+    let g = &WEIGHT;
     // Whole window inside the image: unclipped lookups.
     let reach = s * 9.5 * core::f32::consts::SQRT_2 + 2.0 + size as f32 / 2.0;
     let inside = keypoint.x - reach >= 0.0
@@ -138,4 +159,20 @@ pub fn describe_with(
         d = [0.0; DESCRIPTOR_LEN];
     }
     Descriptor(d)
+}
+
+#[cfg(test)]
+mod tests {
+    #[test]
+    fn the_weight_table_is_libms() {
+        let inv_2sigma2 = 1.0f32 / (2.0 * 3.3 * 3.3);
+        for (i, g) in super::WEIGHT.iter().enumerate() {
+            let u = i as f32 - 9.5;
+            assert_eq!(
+                g.to_bits(),
+                libm::expf(-u * u * inv_2sigma2).to_bits(),
+                "i = {i}"
+            );
+        }
+    }
 }

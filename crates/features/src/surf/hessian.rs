@@ -244,8 +244,7 @@ pub(crate) fn haar_quad_inside(
 /// the border has most of its samples inside.
 pub(crate) fn haar_at(ii: &IntegralImage<'_>, x: f32, y: f32, size: usize) -> (f32, f32) {
     let h = (size / 2) as f32;
-    if x - h >= 0.0 && y - h >= 0.0 && x + h <= ii.width() as f32 && y + h <= ii.height() as f32
-    {
+    if x - h >= 0.0 && y - h >= 0.0 && x + h <= ii.width() as f32 && y + h <= ii.height() as f32 {
         haar_inside(ii.table(), ii.width() + 1, x as usize, y as usize, size)
     } else {
         haar(ii, x as isize, y as isize, size as isize)
