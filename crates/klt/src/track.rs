@@ -412,6 +412,7 @@ fn track_point(
             continue;
         }
         let mut prev_step = [0.0f32; 2];
+        let level_start = s;
         // A coarse level only seeds the next one: it stops at COARSE_EPSILON.
         let eps = if level == 0 {
             config.epsilon
@@ -422,7 +423,13 @@ fn track_point(
             let q = [c[0] + s.d[0], c[1] + s.d[1]];
             let (qx, qy) = (q[0] - PAD_F, q[1] - PAD_F);
             if !within(qx, qy, lw, lh, half) {
-                return lost(Status::OutOfImage, [qx * scale, qy * scale]);
+                if level == 0 {
+                    return lost(Status::OutOfImage, [qx * scale, qy * scale]);
+                }
+                // A coarse level that walks out of the image has diverged: drop its
+                // steps and let the finer levels start from the estimate it was given.
+                s = level_start;
+                break;
             }
             let step = if generic {
                 sample_window(level, &lj, q, &s, n, &mut sc.j, &mut sc.cubic);
