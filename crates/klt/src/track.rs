@@ -21,6 +21,10 @@ const PAD_F: f32 = crate::pyramid::PAD as f32;
 /// Update size, pixels of the level, below which a level above 0 stops: its estimate is
 /// doubled and refined on the level below, so more digits there are wasted work.
 const COARSE_EPSILON: f32 = 0.05;
+/// Size of the first bicubic refinement step, pixels, above which a second one is taken
+/// (measured on docs/klt.md's translations: the 5 px medians 0.044 → 0.042 px on coffee,
+/// 0.044 → 0.041 px on camera, at about 3 % more time).
+const BICUBIC_AGAIN: f32 = 0.01;
 
 /// The window's geometric model.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -499,32 +503,39 @@ fn track_point(
         }
         sum / valid_area
     } else {
-        // One Gauss–Newton step with bicubic sampling removes the bias of the bilinear
-        // iterations.
+        // Gauss–Newton steps with bicubic sampling remove the bias of the bilinear
+        // iterations: one, and a second when the first moved by more than
+        // BICUBIC_AGAIN (the bicubic cost function's minimum is not always reached in one).
         let [sxx, sxy, syy] = tensor;
         let det = sxx * syy - sxy * sxy;
-        grid(
-            true,
-            &lj,
-            q[0] - half,
-            q[1] - half,
-            ws,
-            n,
-            &mut sc.j,
-            &mut sc.cubic,
-        );
-        subtract_from_template(&tv, n, ws, &mut sc.j);
-        let [bx, by] = dot2(&sc.gx[..m], &sc.gy[..m], &sc.j[..m]);
+        let mut q = q;
         let (mut dx, mut dy) = (0.0, 0.0);
-        if det > f32::EPSILON {
-            dx = (syy * bx - sxy * by) / det;
-            dy = (sxx * by - sxy * bx) / det;
-        }
-        if dx.is_finite() && dy.is_finite() && dx * dx + dy * dy < 1.0 {
-            at[0] += dx;
-            at[1] += dy;
-        } else {
+        for _ in 0..2 {
+            grid(
+                true,
+                &lj,
+                q[0] - half,
+                q[1] - half,
+                ws,
+                n,
+                &mut sc.j,
+                &mut sc.cubic,
+            );
+            subtract_from_template(&tv, n, ws, &mut sc.j);
+            let [bx, by] = dot2(&sc.gx[..m], &sc.gy[..m], &sc.j[..m]);
             (dx, dy) = (0.0, 0.0);
+            if det > f32::EPSILON {
+                dx = (syy * bx - sxy * by) / det;
+                dy = (sxx * by - sxy * bx) / det;
+            }
+            if !(dx.is_finite() && dy.is_finite() && dx * dx + dy * dy < 1.0) {
+                (dx, dy) = (0.0, 0.0);
+            }
+            (at[0], at[1]) = (at[0] + dx, at[1] + dy);
+            (q[0], q[1]) = (q[0] + dx, q[1] + dy);
+            if dx * dx + dy * dy < BICUBIC_AGAIN * BICUBIC_AGAIN {
+                break;
+            }
         }
         // j holds T − J before the step; after it, T − J ≈ (T − J) − ∇T·δ.
         let mut sum = 0.0f32;
