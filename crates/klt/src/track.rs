@@ -426,12 +426,16 @@ fn track_point(
         for it in 0..config.max_iterations {
             let q = [c[0] + s.d[0], c[1] + s.d[1]];
             let (qx, qy) = (q[0] - PAD_F, q[1] - PAD_F);
-            if !within(qx, qy, lw, lh, half) {
+            // A coarse level's estimate may leave the image by a quarter window at most:
+            // beyond that it has diverged (measured on docs/klt.md's motions: fewer lost
+            // points at 15 and 30 px than with the full half window, and than with none).
+            let margin = if level > 0 { 0.25 * half } else { half };
+            if !within(qx, qy, lw, lh, margin) {
                 if level == 0 {
                     return lost(Status::OutOfImage, [qx * scale, qy * scale]);
                 }
-                // A coarse level that walks out of the image has diverged: drop its
-                // steps and let the finer levels start from the estimate it was given.
+                // Drop the diverged level's steps: the finer levels start from the
+                // estimate it was given.
                 s = level_start;
                 break;
             }
