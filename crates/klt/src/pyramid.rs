@@ -280,8 +280,6 @@ fn pyr_down_u8(image: &ImageView<'_, u8>, dst: &mut [f32], dw: usize, dh: usize)
     let (sw, sh) = (image.width(), image.height());
     let ds = dw + 2 * PAD;
     let mut v = [0u16; 2 * CHUNK + 4];
-    let mut even = [0u16; CHUNK + 2];
-    let mut odd = [0u16; CHUNK + 2];
     for y in 0..dh {
         let row = |k: usize| {
             let ry = (2 * y + k).saturating_sub(2).min(sh - 1);
@@ -320,15 +318,9 @@ fn pyr_down_u8(image: &ImageView<'_, u8>, dst: &mut [f32], dw: usize, dh: usize)
             let (left, right) = (v[off], v[off + n - 1]);
             v[..off].fill(left);
             v[off + n..count].fill(right);
-            for ((pair, e), o) in v[..count].chunks_exact(2).zip(&mut even).zip(&mut odd) {
-                *e = pair[0];
-                *o = pair[1];
-            }
-            let (e0, e1, e2) = (&even[..cw], &even[1..cw + 1], &even[2..cw + 2]);
-            let (o0, o1) = (&odd[..cw], &odd[1..cw + 1]);
-            let outs = out[x0..x0 + cw].iter_mut();
-            for (((((q, a), b), c), p), m) in outs.zip(e0).zip(e1).zip(e2).zip(o0).zip(o1) {
-                let sum = a + c + 4 * (p + m) + 6 * b;
+            // Horizontal taps at every other column: output x reads v[2x..2x + 5].
+            for (q, t) in out[x0..x0 + cw].iter_mut().zip(v[..count].windows(5).step_by(2)) {
+                let sum = t[0] + t[4] + 4 * (t[1] + t[3]) + 6 * t[2];
                 *q = f32::from(sum) * (1.0 / 256.0);
             }
         }
