@@ -319,7 +319,10 @@ fn pyr_down_u8(image: &ImageView<'_, u8>, dst: &mut [f32], dw: usize, dh: usize)
             v[..off].fill(left);
             v[off + n..count].fill(right);
             // Horizontal taps at every other column: output x reads v[2x..2x + 5].
-            for (q, t) in out[x0..x0 + cw].iter_mut().zip(v[..count].windows(5).step_by(2)) {
+            for (q, t) in out[x0..x0 + cw]
+                .iter_mut()
+                .zip(v[..count].windows(5).step_by(2))
+            {
                 let sum = t[0] + t[4] + 4 * (t[1] + t[3]) + 6 * t[2];
                 *q = f32::from(sum) * (1.0 / 256.0);
             }
