@@ -299,6 +299,44 @@ fn gradients(
     scharr_tensor(tv, n.next_multiple_of(LANES), n, inside, gx, gy)
 }
 
+/// Window columns (or rows) 0..n whose pixel lies in [edge, len − 1 − edge] of a level
+/// `len` pixels wide, the window's first pixel at level coordinate `first`.
+fn span(first: f32, len: usize, edge: f32, n: usize) -> core::ops::Range<usize> {
+    let lo = libm::ceilf(edge - first).clamp(0.0, n as f32) as usize;
+    let last = len as f32 - 1.0 - edge;
+    let hi = (libm::floorf(last - first) + 1.0).clamp(lo as f32, n as f32);
+    lo..hi as usize
+}
+
+/// The intersection of two ranges (empty at `a.start` when they do not meet).
+fn meet(a: &core::ops::Range<usize>, b: &core::ops::Range<usize>) -> core::ops::Range<usize> {
+    let lo = a.start.max(b.start);
+    lo..a.end.min(b.end).max(lo)
+}
+
+/// [Σ gx e, Σ gy e] and [Σ gx², Σ gx gy, Σ gy²] over the window's columns and rows
+/// `within` (row stride `ws`).
+fn window_sums(
+    gx: &[f32],
+    gy: &[f32],
+    e: &[f32],
+    ws: usize,
+    within: &[core::ops::Range<usize>; 2],
+) -> ([f32; 2], [f32; 3]) {
+    let (mut b, mut t) = ([0.0f32; 2], [0.0f32; 3]);
+    for jy in within[1].clone() {
+        let row = jy * ws + within[0].start..jy * ws + within[0].end;
+        for ((x, y), e) in gx[row.clone()].iter().zip(&gy[row.clone()]).zip(&e[row]) {
+            b[0] += x * e;
+            b[1] += y * e;
+            t[0] += x * x;
+            t[1] += x * y;
+            t[2] += y * y;
+        }
+    }
+    (b, t)
+}
+
 /// `j` (the moved window, stride `cols`) becomes T − J.
 fn subtract_from_template(tv: &ImageView<'_, f32>, rows: usize, cols: usize, j: &mut [f32]) {
     for r in 0..rows {
@@ -392,13 +430,10 @@ fn track_point(
         // which biases the final estimate; on the coarse levels that pixel's say helps
         // the reach more than its bias hurts, measured on 30 px motions).
         let edge = if level == 0 { 1.0 } else { 0.0 };
-        let span = |first: f32, len: usize| {
-            let lo = libm::ceilf(edge - first).clamp(0.0, n as f32) as usize;
-            let last = len as f32 - 1.0 - edge;
-            let hi = (libm::floorf(last - first) + 1.0).clamp(lo as f32, n as f32);
-            lo..hi as usize
-        };
-        valid = [span(c[0] - PAD_F - half, lw), span(c[1] - PAD_F - half, lh)];
+        valid = [
+            span(c[0] - PAD_F - half, lw, edge, n),
+            span(c[1] - PAD_F - half, lh, edge, n),
+        ];
         tensor = gradients(&tv, n, valid.clone(), &mut sc.gx, &mut sc.gy);
         template = Some(tv);
         let [sxx, sxy, syy] = tensor;
@@ -447,12 +482,33 @@ fn track_point(
                 }
             } else {
                 let (x0, y0) = (q[0] - half, q[1] - half);
-                let fused = bilinear_residual(&lj, x0, y0, ws, n, &tv, &sc.gx, &sc.gy);
-                let [bx, by] = fused.unwrap_or_else(|| {
+                // On level 0 only pixels inside the image in both windows have a say:
+                // where the moved window hangs over the edge, its repeated border pulls
+                // the estimate along the edge. (On the coarse levels the same cut cost
+                // reach at 30 px: camera 98.9 → 96.6 % tracked.)
+                let both = if level == 0 {
+                    let moved = [span(x0 - PAD_F, lw, 0.0, n), span(y0 - PAD_F, lh, 0.0, n)];
+                    [meet(&valid[0], &moved[0]), meet(&valid[1], &moved[1])]
+                } else {
+                    valid.clone()
+                };
+                let ([bx, by], [sxx, sxy, syy]) = if both == valid {
+                    let fused = bilinear_residual(&lj, x0, y0, ws, n, &tv, &sc.gx, &sc.gy);
+                    let b = fused.unwrap_or_else(|| {
+                        sample_grid(&lj, x0, y0, ws, n, &mut sc.j);
+                        subtract_from_template(&tv, n, ws, &mut sc.j);
+                        dot2(&sc.gx[..m], &sc.gy[..m], &sc.j[..m])
+                    });
+                    (b, [sxx, sxy, syy])
+                } else {
                     sample_grid(&lj, x0, y0, ws, n, &mut sc.j);
                     subtract_from_template(&tv, n, ws, &mut sc.j);
-                    dot2(&sc.gx[..m], &sc.gy[..m], &sc.j[..m])
-                });
+                    window_sums(&sc.gx, &sc.gy, &sc.j, ws, &both)
+                };
+                let det = sxx * syy - sxy * sxy;
+                if !(det > f32::EPSILON) {
+                    break;
+                }
                 let dx = (syy * bx - sxy * by) / det;
                 let dy = (sxx * by - sxy * bx) / det;
                 s.d[0] += dx;
@@ -511,7 +567,6 @@ fn track_point(
         // iterations: one, and a second when the first moved by more than
         // BICUBIC_AGAIN (the bicubic cost function's minimum is not always reached in one).
         let [sxx, sxy, syy] = tensor;
-        let det = sxx * syy - sxy * sxy;
         let mut q = q;
         let (mut dx, mut dy) = (0.0, 0.0);
         for _ in 0..2 {
@@ -526,7 +581,20 @@ fn track_point(
                 &mut sc.cubic,
             );
             subtract_from_template(&tv, n, ws, &mut sc.j);
-            let [bx, by] = dot2(&sc.gx[..m], &sc.gy[..m], &sc.j[..m]);
+            // As in the iterations, pixels outside the image in either window are left
+            // out (the bicubic taps reach one pixel further: the moved window's edge pixel
+            // too).
+            let moved = [
+                span(q[0] - half - PAD_F, w, 1.0, n),
+                span(q[1] - half - PAD_F, h, 1.0, n),
+            ];
+            let both = [meet(&valid[0], &moved[0]), meet(&valid[1], &moved[1])];
+            let ([bx, by], [sxx, sxy, syy]) = if both == valid {
+                (dot2(&sc.gx[..m], &sc.gy[..m], &sc.j[..m]), [sxx, sxy, syy])
+            } else {
+                window_sums(&sc.gx, &sc.gy, &sc.j, ws, &both)
+            };
+            let det = sxx * syy - sxy * sxy;
             (dx, dy) = (0.0, 0.0);
             if det > f32::EPSILON {
                 dx = (syy * bx - sxy * by) / det;

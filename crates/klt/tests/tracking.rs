@@ -347,6 +347,42 @@ fn points_moving_into_view_from_the_edge_are_followed() {
 }
 
 #[test]
+fn points_moving_out_towards_the_edge_are_followed() {
+    // The mirror case: B is A moved down by 6.25 px and left by 3.5 px, points within a
+    // window of the bottom edge, so the moved windows hang over it by up to 8 rows,
+    // which in B repeat the edge row; those rows must not drag the estimate along the
+    // edge.
+    let sines = |x: f64, y: f64| {
+        128.0
+            + 50.0 * (0.13 * x + 0.07 * y).sin()
+            + 40.0 * (0.11 * y - 0.09 * x + 1.0).sin()
+            + 30.0 * (0.21 * x + 0.17 * y + 2.0).sin()
+    };
+    let (dx, dy) = (-3.5, 6.25);
+    let image = |f: &dyn Fn(usize, usize) -> f64| -> Vec<u8> {
+        (0..W * H)
+            .map(|i| f(i % W, i / W).round().clamp(0.0, 255.0) as u8)
+            .collect()
+    };
+    let a = image(&|x, y| sines(x as f64, y as f64));
+    let b = image(&|x, y| sines(x as f64 - dx, y as f64 - dy));
+    let bottom = H as f32 - 1.0;
+    let pts: Vec<[f32; 2]> = [bottom - 14.0, bottom - 12.0, bottom - 10.0, bottom - 8.5]
+        .iter()
+        .flat_map(|&y| [40.0f32, 70.0, 100.0, 130.0].map(|x| [x, y]))
+        .collect();
+    let mut pair = Pair::new(3);
+    let out = pair.run(&a, &b, 3, &pts, None, &KltConfig::default());
+    for (t, p) in out.iter().zip(&pts) {
+        let e = libm_hypot(t.x - p[0] - dx as f32, t.y - p[1] - dy as f32);
+        assert!(
+            t.status == Status::Tracked && e < 0.1,
+            "{t:?} from {p:?}: {e} px"
+        );
+    }
+}
+
+#[test]
 fn statuses_say_why_a_point_was_lost() {
     let mut pair = Pair::new(3);
     let mut a = smooth(0.0, 0.0);
