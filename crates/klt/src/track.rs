@@ -451,7 +451,6 @@ fn track_point(
             continue;
         }
         let mut prev_step = [0.0f32; 2];
-        let level_start = s;
         // A coarse level only seeds the next one: it stops at COARSE_EPSILON.
         let eps = if level == 0 {
             config.epsilon
@@ -461,18 +460,14 @@ fn track_point(
         for it in 0..config.max_iterations {
             let q = [c[0] + s.d[0], c[1] + s.d[1]];
             let (qx, qy) = (q[0] - PAD_F, q[1] - PAD_F);
-            // A coarse level's estimate may leave the image by a quarter window at most:
-            // beyond that it has diverged (measured on docs/klt.md's motions: fewer lost
-            // points at 15 and 30 px than with the full half window, and than with none).
-            let margin = if level > 0 { 0.25 * half } else { half };
-            if !within(qx, qy, lw, lh, margin) {
-                if level == 0 {
-                    return lost(Status::OutOfImage, [qx * scale, qy * scale]);
-                }
-                // Drop the diverged level's steps: the finer levels start from the
-                // estimate it was given.
-                s = level_start;
-                break;
+            // A window centre more than half a window outside the image is lost, on
+            // every level. (Handing a coarse level's starting estimate down instead, as
+            // OpenCV does, kept a few more points of docs/klt.md's 30 px motions but
+            // raised the replay's vision position error from 0.029 to 0.043 m in the
+            // mean, 0.047 to 0.113 m at the 95th percentile: the points it keeps are
+            // tracked a little off and pass the forward-backward check.)
+            if !within(qx, qy, lw, lh, half) {
+                return lost(Status::OutOfImage, [qx * scale, qy * scale]);
             }
             let step = if generic {
                 sample_window(level, &lj, q, &s, n, &mut sc.j, &mut sc.cubic);
