@@ -175,6 +175,12 @@ fn gaussian_blob(w: usize, h: usize, cx: f64, cy: f64, sigma: f64) -> Vec<u8> {
 
 #[test]
 fn surf_finds_a_blob_at_its_centre_and_scale() {
+    for layers in [4, 5] {
+        blob_at_its_centre_and_scale(layers);
+    }
+}
+
+fn blob_at_its_centre_and_scale(layers: usize) {
     let (w, h) = (200, 200);
     let mut ratios = Vec::new();
     for sigma in [3.0, 5.0, 8.0] {
@@ -182,7 +188,9 @@ fn surf_finds_a_blob_at_its_centre_and_scale() {
         let view = ImageView::new(&img, w, h, w).unwrap();
         let mut table = vec![0; IntegralImage::buffer_len(w, h)];
         let ii = IntegralImage::compute(&view, &mut table).unwrap();
-        let config = SurfConfig::default().with_threshold(10.0);
+        let config = SurfConfig::default()
+            .with_threshold(10.0)
+            .with_layers(layers);
         let mut buffer = vec![0.0; config.buffer_len(w, h)];
         let kps = surf::detect::<16>(&ii, &config, &mut buffer).unwrap();
         let k = kps.first().expect("the blob is found");
@@ -198,6 +206,11 @@ fn surf_finds_a_blob_at_its_centre_and_scale() {
         // blobs, the same factor at every size.)
         ratios.push(f64::from(k.scale) / sigma);
     }
+    eprintln!("layers {layers}: scale / σ {ratios:?}");
+    let (lo, hi) = ratios
+        .iter()
+        .fold((f64::MAX, 0.0f64), |(lo, hi), r| (lo.min(*r), hi.max(*r)));
+    assert!(hi / lo < 1.15, "layers {layers}: scale / σ {ratios:?}");
 }
 
 fn describe_all(
@@ -297,6 +310,20 @@ fn bad_images_are_typed_errors() {
     );
     let mut small = [0u32; 3];
     assert!(IntegralImage::compute(&v, &mut small).is_err());
+    // SURF layers per octave outside 4..=6.
+    let img = texture(64, 64, 2);
+    let view = ImageView::new(&img, 64, 64, 64).unwrap();
+    let mut table = vec![0; IntegralImage::buffer_len(64, 64)];
+    let ii = IntegralImage::compute(&view, &mut table).unwrap();
+    for layers in [0, 3, 7] {
+        let config = SurfConfig::default().with_layers(layers);
+        let mut buffer = vec![0.0; 6 * 64 * 64];
+        assert_eq!(
+            surf::detect::<16>(&ii, &config, &mut buffer).unwrap_err(),
+            ImageError::InvalidParameter,
+            "{layers} layers"
+        );
+    }
 }
 
 #[test]

@@ -58,6 +58,9 @@ pub(crate) struct DetectArgs {
     /// Upright SURF (U-SURF): no orientation, angle 0.
     #[arg(long)]
     upright: bool,
+    /// SURF filter sizes per octave, 4 to 6 (5 is OpenCV's nOctaveLayers = 3).
+    #[arg(long, default_value_t = 4)]
+    layers: usize,
 }
 
 /// Arguments of `relais features match`.
@@ -76,6 +79,9 @@ pub(crate) struct MatchArgs {
     /// SURF Hessian threshold.
     #[arg(long, default_value_t = 400.0)]
     threshold: f32,
+    /// SURF filter sizes per octave, 4 to 6.
+    #[arg(long, default_value_t = 4)]
+    layers: usize,
 }
 
 fn load(path: &std::path::Path) -> Result<GrayImage, String> {
@@ -99,25 +105,21 @@ fn parse_zone(text: &str) -> Result<Zone, String> {
 
 fn surf_keypoints(
     view: &ImageView<'_, u8>,
-    threshold: f32,
-    upright: bool,
+    config: &SurfConfig,
     zone: Option<&Zone>,
 ) -> Result<(Vec<Keypoint>, Vec<Descriptor>), String> {
     let (w, h) = (view.width(), view.height());
     let mut table = vec![0u32; IntegralImage::buffer_len(w, h)];
     let ii = IntegralImage::compute(view, &mut table).map_err(|e| e.to_string())?;
-    let config = SurfConfig::default()
-        .with_threshold(threshold)
-        .with_upright(upright);
     let mut buffer = vec![0.0f32; config.buffer_len(w, h)];
     let kps = match zone {
         Some(z) => surf::detect_in_zones::<MAX_KEYPOINTS>(
             &ii,
-            &config,
+            config,
             core::slice::from_ref(z),
             &mut buffer,
         ),
-        None => surf::detect::<MAX_KEYPOINTS>(&ii, &config, &mut buffer),
+        None => surf::detect::<MAX_KEYPOINTS>(&ii, config, &mut buffer),
     }
     .map_err(|e| e.to_string())?;
     let descriptors = kps.iter().map(|k| describe(&ii, k)).collect();
@@ -129,7 +131,13 @@ fn detect(args: &DetectArgs) -> Result<(), String> {
     let view = image.view().map_err(|e| e.to_string())?;
     let zone = args.zone.as_deref().map(parse_zone).transpose()?;
     let (keypoints, descriptors) = match args.method {
-        Method::Surf => surf_keypoints(&view, args.threshold, args.upright, zone.as_ref())?,
+        Method::Surf => {
+            let config = SurfConfig::default()
+                .with_threshold(args.threshold)
+                .with_upright(args.upright)
+                .with_layers(args.layers);
+            surf_keypoints(&view, &config, zone.as_ref())?
+        }
         Method::Harris => {
             let (w, h) = (view.width(), view.height());
             let config = HarrisConfig::default();
@@ -183,18 +191,11 @@ fn detect(args: &DetectArgs) -> Result<(), String> {
 
 fn matches(args: &MatchArgs) -> Result<Option<serde_json::Value>, String> {
     let (a, b) = (load(&args.a)?, load(&args.b)?);
-    let (ka, da) = surf_keypoints(
-        &a.view().map_err(|e| e.to_string())?,
-        args.threshold,
-        false,
-        None,
-    )?;
-    let (kb, db) = surf_keypoints(
-        &b.view().map_err(|e| e.to_string())?,
-        args.threshold,
-        false,
-        None,
-    )?;
+    let surf = SurfConfig::default()
+        .with_threshold(args.threshold)
+        .with_layers(args.layers);
+    let (ka, da) = surf_keypoints(&a.view().map_err(|e| e.to_string())?, &surf, None)?;
+    let (kb, db) = surf_keypoints(&b.view().map_err(|e| e.to_string())?, &surf, None)?;
     let config = MatchConfig::default().with_ratio(args.ratio);
     let found = match_descriptors::<MAX_KEYPOINTS>(&da, &db, &config, |i, j| {
         ka[i].dark_blob == kb[j].dark_blob

@@ -3,7 +3,7 @@
 //! interpolation of position and scale.
 
 use super::hessian::{responses, Kernel};
-use super::{filter_size, orientation, Keypoint, SurfConfig, INTERVALS};
+use super::{filter_size, orientation, Keypoint, SurfConfig, MAX_LAYERS};
 use crate::strongest::{insert_strongest, push_strongest, sort_strongest};
 use crate::zone::Rect;
 use crate::{ImageError, IntegralImage, Zone};
@@ -114,8 +114,10 @@ fn detect_rect<const N: usize>(
     let mut previous: Option<(usize, usize, usize, usize)> = None;
     for octave in 0..config.octaves {
         let step = config.initial_step << octave;
-        let sizes: [usize; INTERVALS] = core::array::from_fn(|i| filter_size(octave, i));
-        let largest_half = (sizes[INTERVALS - 1] as isize - 1) / 2;
+        let layers = config.layers;
+        let all_sizes: [usize; MAX_LAYERS] = core::array::from_fn(|i| filter_size(octave, i));
+        let sizes = &all_sizes[..layers];
+        let largest_half = (sizes[layers - 1] as isize - 1) / 2;
         if 2 * largest_half + 1 > w.min(h) {
             break;
         }
@@ -129,9 +131,9 @@ fn detect_rect<const N: usize>(
         }
         let (nx, ny) = (k1x - k0x, k1y - k0y);
         let plane = nx * ny;
-        if buffer.len() < INTERVALS * plane {
+        if buffer.len() < layers * plane {
             return Err(ImageError::BufferTooSmall {
-                needed: INTERVALS * plane,
+                needed: layers * plane,
                 got: buffer.len(),
             });
         }
@@ -174,7 +176,7 @@ fn detect_rect<const N: usize>(
             }
         }
         let at = |i: usize, kx: usize, ky: usize| buffer[i * plane + ky * nx + kx];
-        for i in 1..INTERVALS - 1 {
+        for i in 1..layers - 1 {
             for ky in 1..ny - 1 {
                 for kx in 1..nx - 1 {
                     let v = at(i, kx, ky);

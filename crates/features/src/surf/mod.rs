@@ -44,6 +44,11 @@ pub struct SurfConfig {
     pub initial_step: usize,
     /// Skip the orientation (U-SURF, Bay et al. §4.2: faster, not rotation invariant).
     pub upright: bool,
+    /// Filter sizes per octave, 4 to [`MAX_LAYERS`] (default 4: two detection scales per
+    /// octave, as in Bay et al.). 5 is OpenCV's `nOctaveLayers = 3`: three detection scales
+    /// per octave, better repeatability and matching (docs/benchmarks.md) for about a
+    /// third more time.
+    pub layers: usize,
 }
 
 impl Default for SurfConfig {
@@ -53,12 +58,14 @@ impl Default for SurfConfig {
             octaves: 4,
             initial_step: 1,
             upright: false,
+            layers: 4,
         }
     }
 }
 
-/// Filter sizes per octave (four intervals each): 9, 15, 21, 27; 15, 27, 39, 51; …
-pub(crate) const INTERVALS: usize = 4;
+/// Most filter sizes per octave ([`SurfConfig::layers`]). With the default four: 9, 15,
+/// 21, 27; 15, 27, 39, 51; …
+pub const MAX_LAYERS: usize = 6;
 /// Most octaves supported.
 pub const MAX_OCTAVES: usize = 6;
 
@@ -84,21 +91,29 @@ impl SurfConfig {
         self
     }
 
+    /// Sets the number of filter sizes per octave.
+    #[must_use]
+    pub fn with_layers(mut self, layers: usize) -> Self {
+        self.layers = layers;
+        self
+    }
+
     /// Response buffer (f32 elements) the detector needs for a `width × height` image:
-    /// four layers of the first octave (later octaves reuse it).
+    /// the layers of the first octave (later octaves reuse it).
     pub fn buffer_len(&self, width: usize, height: usize) -> usize {
         // Saturates at `usize::MAX` for impossible sizes (no buffer is that long).
         let step = self.initial_step.max(1);
         width
             .div_ceil(step)
             .saturating_mul(height.div_ceil(step))
-            .saturating_mul(INTERVALS)
+            .saturating_mul(self.layers.clamp(1, MAX_LAYERS))
     }
 
     pub(crate) fn validate(&self) -> Result<(), ImageError> {
         let ok = self.threshold.is_finite()
             && self.threshold >= 0.0
             && (1..=MAX_OCTAVES).contains(&self.octaves)
+            && (4..=MAX_LAYERS).contains(&self.layers)
             && (1..=8).contains(&self.initial_step);
         ok.then_some(()).ok_or(ImageError::InvalidParameter)
     }
