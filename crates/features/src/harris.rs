@@ -169,43 +169,19 @@ fn response_rect(
         };
         let o = (y - rect.y0) * out_stride;
         if hi - lo == ring_rows && n >= LANES {
+            let job = VerticalJob {
+                y,
+                kernel,
+                pw,
+                n,
+                measure: config.measure,
+            };
+            let dst = &mut out[o..o + n];
             let done = match r {
-                1 => vertical_measure::<1>(
-                    &rows,
-                    y,
-                    kernel,
-                    pw,
-                    n,
-                    config.measure,
-                    &mut out[o..o + n],
-                ),
-                2 => vertical_measure::<2>(
-                    &rows,
-                    y,
-                    kernel,
-                    pw,
-                    n,
-                    config.measure,
-                    &mut out[o..o + n],
-                ),
-                3 => vertical_measure::<3>(
-                    &rows,
-                    y,
-                    kernel,
-                    pw,
-                    n,
-                    config.measure,
-                    &mut out[o..o + n],
-                ),
-                4 => vertical_measure::<4>(
-                    &rows,
-                    y,
-                    kernel,
-                    pw,
-                    n,
-                    config.measure,
-                    &mut out[o..o + n],
-                ),
+                1 => vertical_measure::<1>(&rows, &job, dst),
+                2 => vertical_measure::<2>(&rows, &job, dst),
+                3 => vertical_measure::<3>(&rows, &job, dst),
+                4 => vertical_measure::<4>(&rows, &job, dst),
                 _ => false,
             };
             if done {
@@ -266,22 +242,38 @@ fn response_rect(
     Ok(())
 }
 
+/// What [`vertical_measure`] computes: output row `y`, the Gaussian `kernel` (2r + 1
+/// taps), the planes' width `pw`, the `n` outputs per plane and the corner measure.
+#[derive(Clone, Copy)]
+struct VerticalJob<'k> {
+    y: usize,
+    kernel: &'k [f32],
+    pw: usize,
+    n: usize,
+    measure: CornerMeasure,
+}
+
 /// The vertical window of radius `R` (all 2R + 1 rows present) over the three blurred
 /// product planes at row `y`, and the measure, into `out` (the `n` outputs): eight
 /// columns at a time, each plane's taps in registers, nothing stored in between. The
 /// same operations in the same order as the scalar path, so the same values. `rows(yy)`
 /// is the planes' run of ring row `yy`: plane p's outputs at p·pw..p·pw + n. Returns
-/// false (nothing written) for a run shorter than that.
-#[allow(clippy::too_many_arguments)]
+/// false (nothing written) for a run shorter than that or fewer than eight outputs.
 fn vertical_measure<'r, const R: usize>(
     rows: &impl Fn(usize) -> &'r [f32],
-    y: usize,
-    kernel: &[f32],
-    pw: usize,
-    n: usize,
-    measure: CornerMeasure,
+    job: &VerticalJob<'_>,
     out: &mut [f32],
 ) -> bool {
+    let VerticalJob {
+        y,
+        kernel,
+        pw,
+        n,
+        measure,
+    } = *job;
+    let Some(last) = n.checked_sub(LANES) else {
+        return false;
+    };
     let mut k = [0.0f32; 5];
     k[..=R].copy_from_slice(&kernel[R..=2 * R]);
     let kv = k.map(f32x8::splat);
@@ -296,7 +288,6 @@ fn vertical_measure<'r, const R: usize>(
             }
         }
     }
-    let last = n - LANES;
     let mut x = 0;
     loop {
         let sum = |p: usize| {

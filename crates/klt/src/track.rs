@@ -23,7 +23,7 @@ const PAD_F: f32 = crate::pyramid::PAD as f32;
 const COARSE_EPSILON: f32 = 0.05;
 /// Size of the first bicubic refinement step, pixels, above which a second one is taken
 /// (measured on docs/klt.md's translations: the 5 px medians 0.044 → 0.042 px on coffee,
-/// 0.044 → 0.041 px on camera, at about 3 % more time).
+/// 0.044 → 0.042 px on camera, at about 3 % more time).
 const BICUBIC_AGAIN: f32 = 0.01;
 
 /// The window's geometric model.
@@ -314,6 +314,31 @@ fn meet(a: &core::ops::Range<usize>, b: &core::ops::Range<usize>) -> core::ops::
     lo..a.end.min(b.end).max(lo)
 }
 
+/// The template's columns and rows `valid` that are also inside the image in the moved
+/// window, whose first pixel is at level coordinates `corner` (`edge` pixels of the
+/// level's border left out as in [`span`]).
+fn in_both(
+    valid: &[core::ops::Range<usize>; 2],
+    corner: [f32; 2],
+    (lw, lh): (usize, usize),
+    edge: f32,
+    n: usize,
+) -> [core::ops::Range<usize>; 2] {
+    let moved = [span(corner[0], lw, edge, n), span(corner[1], lh, edge, n)];
+    [meet(&valid[0], &moved[0]), meet(&valid[1], &moved[1])]
+}
+
+/// The translation step δ solving [[Σgx², Σgxgy], [Σgxgy, Σgy²]] δ = [bx, by]; `None`
+/// when the tensor is singular or the step is not finite.
+fn solve2([sxx, sxy, syy]: [f32; 3], [bx, by]: [f32; 2]) -> Option<[f32; 2]> {
+    let det = sxx * syy - sxy * sxy;
+    if !(det > f32::EPSILON) {
+        return None;
+    }
+    let d = [(syy * bx - sxy * by) / det, (sxx * by - sxy * bx) / det];
+    (d[0].is_finite() && d[1].is_finite()).then_some(d)
+}
+
 /// [Σ gx e, Σ gy e] and [Σ gx², Σ gx gy, Σ gy²] over the window's columns and rows
 /// `within` (row stride `ws`).
 fn window_sums(
@@ -482,30 +507,26 @@ fn track_point(
                 // the estimate along the edge. (On the coarse levels the same cut cost
                 // reach at 30 px: camera 98.9 → 96.6 % tracked.)
                 let both = if level == 0 {
-                    let moved = [span(x0 - PAD_F, lw, 0.0, n), span(y0 - PAD_F, lh, 0.0, n)];
-                    [meet(&valid[0], &moved[0]), meet(&valid[1], &moved[1])]
+                    in_both(&valid, [x0 - PAD_F, y0 - PAD_F], (lw, lh), 0.0, n)
                 } else {
                     valid.clone()
                 };
-                let ([bx, by], [sxx, sxy, syy]) = if both == valid {
+                let (b, t) = if both == valid {
                     let fused = bilinear_residual(&lj, x0, y0, ws, n, &tv, &sc.gx, &sc.gy);
                     let b = fused.unwrap_or_else(|| {
                         sample_grid(&lj, x0, y0, ws, n, &mut sc.j);
                         subtract_from_template(&tv, n, ws, &mut sc.j);
                         dot2(&sc.gx[..m], &sc.gy[..m], &sc.j[..m])
                     });
-                    (b, [sxx, sxy, syy])
+                    (b, tensor)
                 } else {
                     sample_grid(&lj, x0, y0, ws, n, &mut sc.j);
                     subtract_from_template(&tv, n, ws, &mut sc.j);
                     window_sums(&sc.gx, &sc.gy, &sc.j, ws, &both)
                 };
-                let det = sxx * syy - sxy * sxy;
-                if !(det > f32::EPSILON) {
+                let Some([dx, dy]) = solve2(t, b) else {
                     break;
-                }
-                let dx = (syy * bx - sxy * by) / det;
-                let dy = (sxx * by - sxy * bx) / det;
+                };
                 s.d[0] += dx;
                 s.d[1] += dy;
                 [dx, dy]
@@ -561,7 +582,6 @@ fn track_point(
         // Gauss–Newton steps with bicubic sampling remove the bias of the bilinear
         // iterations: one, and a second when the first moved by more than
         // BICUBIC_AGAIN (the bicubic cost function's minimum is not always reached in one).
-        let [sxx, sxy, syy] = tensor;
         let mut q = q;
         let (mut dx, mut dy) = (0.0, 0.0);
         for _ in 0..2 {
@@ -579,25 +599,16 @@ fn track_point(
             // As in the iterations, pixels outside the image in either window are left
             // out (the bicubic taps reach one pixel further: the moved window's edge pixel
             // too).
-            let moved = [
-                span(q[0] - half - PAD_F, w, 1.0, n),
-                span(q[1] - half - PAD_F, h, 1.0, n),
-            ];
-            let both = [meet(&valid[0], &moved[0]), meet(&valid[1], &moved[1])];
-            let ([bx, by], [sxx, sxy, syy]) = if both == valid {
-                (dot2(&sc.gx[..m], &sc.gy[..m], &sc.j[..m]), [sxx, sxy, syy])
+            let corner = [q[0] - half - PAD_F, q[1] - half - PAD_F];
+            let both = in_both(&valid, corner, (w, h), 1.0, n);
+            let (b, t) = if both == valid {
+                (dot2(&sc.gx[..m], &sc.gy[..m], &sc.j[..m]), tensor)
             } else {
                 window_sums(&sc.gx, &sc.gy, &sc.j, ws, &both)
             };
-            let det = sxx * syy - sxy * sxy;
-            (dx, dy) = (0.0, 0.0);
-            if det > f32::EPSILON {
-                dx = (syy * bx - sxy * by) / det;
-                dy = (sxx * by - sxy * bx) / det;
-            }
-            if !(dx.is_finite() && dy.is_finite() && dx * dx + dy * dy < 1.0) {
-                (dx, dy) = (0.0, 0.0);
-            }
+            [dx, dy] = solve2(t, b)
+                .filter(|[x, y]| x * x + y * y < 1.0)
+                .unwrap_or([0.0; 2]);
             (at[0], at[1]) = (at[0] + dx, at[1] + dy);
             (q[0], q[1]) = (q[0] + dx, q[1] + dy);
             if dx * dx + dy * dy < BICUBIC_AGAIN * BICUBIC_AGAIN {

@@ -303,47 +303,57 @@ fn a_hint_carries_a_motion_beyond_the_pyramid() {
     }
 }
 
+/// Smooth texture everywhere (periods of 30–90 px, so every level sees it), moved by
+/// (dx, dy): grey level at pixel (x, y).
+fn sines(x: f64, y: f64, (dx, dy): (f64, f64)) -> f64 {
+    let (x, y) = (x - dx, y - dy);
+    128.0
+        + 50.0 * (0.13 * x + 0.07 * y).sin()
+        + 40.0 * (0.11 * y - 0.09 * x + 1.0).sin()
+        + 30.0 * (0.21 * x + 0.17 * y + 2.0).sin()
+}
+
+/// A W × H image of `f`, rounded to 8 bits.
+fn image_of(f: impl Fn(f64, f64) -> f64) -> Vec<u8> {
+    (0..W * H)
+        .map(|i| f((i % W) as f64, (i / W) as f64).round().clamp(0.0, 255.0) as u8)
+        .collect()
+}
+
+/// Tracks `pts` from the `sines` image to its copy moved by `shift` (through `b`, which
+/// may blank part of it) and asserts every point is tracked within `tolerance` px.
+fn follows_the_shift(
+    shift: (f64, f64),
+    b: impl Fn(f64, f64) -> f64,
+    pts: &[[f32; 2]],
+    tolerance: f32,
+) {
+    let a = image_of(|x, y| sines(x, y, (0.0, 0.0)));
+    let mut pair = Pair::new(3);
+    let out = pair.run(&a, &image_of(b), 3, pts, None, &KltConfig::default());
+    for (t, p) in out.iter().zip(pts) {
+        let e = libm_hypot(t.x - p[0] - shift.0 as f32, t.y - p[1] - shift.1 as f32);
+        assert!(
+            t.status == Status::Tracked && e < tolerance,
+            "{t:?} from {p:?}: {e} px"
+        );
+    }
+}
+
 #[test]
 fn points_moving_into_view_from_the_edge_are_followed() {
-    // Smooth texture everywhere (periods of 30–90 px, so every level sees it); B is A
-    // moved right by 12.5 px and down by 4.25 px, with the band uncovered at the left
-    // black (as a warped or panning camera image has it).
-    let sines = |x: f64, y: f64| {
-        128.0
-            + 50.0 * (0.13 * x + 0.07 * y).sin()
-            + 40.0 * (0.11 * y - 0.09 * x + 1.0).sin()
-            + 30.0 * (0.21 * x + 0.17 * y + 2.0).sin()
-    };
-    let (dx, dy) = (12.5, 4.25);
-    let image = |f: &dyn Fn(usize, usize) -> f64| -> Vec<u8> {
-        (0..W * H)
-            .map(|i| f(i % W, i / W).round().clamp(0.0, 255.0) as u8)
-            .collect()
-    };
-    let a = image(&|x, y| sines(x as f64, y as f64));
-    let b = image(&|x, y| {
-        if (x as f64) < dx {
-            0.0
-        } else {
-            sines(x as f64 - dx, y as f64 - dy)
-        }
-    });
-    // Within half a window of the left edge: most of each window hangs over it.
+    // B is A moved right by 12.5 px and down by 4.25 px, with the band uncovered at the
+    // left black (as a warped or panning camera image has it). The points are within
+    // half a window of the left edge: most of each window hangs over it.
+    let shift = (12.5, 4.25);
     let pts: Vec<[f32; 2]> = [2.0f32, 4.0, 6.0, 8.0]
         .iter()
         .flat_map(|&x| [30.0f32, 50.0, 70.0, 90.0].map(|y| [x, y]))
         .collect();
-    let mut pair = Pair::new(3);
-    let out = pair.run(&a, &b, 3, &pts, None, &KltConfig::default());
-    for (t, p) in out.iter().zip(&pts) {
-        let e = libm_hypot(t.x - p[0] - dx as f32, t.y - p[1] - dy as f32);
-        // A third to a half of each window is inside at the start and the bicubic taps
-        // meet the black band's edge: a few tenths of the interior accuracy.
-        assert!(
-            t.status == Status::Tracked && e < 0.25,
-            "{t:?} from {p:?}: {e} px"
-        );
-    }
+    // A third to a half of each window is inside at the start and the bicubic taps meet
+    // the black band's edge: a few tenths of the interior accuracy.
+    let b = |x: f64, y: f64| if x < shift.0 { 0.0 } else { sines(x, y, shift) };
+    follows_the_shift(shift, b, &pts, 0.25);
 }
 
 #[test]
@@ -351,35 +361,14 @@ fn points_moving_out_towards_the_edge_are_followed() {
     // The mirror case: B is A moved down by 6.25 px and left by 3.5 px, points within a
     // window of the bottom edge, so the moved windows hang over it by up to 8 rows,
     // which in B repeat the edge row; those rows must not drag the estimate along the
-    // edge.
-    let sines = |x: f64, y: f64| {
-        128.0
-            + 50.0 * (0.13 * x + 0.07 * y).sin()
-            + 40.0 * (0.11 * y - 0.09 * x + 1.0).sin()
-            + 30.0 * (0.21 * x + 0.17 * y + 2.0).sin()
-    };
-    let (dx, dy) = (-3.5, 6.25);
-    let image = |f: &dyn Fn(usize, usize) -> f64| -> Vec<u8> {
-        (0..W * H)
-            .map(|i| f(i % W, i / W).round().clamp(0.0, 255.0) as u8)
-            .collect()
-    };
-    let a = image(&|x, y| sines(x as f64, y as f64));
-    let b = image(&|x, y| sines(x as f64 - dx, y as f64 - dy));
+    // edge (0.54–0.61 px off when they did).
+    let shift = (-3.5, 6.25);
     let bottom = H as f32 - 1.0;
     let pts: Vec<[f32; 2]> = [bottom - 14.0, bottom - 12.0, bottom - 10.0, bottom - 8.5]
         .iter()
         .flat_map(|&y| [40.0f32, 70.0, 100.0, 130.0].map(|x| [x, y]))
         .collect();
-    let mut pair = Pair::new(3);
-    let out = pair.run(&a, &b, 3, &pts, None, &KltConfig::default());
-    for (t, p) in out.iter().zip(&pts) {
-        let e = libm_hypot(t.x - p[0] - dx as f32, t.y - p[1] - dy as f32);
-        assert!(
-            t.status == Status::Tracked && e < 0.1,
-            "{t:?} from {p:?}: {e} px"
-        );
-    }
+    follows_the_shift(shift, |x, y| sines(x, y, shift), &pts, 0.1);
 }
 
 #[test]
