@@ -15,7 +15,7 @@ mod track;
 
 pub use error::KltError;
 pub use pyramid::{Pixel, Pyramid, MAX_LEVELS};
-pub use track::{track, KltConfig, Motion, Status, Track, MAX_WINDOW};
+pub use track::{track, KltConfig, Motion, Status, Track, CONSENSUS_MIN, MAX_WINDOW};
 
 /// Pyramid levels the command line and the examples use unless told otherwise: level 0
 /// and three halvings (OpenCV's `maxLevel = 3`), enough for motions of about 60 px with

@@ -65,7 +65,34 @@ pub struct KltConfig {
     /// Track back from the result to the start and reject the point when it returns
     /// farther than this, pixels (default off).
     pub fb_threshold: Option<f32>,
+    /// Give doubtful points a second search started from their neighbours' motion: the
+    /// median displacement (beyond their hints) of the [`CONSENSUS_MIN`] nearest points
+    /// tracked with an ordinary residual (default on). Doubtful are the points lost out
+    /// of the image or to a large residual, and the tracked ones whose residual is more
+    /// than three times the median residual of all tracked points. A point whose coarse
+    /// levels went astray — a window half over the image edge, grass — is found again
+    /// when its neighbours moved alike, as they do under camera motion. The search runs
+    /// from level 1 down, then from the top level; its result replaces the first only
+    /// when it passes the same tests as any other, has a residual within three times the
+    /// median and, for a tracked point, a smaller one than before. A forward–backward
+    /// mismatch is not searched again: the check's verdict stands (searching those again
+    /// let occluded model points back into the replay's poses). Needs [`CONSENSUS_MIN`]
+    /// tracked points, and a neighbours' median of at least 1 pixel (else the search
+    /// would start where the first did).
+    pub consensus_retry: bool,
 }
+
+/// Fewest points tracked in the first pass for [`KltConfig::consensus_retry`], and the
+/// neighbours whose motion a second search starts from.
+pub const CONSENSUS_MIN: usize = 8;
+/// Residuals the median residual is taken over at most (evenly spread over the tracked
+/// points), so it needs no allocation.
+const CONSENSUS_SAMPLES: usize = 255;
+/// A tracked point whose residual exceeds this many times the median residual of the
+/// first pass is doubtful: searched again, and not a neighbour a search starts from.
+const DOUBT_FACTOR: f32 = 3.0;
+/// Top pyramid level of the first second search.
+const RETRY_TOP: usize = 1;
 
 impl Default for KltConfig {
     fn default() -> Self {
@@ -78,6 +105,7 @@ impl Default for KltConfig {
             motion: Motion::Translation,
             photometric: false,
             fb_threshold: None,
+            consensus_retry: true,
         }
     }
 }
@@ -219,20 +247,142 @@ pub fn track(
         }
     }
     let mut scratch = Scratch::new();
+    let top = prev.levels() - 1;
+    let guess = |i: usize| hints.map_or(points[i], |h| h[i]);
     for (i, (p, o)) in points.iter().zip(out.iter_mut()).enumerate() {
-        let guess = hints.map_or(*p, |h| h[i]);
-        *o = track_point(prev, next, *p, guess, config, &mut scratch);
-        if let (Status::Tracked, Some(limit)) = (o.status, config.fb_threshold) {
-            // Back from the result, with the hinted motion reversed.
-            let back_guess = [o.x - (guess[0] - p[0]), o.y - (guess[1] - p[1])];
-            let back = track_point(next, prev, [o.x, o.y], back_guess, config, &mut scratch);
-            let gap = libm::hypotf(back.x - p[0], back.y - p[1]);
-            if back.status != Status::Tracked || !(gap <= limit) {
-                o.status = Status::FbMismatch;
+        *o = track_checked(prev, next, *p, guess(i), top, config, &mut scratch);
+    }
+    if !config.consensus_retry {
+        return Ok(());
+    }
+    let Some(residual) = median_residual(out) else {
+        return Ok(());
+    };
+    let (w, h) = prev.size();
+    for i in 0..points.len() {
+        let (p, o) = (points[i], out[i]);
+        let doubtful = match o.status {
+            Status::OutOfImage | Status::LargeResidual => within(p[0], p[1], w, h, 0.0),
+            Status::Tracked => o.error.is_some_and(|e| e > DOUBT_FACTOR * residual),
+            Status::LowTexture | Status::FbMismatch => false,
+        };
+        if !doubtful {
+            continue;
+        }
+        let Some(shift) = neighbour_shift(points, out, guess, i, DOUBT_FACTOR * residual) else {
+            continue;
+        };
+        let g = guess(i);
+        let again = [g[0] + shift[0], g[1] + shift[1]];
+        // From the two finest levels first (the neighbours' motion is close to the
+        // point's, and a coarse level near the image edge can leave the image on the
+        // way), then through the whole pyramid. Points found earlier in this loop count
+        // as neighbours of the later ones.
+        let shallow = RETRY_TOP.min(top);
+        for from in core::iter::once(shallow).chain((top > shallow).then_some(top)) {
+            let second = track_checked(prev, next, p, again, from, config, &mut scratch);
+            // A found point must look like the first pass's (not doubtful itself) and,
+            // replacing a tracked one, match better.
+            let plausible = second.error.is_some_and(|e| {
+                e <= DOUBT_FACTOR * residual
+                    && (o.status != Status::Tracked || o.error.is_some_and(|first| e < first))
+            });
+            if second.status == Status::Tracked && plausible {
+                out[i] = second;
+                break;
             }
         }
     }
     Ok(())
+}
+
+/// One point from pyramid level `top` down, then the forward–backward check when it is on.
+fn track_checked(
+    prev: &Pyramid<'_>,
+    next: &Pyramid<'_>,
+    p: [f32; 2],
+    guess: [f32; 2],
+    top: usize,
+    config: &KltConfig,
+    scratch: &mut Scratch,
+) -> Track {
+    let mut o = track_point(prev, next, p, guess, top, config, scratch);
+    if let (Status::Tracked, Some(limit)) = (o.status, config.fb_threshold) {
+        // Back from the result, with the hinted motion reversed.
+        let back_guess = [o.x - (guess[0] - p[0]), o.y - (guess[1] - p[1])];
+        let back = track_point(next, prev, [o.x, o.y], back_guess, top, config, scratch);
+        let gap = libm::hypotf(back.x - p[0], back.y - p[1]);
+        if back.status != Status::Tracked || !(gap <= limit) {
+            o.status = Status::FbMismatch;
+        }
+    }
+    o
+}
+
+/// The median final residual of the tracked points (of up to [`CONSENSUS_SAMPLES`] of
+/// them, evenly spread), grey levels; `None` with fewer than [`CONSENSUS_MIN`].
+fn median_residual(out: &[Track]) -> Option<f32> {
+    let tracked = out.iter().filter(|o| o.status == Status::Tracked).count();
+    if tracked < CONSENSUS_MIN {
+        return None;
+    }
+    let mut v = [0.0f32; CONSENSUS_SAMPLES];
+    let mut n = 0;
+    let picked = out
+        .iter()
+        .filter(|o| o.status == Status::Tracked)
+        .step_by(tracked.div_ceil(CONSENSUS_SAMPLES));
+    for (slot, o) in v.iter_mut().zip(picked) {
+        *slot = o.error.unwrap_or(f32::INFINITY);
+        n += 1;
+    }
+    let v = &mut v[..n];
+    v.sort_unstable_by(f32::total_cmp);
+    Some(v[n / 2]).filter(|r| r.is_finite())
+}
+
+/// The median displacement, per axis, beyond their guesses, of the [`CONSENSUS_MIN`]
+/// tracked points nearest to point `i` (by start position) whose residual is at most
+/// `trusted`, pixels; `None` when there are fewer or the median is shorter than a pixel
+/// (a second search would start where the first did).
+fn neighbour_shift(
+    points: &[[f32; 2]],
+    out: &[Track],
+    guess: impl Fn(usize) -> [f32; 2],
+    i: usize,
+    trusted: f32,
+) -> Option<[f32; 2]> {
+    const K: usize = CONSENSUS_MIN;
+    // The K nearest so far, by squared distance: (d², dx, dy), nearest first.
+    let mut near = [(f32::INFINITY, 0.0f32, 0.0f32); K];
+    let mut found = 0;
+    let p = points[i];
+    for (j, (q, o)) in points.iter().zip(out).enumerate() {
+        let ok = j != i && o.status == Status::Tracked && o.error.is_some_and(|e| e <= trusted);
+        let d2 = (q[0] - p[0]) * (q[0] - p[0]) + (q[1] - p[1]) * (q[1] - p[1]);
+        if !ok || !(d2 < near[K - 1].0) {
+            continue;
+        }
+        let g = guess(j);
+        let mut at = K - 1;
+        while at > 0 && near[at - 1].0 > d2 {
+            near[at] = near[at - 1];
+            at -= 1;
+        }
+        near[at] = (d2, o.x - g[0], o.y - g[1]);
+        found += 1;
+    }
+    if found < K {
+        return None;
+    }
+    let median = |pick: fn(&(f32, f32, f32)) -> f32| {
+        let mut v = near.map(|n| pick(&n));
+        v.sort_unstable_by(f32::total_cmp);
+        v[K / 2]
+    };
+    let shift = [median(|n| n.1), median(|n| n.2)];
+    let finite = shift[0].is_finite() && shift[1].is_finite();
+    (finite && libm::hypotf(shift[0], shift[1]) >= 1.0).then_some(shift)
 }
 
 /// Whether (x, y) lies in the `w × h` image grown by `margin` pixels.
@@ -377,6 +527,7 @@ fn track_point(
     next: &Pyramid<'_>,
     p: [f32; 2],
     guess: [f32; 2],
+    top: usize,
     config: &KltConfig,
     sc: &mut Scratch,
 ) -> Track {
@@ -390,7 +541,7 @@ fn track_point(
     if !within(p[0], p[1], w, h, 0.0) {
         return lost(Status::OutOfImage, p);
     }
-    let top = prev.levels() - 1;
+    let top = top.min(prev.levels() - 1);
     let scale_top = (1u32 << top) as f32;
     let mut s = State {
         d: [(guess[0] - p[0]) / scale_top, (guess[1] - p[1]) / scale_top],

@@ -38,6 +38,9 @@ pub(crate) struct TrackArgs {
     /// Forward–backward check: reject points that do not return within this many pixels.
     #[arg(long, value_name = "PX")]
     fb: Option<f32>,
+    /// No second search for lost points from the tracked points' median motion.
+    #[arg(long)]
+    no_retry: bool,
     /// Largest mean absolute residual over the final window, grey levels.
     #[arg(long, default_value_t = 40.0)]
     max_residual: f32,
@@ -102,6 +105,7 @@ fn run_inner(args: &TrackArgs) -> Result<Value, String> {
     config.photometric = args.photometric;
     config.max_residual = args.max_residual;
     config.fb_threshold = args.fb;
+    config.consensus_retry = !args.no_retry;
     if args.affine {
         config.motion = Motion::Affine;
     }
