@@ -78,7 +78,8 @@ pub struct KltConfig {
     /// mismatch is not searched again: the check's verdict stands (searching those again
     /// let occluded model points back into the replay's poses). Needs [`CONSENSUS_MIN`]
     /// tracked points, and a neighbours' median of at least 1 pixel (else the search
-    /// would start where the first did).
+    /// would start where the first did). Costs at most two more searches per doubtful
+    /// point, and a scan of the points for its neighbours.
     pub consensus_retry: bool,
 }
 
