@@ -92,6 +92,8 @@ const CONSENSUS_SAMPLES: usize = 255;
 /// A tracked point whose residual exceeds this many times the median residual of the
 /// first pass is doubtful: searched again, and not a neighbour a search starts from.
 const DOUBT_FACTOR: f32 = 3.0;
+/// Points scanned at most for a doubtful point's neighbours.
+const NEIGHBOUR_SCAN: usize = 2048;
 /// Top pyramid level of the first second search.
 const RETRY_TOP: usize = 1;
 
@@ -343,8 +345,9 @@ fn median_residual(out: &[Track]) -> Option<f32> {
 }
 
 /// The median displacement, per axis, beyond their guesses, of the [`CONSENSUS_MIN`]
-/// tracked points nearest to point `i` (by start position) whose residual is at most
-/// `trusted`, pixels; `None` when there are fewer or the median is shorter than a pixel
+/// tracked points nearest to point `i` (by start position; among an even spread of
+/// [`NEIGHBOUR_SCAN`] points when there are more) whose residual is at most `trusted`,
+/// pixels; `None` when there are fewer or the median is shorter than a pixel
 /// (a second search would start where the first did).
 fn neighbour_shift(
     points: &[[f32; 2]],
@@ -358,7 +361,10 @@ fn neighbour_shift(
     let mut near = [(f32::INFINITY, 0.0f32, 0.0f32); K];
     let mut found = 0;
     let p = points[i];
-    for (j, (q, o)) in points.iter().zip(out).enumerate() {
+    // Every point below NEIGHBOUR_SCAN points, an even spread of that many above, so the
+    // retry stays linear in the number of points.
+    let stride = points.len().div_ceil(NEIGHBOUR_SCAN).max(1);
+    for (j, (q, o)) in points.iter().zip(out).enumerate().step_by(stride) {
         let ok = j != i && o.status == Status::Tracked && o.error.is_some_and(|e| e <= trusted);
         let d2 = (q[0] - p[0]) * (q[0] - p[0]) + (q[1] - p[1]) * (q[1] - p[1]);
         if !ok || !(d2 < near[K - 1].0) {
