@@ -263,10 +263,10 @@ pub fn track(
     };
     let (w, h) = prev.size();
     for i in 0..points.len() {
-        let (p, o) = (points[i], out[i]);
-        let doubtful = match o.status {
+        let (p, first) = (points[i], out[i]);
+        let doubtful = match first.status {
             Status::OutOfImage | Status::LargeResidual => within(p[0], p[1], w, h, 0.0),
-            Status::Tracked => o.error.is_some_and(|e| e > DOUBT_FACTOR * residual),
+            Status::Tracked => first.error.is_some_and(|e| e > DOUBT_FACTOR * residual),
             Status::LowTexture | Status::FbMismatch => false,
         };
         if !doubtful {
@@ -284,12 +284,9 @@ pub fn track(
         let shallow = RETRY_TOP.min(top);
         for from in core::iter::once(shallow).chain((top > shallow).then_some(top)) {
             let second = track_checked(prev, next, p, again, from, config, &mut scratch);
-            // A found point must look like the first pass's (not doubtful itself) and,
-            // replacing a tracked one, match better.
-            let plausible = second.error.is_some_and(|e| {
-                e <= DOUBT_FACTOR * residual
-                    && (o.status != Status::Tracked || o.error.is_some_and(|first| e < first))
-            });
+            // A found point must look like the first pass's, not doubtful itself (so a
+            // doubtful tracked point is replaced only by a smaller residual).
+            let plausible = second.error.is_some_and(|e| e <= DOUBT_FACTOR * residual);
             if second.status == Status::Tracked && plausible {
                 out[i] = second;
                 break;
@@ -359,6 +356,7 @@ fn neighbour_shift(
     const K: usize = CONSENSUS_MIN;
     // The K nearest so far, by squared distance: (d², dx, dy), nearest first.
     let mut near = [(f32::INFINITY, 0.0f32, 0.0f32); K];
+    // Neighbours scanned (the first K fill `near`).
     let mut found = 0;
     let p = points[i];
     // Every point below NEIGHBOUR_SCAN points, an even spread of that many above, so the
