@@ -66,7 +66,7 @@ fn track_follows_a_known_translation_and_reports_statuses() {
         assert!(item["error"].as_f64().expect("error") < 10.0, "{item}");
     }
     assert_eq!(items[3]["status"], "out_of_image");
-    // The same with the gain/bias model, a forward-backward check and hints.
+    // The same with the gain/bias model, a forward-backward check, hints and no retry.
     let hints = dir.join("hints.json");
     std::fs::write(&hints, "[[64, 46], [105, 77], [144, 96], [-16, 6]]").expect("hints");
     let (code, stdout, stderr) = relais(&[
@@ -80,6 +80,7 @@ fn track_follows_a_known_translation_and_reports_statuses() {
         "0.5",
         "--hints",
         hints.to_str().expect("path"),
+        "--no-retry",
     ]);
     assert_eq!(code, Some(0), "{stderr}");
     let v: serde_json::Value = serde_json::from_str(&stdout).expect("JSON");
