@@ -4,7 +4,7 @@
 
 use crate::patch::{
     bilinear_clamped, bilinear_residual, cubic_clamped, lanes, sample_grid, sample_grid_cubic,
-    scharr_tensor, CUBIC_SCRATCH, GRID_COLS, GRID_ROWS, LANES,
+    sample_grid_spline, scharr_tensor, CUBIC_SCRATCH, GRID_COLS, GRID_ROWS, LANES,
 };
 use crate::solve::solve_spd;
 use crate::{KltError, Pyramid};
@@ -21,10 +21,10 @@ const PAD_F: f32 = crate::pyramid::PAD as f32;
 /// Update size, pixels of the level, below which a level above 0 stops: its estimate is
 /// doubled and refined on the level below, so more digits there are wasted work.
 const COARSE_EPSILON: f32 = 0.05;
-/// Size of the first bicubic refinement step, pixels, above which a second one is taken
-/// (measured on docs/klt.md's translations: the 5 px medians 0.044 → 0.042 px on coffee,
-/// 0.044 → 0.042 px on camera, at about 3 % more time).
-const BICUBIC_AGAIN: f32 = 0.01;
+/// Size of the first spline refinement step, pixels, above which a second one is taken
+/// (measured with Catmull–Rom steps on docs/klt.md's translations: the 5 px medians
+/// 0.044 → 0.042 px on coffee and camera, at about 3 % more time).
+const REFINE_AGAIN: f32 = 0.01;
 
 /// The window's geometric model.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -561,11 +561,12 @@ fn track_point(
     // The translation model puts the level-0 window on the pixel grid (centred on the
     // pixel nearest the point: a translation is the same for every pixel of the patch,
     // so the template is read in place, not interpolated), iterates with bilinear moved
-    // windows and ends with one bicubic step (below). The coarser levels centre their
+    // windows and ends with one or two cardinal-spline steps (below). The coarser levels centre their
     // windows on the point itself (rounding there moves the window by up to 2^ℓ / 2
     // level-0 pixels, which measurably costs reach at large motions). The affine and
     // photometric models centre every window on the point and sample level 0
-    // bicubically throughout.
+    // bicubically (Catmull–Rom) throughout: the spline there raised the replay's vision
+    // registration error from 0.061 to 0.068 px (mean).
     let generic = config.photometric || config.motion == Motion::Affine;
     let mut tensor = [0.0f32; 3];
     let mut c = [0.0f32; 2];
@@ -735,14 +736,14 @@ fn track_point(
         }
         sum / valid_area
     } else {
-        // Gauss–Newton steps with bicubic sampling remove the bias of the bilinear
-        // iterations: one, and a second when the first moved by more than
-        // BICUBIC_AGAIN (the bicubic cost function's minimum is not always reached in one).
+        // Gauss–Newton steps with moved windows interpolated by the cardinal cubic spline
+        // remove the bias of the bilinear iterations (and Catmull–Rom's, which the steps
+        // used before: docs/klt.md's translation medians fell by about a third on the
+        // photographs): one, and a second when the first moved by more than REFINE_AGAIN.
         let mut q = q;
         let (mut dx, mut dy) = (0.0, 0.0);
         for _ in 0..2 {
-            grid(
-                true,
+            sample_grid_spline(
                 &lj,
                 q[0] - half,
                 q[1] - half,
@@ -753,8 +754,7 @@ fn track_point(
             );
             subtract_from_template(&tv, n, ws, &mut sc.j);
             // As in the iterations, pixels outside the image in either window are left
-            // out (the bicubic taps reach one pixel further: the moved window's edge pixel
-            // too).
+            // out (the spline's taps reach further: the moved window's edge pixel too).
             let corner = [q[0] - half - PAD_F, q[1] - half - PAD_F];
             let both = in_both(&valid, corner, (w, h), 1.0, n);
             let (b, t) = if both == valid {
@@ -767,7 +767,7 @@ fn track_point(
                 .unwrap_or([0.0; 2]);
             (at[0], at[1]) = (at[0] + dx, at[1] + dy);
             (q[0], q[1]) = (q[0] + dx, q[1] + dy);
-            if dx * dx + dy * dy < BICUBIC_AGAIN * BICUBIC_AGAIN {
+            if dx * dx + dy * dy < REFINE_AGAIN * REFINE_AGAIN {
                 break;
             }
         }
