@@ -236,8 +236,9 @@ fn cubic_weights(f: f32) -> [f32; 4] {
 /// (the truncation alone shifts a ramp by up to 0.008 px). Its phase is truer than
 /// Catmull–Rom's near the Nyquist frequency: on a noise-free photograph (coffee moved
 /// by (4.3, 2.6) px) the converged LK estimate is 0.024 px off (median) with Catmull–Rom
-/// or bilinear moved windows, 0.006 px with these. (Eight taps, or reproducing only up
-/// to parabolas, measured worse on docs/klt.md's sharp-edged procedural textures.)
+/// or bilinear moved windows, 0.006 px with these (`fixtures/klt/interpolation_bias.py`).
+/// (Eight taps, or reproducing only up to parabolas, measured worse on docs/klt.md's
+/// sharp-edged procedural textures.)
 fn spline_weights(f: f32) -> [f32; SPLINE_TAPS] {
     // Linear interpolation in a table of SPLINE_STEPS + 1 fractions: the weights are
     // smooth in f, so the table's error is below 1e-5.
