@@ -211,7 +211,8 @@ pub(crate) fn scharr_tensor(
 /// with its one-pixel ring.
 pub(crate) const GRID_COLS: usize = crate::track::MAX_WINDOW.next_multiple_of(LANES) + 2;
 pub(crate) const GRID_ROWS: usize = crate::track::MAX_WINDOW + 2;
-/// Taps per axis of [`sample_grid_spline`], at −2..=3 around the sample.
+/// Taps per axis of [`sample_grid_spline`], at −2..=3 around the sample (the most of
+/// any kernel here).
 pub(crate) const SPLINE_TAPS: usize = 6;
 /// f32 elements of the intermediate rows of [`sample_grid_cubic`] and
 /// [`sample_grid_spline`].
@@ -233,7 +234,7 @@ fn cubic_weights(f: f32) -> [f32; 4] {
 /// (Unser, "Splines: a perfect fit for signal and image processing", 1999):
 /// η(x) = Σₖ √3 (√3 − 2)^|k| β³(x − k), truncated to six taps, then corrected by the
 /// least change that makes them reproduce polynomials up to degree [`MOMENTS`] exactly
-/// (the truncation alone shifts a ramp by up to 0.008 px). Its phase is truer than
+/// (the truncation alone shifts a ramp by 0.0075 px at f = ¼). Its phase is truer than
 /// Catmull–Rom's near the Nyquist frequency: on a noise-free photograph (coffee moved
 /// by (4.3, 2.6) px) the converged LK estimate is 0.024 px off (median) with Catmull–Rom
 /// or bilinear moved windows, 0.006 px with these (`fixtures/klt/interpolation_bias.py`).
@@ -377,9 +378,7 @@ const CARDINAL: [f64; 6] = [
 ];
 
 /// [`sample_grid`] interpolated by the cardinal cubic spline ([`spline_weights`]), the
-/// edge replicated. Separable: six taps across `rows + 5` rows, then six taps down,
-/// eight columns at a time with the taps in registers when `cols` is a multiple of
-/// [`LANES`] (the windows' padded rows are).
+/// edge replicated: six taps at −2..=3 per axis.
 pub(crate) fn sample_grid_spline(
     img: &ImageView<'_, f32>,
     x0: f32,
@@ -389,32 +388,60 @@ pub(crate) fn sample_grid_spline(
     out: &mut [f32],
     tmp: &mut [f32; CUBIC_SCRATCH],
 ) {
-    const BEFORE: isize = 2;
-    const SPAN: usize = SPLINE_TAPS - 1;
-    let (fx0, fy0) = (libm::floorf(x0), libm::floorf(y0));
-    let (wx, wy) = (spline_weights(x0 - fx0), spline_weights(y0 - fy0));
+    sample_grid_separable(img, [x0, y0], (cols, rows), out, tmp, spline_weights);
+}
+
+/// [`sample_grid`] with Catmull–Rom bicubic interpolation, the edge replicated: four
+/// taps at −1..=2 per axis.
+pub(crate) fn sample_grid_cubic(
+    img: &ImageView<'_, f32>,
+    x0: f32,
+    y0: f32,
+    cols: usize,
+    rows: usize,
+    out: &mut [f32],
+    tmp: &mut [f32; CUBIC_SCRATCH],
+) {
+    sample_grid_separable(img, [x0, y0], (cols, rows), out, tmp, cubic_weights);
+}
+
+/// The `cols × rows` grid at real top-left `corner` interpolated by a separable kernel of
+/// `T` taps at −(T/2 − 1)..=T/2 whose weights for a fraction are `weights(f)`, the edge
+/// replicated: the taps across `rows + T − 1` rows into `tmp`, then the taps down. Every
+/// output is ((w₀ v₀ + w₁ v₁) + w₂ v₂) + …, in that order on every path; eight columns
+/// at a time with the taps in registers when `cols` is a multiple of [`LANES`] (the
+/// windows' padded rows are).
+fn sample_grid_separable<const T: usize>(
+    img: &ImageView<'_, f32>,
+    corner: [f32; 2],
+    (cols, rows): (usize, usize),
+    out: &mut [f32],
+    tmp: &mut [f32; CUBIC_SCRATCH],
+    weights: fn(f32) -> [f32; T],
+) {
+    let span = T - 1;
+    let (fx0, fy0) = (libm::floorf(corner[0]), libm::floorf(corner[1]));
+    let (wx, wy) = (weights(corner[0] - fx0), weights(corner[1] - fy0));
     let (vx, vy) = (wx.map(f32x8::splat), wy.map(f32x8::splat));
     let (w, h) = (img.width() as isize, img.height() as isize);
-    let (ix, iy) = (fx0 as isize - BEFORE, fy0 as isize - BEFORE);
+    let before = (T / 2 - 1) as isize;
+    let (ix, iy) = (fx0 as isize - before, fy0 as isize - before);
     let n = cols;
     let vector = n % LANES == 0;
     let inside =
-        ix >= 0 && iy >= 0 && ix + (cols + SPAN) as isize <= w && iy + (rows + SPAN) as isize <= h;
-    let mut idx = [0usize; GRID_COLS + SPAN];
-    for (i, c) in idx.iter_mut().enumerate().take(cols + SPAN) {
+        ix >= 0 && iy >= 0 && ix + (cols + span) as isize <= w && iy + (rows + span) as isize <= h;
+    let mut idx = [0usize; GRID_COLS + SPLINE_TAPS - 1];
+    for (i, c) in idx.iter_mut().enumerate().take(cols + span) {
         *c = ix.saturating_add(i as isize).clamp(0, w - 1) as usize;
     }
-    for r in 0..rows + SPAN {
+    for r in 0..rows + span {
         let ry = iy.saturating_add(r as isize).clamp(0, h - 1) as usize;
         let Some(row) = img.row(ry) else {
             continue;
         };
         let dst = &mut tmp[r * n..(r + 1) * n];
-        match row
-            .get(idx[0]..idx[0] + n + SPAN)
-            .filter(|_| inside && vector)
-        {
-            Some(src) => {
+        match row.get(idx[0]..idx[0] + n + span).filter(|_| inside) {
+            Some(src) if vector => {
                 for (i, d) in dst.chunks_exact_mut(LANES).enumerate() {
                     let at = |t: usize| lane(src, LANES * i + t);
                     let mut v = vx[0] * at(0);
@@ -424,20 +451,21 @@ pub(crate) fn sample_grid_spline(
                     d.copy_from_slice(&v.to_array());
                 }
             }
+            Some(src) => taps_into(dst, &wx, |t| &src[t..t + n]),
             None => {
                 for (i, o) in dst.iter_mut().enumerate() {
-                    *o = wx
-                        .iter()
-                        .zip(&idx[i..i + SPLINE_TAPS])
-                        .map(|(wt, &c)| wt * row[c])
-                        .sum();
+                    let mut v = wx[0] * row[idx[i]];
+                    for (wt, &c) in wx.iter().zip(&idx[i..i + T]).skip(1) {
+                        v += wt * row[c];
+                    }
+                    *o = v;
                 }
             }
         }
     }
     for j in 0..rows {
         let dst = &mut out[j * n..(j + 1) * n];
-        let src = &tmp[j * n..(j + SPLINE_TAPS) * n];
+        let src = &tmp[j * n..(j + T) * n];
         if vector {
             for (i, d) in dst.chunks_exact_mut(LANES).enumerate() {
                 let at = |t: usize| lane(src, t * n + LANES * i);
@@ -448,13 +476,19 @@ pub(crate) fn sample_grid_spline(
                 d.copy_from_slice(&v.to_array());
             }
         } else {
-            for (i, o) in dst.iter_mut().enumerate() {
-                *o = wy
-                    .iter()
-                    .enumerate()
-                    .map(|(t, wt)| wt * src[t * n + i])
-                    .sum();
-            }
+            taps_into(dst, &wy, |t| &src[t * n..(t + 1) * n]);
+        }
+    }
+}
+
+/// `dst` = Σₜ w[t] · tap(t), tap by tap over whole slices (each `dst.len()` long).
+fn taps_into<'s>(dst: &mut [f32], w: &[f32], tap: impl Fn(usize) -> &'s [f32]) {
+    for (o, v) in dst.iter_mut().zip(tap(0)) {
+        *o = w[0] * v;
+    }
+    for (t, wt) in w.iter().enumerate().skip(1) {
+        for (o, v) in dst.iter_mut().zip(tap(t)) {
+            *o += wt * v;
         }
     }
 }
@@ -482,69 +516,6 @@ pub(crate) fn cubic_clamped(img: &ImageView<'_, f32>, x: f32, y: f32) -> f32 {
         v += ky * r;
     }
     v
-}
-
-/// [`sample_grid`] with Catmull–Rom bicubic interpolation: free of the bilinear
-/// interpolation bias (which shifts LK estimates by up to a few hundredths of a pixel
-/// on smooth texture). Separable: 4 taps across `rows + 3` rows, then 4 taps down.
-pub(crate) fn sample_grid_cubic(
-    img: &ImageView<'_, f32>,
-    x0: f32,
-    y0: f32,
-    cols: usize,
-    rows: usize,
-    out: &mut [f32],
-    tmp: &mut [f32; CUBIC_SCRATCH],
-) {
-    let (fx0, fy0) = (libm::floorf(x0), libm::floorf(y0));
-    let (wx, wy) = (cubic_weights(x0 - fx0), cubic_weights(y0 - fy0));
-    let (w, h) = (img.width() as isize, img.height() as isize);
-    let (ix, iy) = (fx0 as isize, fy0 as isize);
-    let n = cols;
-    let inside =
-        fx0 >= 1.0 && fy0 >= 1.0 && ix + cols as isize + 2 <= w && iy + rows as isize + 2 <= h;
-    let mut idx = [0usize; GRID_COLS + 3];
-    for (i, c) in idx.iter_mut().enumerate().take(cols + 3) {
-        *c = (ix - 1).saturating_add(i as isize).clamp(0, w - 1) as usize;
-    }
-    for r in 0..rows + 3 {
-        let ry = (iy - 1).saturating_add(r as isize).clamp(0, h - 1) as usize;
-        let Some(row) = img.row(ry) else {
-            continue;
-        };
-        let dst = &mut tmp[r * n..(r + 1) * n];
-        if inside {
-            let base = idx[0];
-            let (a, b, c, d) = (
-                &row[base..base + n],
-                &row[base + 1..base + n + 1],
-                &row[base + 2..base + n + 2],
-                &row[base + 3..base + n + 3],
-            );
-            for ((((o, a), b), c), d) in dst.iter_mut().zip(a).zip(b).zip(c).zip(d) {
-                *o = wx[0] * a + wx[1] * b + wx[2] * c + wx[3] * d;
-            }
-        } else {
-            for (i, o) in dst.iter_mut().enumerate() {
-                *o = wx[0] * row[idx[i]]
-                    + wx[1] * row[idx[i + 1]]
-                    + wx[2] * row[idx[i + 2]]
-                    + wx[3] * row[idx[i + 3]];
-            }
-        }
-    }
-    for j in 0..rows {
-        let dst = &mut out[j * n..(j + 1) * n];
-        let (a, b, c, d) = (
-            &tmp[j * n..(j + 1) * n],
-            &tmp[(j + 1) * n..(j + 2) * n],
-            &tmp[(j + 2) * n..(j + 3) * n],
-            &tmp[(j + 3) * n..(j + 4) * n],
-        );
-        for ((((o, a), b), c), d) in dst.iter_mut().zip(a).zip(b).zip(c).zip(d) {
-            *o = wy[0] * a + wy[1] * b + wy[2] * c + wy[3] * d;
-        }
-    }
 }
 
 #[cfg(test)]

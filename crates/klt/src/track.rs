@@ -356,8 +356,6 @@ fn neighbour_shift(
     const K: usize = CONSENSUS_MIN;
     // The K nearest so far, by squared distance: (d², dx, dy), nearest first.
     let mut near = [(f32::INFINITY, 0.0f32, 0.0f32); K];
-    // Neighbours scanned (the first K fill `near`).
-    let mut found = 0;
     let p = points[i];
     // Every point below NEIGHBOUR_SCAN points, an even spread of that many above, so the
     // retry stays linear in the number of points.
@@ -375,9 +373,9 @@ fn neighbour_shift(
             at -= 1;
         }
         near[at] = (d2, o.x - g[0], o.y - g[1]);
-        found += 1;
     }
-    if found < K {
+    // Fewer than K neighbours leave the last slot empty.
+    if near[K - 1].0 == f32::INFINITY {
         return None;
     }
     let median = |pick: fn(&(f32, f32, f32)) -> f32| {

@@ -58,7 +58,7 @@ pub(crate) struct DetectArgs {
     /// Upright SURF (U-SURF): no orientation, angle 0.
     #[arg(long)]
     upright: bool,
-    /// SURF filter sizes per octave, 4 to 6 (5 is OpenCV's nOctaveLayers = 3).
+    /// SURF filter sizes per octave, 4 to 6 (5: three detection scales per octave).
     #[arg(long, default_value_t = 4)]
     layers: usize,
 }

@@ -45,9 +45,11 @@ pub struct SurfConfig {
     /// Skip the orientation (U-SURF, Bay et al. §4.2: faster, not rotation invariant).
     pub upright: bool,
     /// Filter sizes per octave, 4 to [`MAX_LAYERS`] (default 4: two detection scales per
-    /// octave, as in Bay et al.). 5 is OpenCV's `nOctaveLayers = 3`: three detection scales
-    /// per octave, better repeatability and matching (docs/benchmarks.md) for about a
-    /// third more time.
+    /// octave, as in Bay et al.). 5 detects three scales per octave, as many as OpenCV's
+    /// `nOctaveLayers = 3`, but on Bay et al.'s sizes, whose octaves overlap: the sizes 27,
+    /// 51, 99, … are detected in two octaves, at two sampling steps. That gives better
+    /// repeatability and matching (docs/benchmarks.md; dropping the repeated scales lost
+    /// it) for about a third more time.
     pub layers: usize,
 }
 
