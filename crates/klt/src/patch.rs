@@ -2,7 +2,7 @@
 //! derivatives.
 
 use relais_features::ImageView;
-use wide::f32x8;
+use wide::{f32x4, f32x8};
 
 /// Value at a real position with the edge replicated outside the image.
 pub(crate) fn bilinear_clamped(img: &ImageView<'_, f32>, x: f32, y: f32) -> f32 {
@@ -154,6 +154,11 @@ pub(crate) fn lanes(s: &[f32]) -> impl Iterator<Item = f32x8> + '_ {
 /// `cols × rows` pixels of the `(cols + 2) × (rows + 2)` patch `t`, into `gx`, `gy` (row
 /// stride `cols`, a multiple of [`LANES`]), zero outside the columns and rows `valid`;
 /// returns the structure tensor sums [Σgx², Σgx gy, Σgy²] over the valid pixels.
+///
+/// Separably, four columns at a time down the patch: each patch row is read once for
+/// its horizontal difference d = I(x+1) − I(x−1) and smoothing s = 3 I(x−1) + 10 I(x) +
+/// 3 I(x+1) (over 32), kept in registers for the two output rows below it, so that
+/// gx = 3 d(y−1) + 10 d(y) + 3 d(y+1) and gy = s(y+1) − s(y−1) (over 32).
 pub(crate) fn scharr_tensor(
     t: &ImageView<'_, f32>,
     cols: usize,
@@ -162,46 +167,49 @@ pub(crate) fn scharr_tensor(
     gx: &mut [f32],
     gy: &mut [f32],
 ) -> [f32; 3] {
-    let (a, b) = (f32x8::splat(3.0 / 32.0), f32x8::splat(10.0 / 32.0));
+    let (a, b) = (f32x4::splat(3.0 / 32.0), f32x4::splat(10.0 / 32.0));
     let [vc, vr] = valid;
-    let mut mask = [0.0f32; GRID_COLS];
-    for (i, m) in mask.iter_mut().enumerate().take(cols) {
-        *m = if vc.contains(&i) { 1.0 } else { 0.0 };
+    let vr = vr.start.min(rows)..vr.end.min(rows);
+    for j in (0..vr.start).chain(vr.end..rows) {
+        for g in [&mut *gx, &mut *gy] {
+            if let Some(r) = g.get_mut(j * cols..(j + 1) * cols) {
+                r.fill(0.0);
+            }
+        }
     }
-    let mask = mask.get(..cols).unwrap_or(&[]);
-    let (mut sxx, mut sxy, mut syy) = (f32x8::ZERO, f32x8::ZERO, f32x8::ZERO);
-    let row = |j: usize| t.row(j).and_then(|r| r.get(..cols + 2));
-    for j in 0..rows {
-        let (Some(ox), Some(oy)) = (
-            gx.get_mut(j * cols..(j + 1) * cols),
-            gy.get_mut(j * cols..(j + 1) * cols),
-        ) else {
-            continue;
+    // Patch row r's (d, s) over the strip's four columns x..x + 4 (zero for a row the
+    // patch does not have: it has them all, being (cols + 2) × (rows + 2)).
+    let ds = |r: usize, x: usize| {
+        let Some(px) = t.row(r).and_then(|p| p.get(x..x + 6)) else {
+            return (f32x4::ZERO, f32x4::ZERO);
         };
-        let (true, Some(r0), Some(r1), Some(r2)) =
-            (vr.contains(&j), row(j), row(j + 1), row(j + 2))
-        else {
-            ox.fill(0.0);
-            oy.fill(0.0);
-            continue;
-        };
-        let (l0, c0, q0) = (&r0[..cols], &r0[1..cols + 1], &r0[2..cols + 2]);
-        let (l1, q1) = (&r1[..cols], &r1[2..cols + 2]);
-        let (l2, c2, q2) = (&r2[..cols], &r2[1..cols + 1], &r2[2..cols + 2]);
-        let top = lanes(l0).zip(lanes(c0)).zip(lanes(q0));
-        let bottom = lanes(l2).zip(lanes(c2)).zip(lanes(q2));
-        let middle = lanes(l1).zip(lanes(q1)).zip(lanes(mask));
-        let out = ox.chunks_exact_mut(8).zip(oy.chunks_exact_mut(8));
-        for (((((l0, c0), q0), ((l2, c2), q2)), ((l1, q1), m)), (ox, oy)) in
-            top.zip(bottom).zip(middle).zip(out)
-        {
-            let dx = m * a.mul_add((q0 - l0) + (q2 - l2), b * (q1 - l1));
-            let dy = m * a.mul_add((l2 - l0) + (q2 - q0), b * (c2 - c0));
-            ox.copy_from_slice(&dx.to_array());
-            oy.copy_from_slice(&dy.to_array());
+        let at = |i: usize| f32x4::new(px[i..i + 4].try_into().unwrap_or([0.0; 4]));
+        let (l, c, q) = (at(0), at(1), at(2));
+        (q - l, a.mul_add(l + q, b * c))
+    };
+    let (mut sxx, mut sxy, mut syy) = (f32x4::ZERO, f32x4::ZERO, f32x4::ZERO);
+    for x in (0..cols).step_by(4) {
+        let m = f32x4::new(core::array::from_fn(|i| {
+            if vc.contains(&(x + i)) {
+                1.0
+            } else {
+                0.0
+            }
+        }));
+        let (mut above, mut here) = (ds(vr.start, x), ds(vr.start + 1, x));
+        for j in vr.clone() {
+            let below = ds(j + 2, x);
+            let dx = m * a.mul_add(above.0 + below.0, b * here.0);
+            let dy = m * (below.1 - above.1);
+            let at = j * cols + x..j * cols + x + 4;
+            if let (Some(ox), Some(oy)) = (gx.get_mut(at.clone()), gy.get_mut(at)) {
+                ox.copy_from_slice(&dx.to_array());
+                oy.copy_from_slice(&dy.to_array());
+            }
             sxx = dx.mul_add(dx, sxx);
             sxy = dx.mul_add(dy, sxy);
             syy = dy.mul_add(dy, syy);
+            (above, here) = (here, below);
         }
     }
     [sxx.reduce_add(), sxy.reduce_add(), syy.reduce_add()]
@@ -520,8 +528,50 @@ pub(crate) fn cubic_clamped(img: &ImageView<'_, f32>, x: f32, y: f32) -> f32 {
 
 #[cfg(test)]
 mod tests {
-    use super::{sample_grid_spline, spline_weight_row, spline_weights, CARDINAL, CUBIC_SCRATCH};
+    use super::{
+        sample_grid_spline, scharr_tensor, spline_weight_row, spline_weights, CARDINAL,
+        CUBIC_SCRATCH,
+    };
     use relais_features::ImageView;
+
+    #[test]
+    fn the_separable_scharr_matches_the_3x3_kernel_and_zeroes_what_is_not_valid() {
+        // A 21-row window padded to 24 columns, in a patch with its ring and a wider
+        // stride; pseudo-random grey levels.
+        let (cols, rows, stride) = (24, 21, 30);
+        let patch: Vec<f32> = (0..stride * (rows + 2))
+            .map(|i| ((i * 7919 + 13) % 251) as f32)
+            .collect();
+        let t = ImageView::new(&patch, cols + 2, rows + 2, stride).unwrap();
+        let at = |x: usize, y: usize| patch[y * stride + x];
+        for valid in [[0..21, 0..21], [3..17, 2..20], [0..21, 5..6], [4..4, 0..21]] {
+            let (mut gx, mut gy) = (vec![f32::NAN; cols * rows], vec![f32::NAN; cols * rows]);
+            let sums = scharr_tensor(&t, cols, rows, valid.clone(), &mut gx, &mut gy);
+            let mut want = [0.0f64; 3];
+            for y in 0..rows {
+                for x in 0..cols {
+                    let (mut dx, mut dy) = (0.0, 0.0);
+                    if valid[0].contains(&x) && valid[1].contains(&y) {
+                        // Scharr: [3 10 3] across, [−1 0 1] along, over 32.
+                        for (k, w) in [(0, 3.0), (1, 10.0), (2, 3.0)] {
+                            dx += w * (at(x + 2, y + k) - at(x, y + k)) / 32.0;
+                            dy += w * (at(x + k, y + 2) - at(x + k, y)) / 32.0;
+                        }
+                    }
+                    let i = y * cols + x;
+                    assert!((gx[i] - dx).abs() < 1e-3, "{valid:?} gx ({x}, {y})");
+                    assert!((gy[i] - dy).abs() < 1e-3, "{valid:?} gy ({x}, {y})");
+                    let (dx, dy) = (f64::from(dx), f64::from(dy));
+                    want[0] += dx * dx;
+                    want[1] += dx * dy;
+                    want[2] += dy * dy;
+                }
+            }
+            for (got, want) in sums.iter().zip(want) {
+                assert!((f64::from(*got) - want).abs() <= 1e-5 * want.abs().max(1.0));
+            }
+        }
+    }
 
     #[test]
     fn the_cardinal_table_is_sqrt3_times_powers_of_its_pole() {

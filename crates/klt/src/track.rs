@@ -18,9 +18,17 @@ const MAX_STRIDE: usize = MAX_WINDOW.next_multiple_of(LANES);
 const PATCH: usize = GRID_ROWS * GRID_COLS;
 const WIN: usize = MAX_WINDOW * MAX_STRIDE;
 const PAD_F: f32 = crate::pyramid::PAD as f32;
-/// Update size, pixels of the level, below which a level above 0 stops: its estimate is
-/// doubled and refined on the level below, so more digits there are wasted work.
+/// Update size, pixels of the level, below which a level above 0 stops with the
+/// photometric or affine model: its estimate is doubled and refined on the level below,
+/// so more digits there are wasted work.
 const COARSE_EPSILON: f32 = 0.05;
+/// The same for the translation model, whose coarse levels seed only a displacement:
+/// 0.2 px of level 1 is 0.4 px of level 0, well inside a 21-pixel window's reach. On
+/// docs/klt.md's geometric cells the sums of the medians and 90th percentiles moved by
+/// under 0.003 px and every point stayed tracked, and pyramids + tracking took 5–9 %
+/// less time. (With the photometric model, which the replay uses, the same 0.2 raised
+/// the replay's vision position error at the 95th percentile from 0.047 to 0.051 m.)
+const COARSE_EPSILON_TRANSLATION: f32 = 0.2;
 /// Size of the first spline refinement step, pixels, above which a second one is taken
 /// (measured with Catmull–Rom steps on docs/klt.md's translations: the 5 px medians
 /// 0.044 → 0.042 px on coffee and camera, at about 3 % more time).
@@ -556,12 +564,13 @@ fn track_point(
     let ws = n.next_multiple_of(LANES);
     let m = n * ws;
     let half = (n / 2) as f32;
-    // The translation model puts the level-0 window on the pixel grid (centred on the
+    // The translation model puts every level's window on the pixel grid (centred on the
     // pixel nearest the point: a translation is the same for every pixel of the patch,
     // so the template is read in place, not interpolated), iterates with bilinear moved
-    // windows and ends with one or two cardinal-spline steps (below). The coarser levels centre their
-    // windows on the point itself (rounding there moves the window by up to 2^ℓ / 2
-    // level-0 pixels, which measurably costs reach at large motions). The affine and
+    // windows and ends with one or two cardinal-spline steps on level 0 (below). (On the
+    // coarse levels that moves the window by up to 2^ℓ / 2 level-0 pixels; before the
+    // consensus retry it cost reach at 30 px, camera 98.5 → 97.7 % tracked, and with it
+    // every point of docs/klt.md's geometric cells is tracked.) The affine and
     // photometric models centre every window on the point and sample level 0
     // bicubically (Catmull–Rom) throughout: the spline there raised the replay's vision
     // registration error from 0.061 to 0.068 px (mean).
@@ -583,7 +592,7 @@ fn track_point(
         c = [p[0] / scale + PAD_F, p[1] / scale + PAD_F];
         // Top-left of the template patch (with its ring).
         let origin = |c: f32| c - half - 1.0;
-        let in_place = if generic || level > 0 {
+        let in_place = if generic {
             None
         } else {
             c = [libm::roundf(c[0]), libm::roundf(c[1])];
@@ -631,11 +640,11 @@ fn track_point(
             continue;
         }
         let mut prev_step = [0.0f32; 2];
-        // A coarse level only seeds the next one: it stops at COARSE_EPSILON.
-        let eps = if level == 0 {
-            config.epsilon
-        } else {
-            config.epsilon.max(COARSE_EPSILON)
+        // A coarse level only seeds the next one: it stops at COARSE_EPSILON(_TRANSLATION).
+        let eps = match (level, generic) {
+            (0, _) => config.epsilon,
+            (_, true) => config.epsilon.max(COARSE_EPSILON),
+            (_, false) => config.epsilon.max(COARSE_EPSILON_TRANSLATION),
         };
         for it in 0..config.max_iterations {
             let q = [c[0] + s.d[0], c[1] + s.d[1]];
