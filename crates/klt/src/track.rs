@@ -29,10 +29,13 @@ const COARSE_EPSILON: f32 = 0.05;
 /// less time. (With the photometric model, which the replay uses, the same 0.2 raised
 /// the replay's vision position error at the 95th percentile from 0.047 to 0.051 m.)
 const COARSE_EPSILON_TRANSLATION: f32 = 0.2;
-/// Size of the first spline refinement step, pixels, above which a second one is taken
-/// (measured with Catmull–Rom steps on docs/klt.md's translations: the 5 px medians
-/// 0.044 → 0.042 px on coffee and camera, at about 3 % more time).
-const REFINE_AGAIN: f32 = 0.01;
+/// Size of the first spline refinement step, pixels, above which a second one is taken.
+/// (A second step at all: with Catmull–Rom steps, docs/klt.md's 5 px medians 0.044 →
+/// 0.042 px on coffee and camera. With the spline, 0.03 instead of 0.01 left the sums of
+/// the geometric cells' medians and 90th percentiles as they were (2.121 → 2.113 and
+/// 4.111 → 4.110 px) and took 3–8 % less time; one step only cost two more cells worse
+/// than OpenCV, e.g. coffee 15 px median 0.026 px against its 0.021.)
+const REFINE_AGAIN: f32 = 0.03;
 
 /// The window's geometric model.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
