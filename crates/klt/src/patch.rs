@@ -150,16 +150,33 @@ pub(crate) fn lanes(s: &[f32]) -> impl Iterator<Item = f32x8> + '_ {
         .map(|c| f32x8::new(c.try_into().unwrap_or([0.0; 8])))
 }
 
-/// Scharr derivatives (normalised: a unit ramp gives 1 per pixel) of the inner
-/// `cols × rows` pixels of the `(cols + 2) × (rows + 2)` patch `t`, into `gx`, `gy` (row
-/// stride `cols`, a multiple of [`LANES`]), zero outside the columns and rows `valid`;
-/// returns the structure tensor sums [Σgx², Σgx gy, Σgy²] over the valid pixels.
+/// The template derivative filters of [`gradient_tensor`] (both normalised: a unit ramp
+/// gives 1 per pixel).
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub(crate) enum Derivative {
+    /// Scharr: [3 10 3] / 32 across, [−1 0 1] / 2 along (the level-0 window's and the
+    /// photometric and affine models').
+    Scharr,
+    /// Central differences [−1 0 1] / 2, not smoothed across: about two thirds of the
+    /// arithmetic, for the translation model's coarse levels, which only seed the level
+    /// below (on docs/klt.md's geometric cells the sums of the medians and 90th
+    /// percentiles went from 2.113 and 4.110 px with Scharr to 2.112 and 4.105 px, every
+    /// point still tracked, and pyramids + tracking took 3–7 % less time).
+    Central,
+}
+
+/// Derivatives of the inner `cols × rows` pixels of the `(cols + 2) × (rows + 2)` patch
+/// `t` by `filter`, into `gx`, `gy` (row stride `cols`, a multiple of [`LANES`]), zero
+/// outside the columns and rows `valid`; returns the structure tensor sums [Σgx², Σgx gy,
+/// Σgy²] over the valid pixels.
 ///
 /// Separably, four columns at a time down the patch: each patch row is read once for
-/// its horizontal difference d = I(x+1) − I(x−1) and smoothing s = 3 I(x−1) + 10 I(x) +
-/// 3 I(x+1) (over 32), kept in registers for the two output rows below it, so that
-/// gx = 3 d(y−1) + 10 d(y) + 3 d(y+1) and gy = s(y+1) − s(y−1) (over 32).
-pub(crate) fn scharr_tensor(
+/// its horizontal difference d = I(x+1) − I(x−1) and its smoothing s (Scharr: 3 I(x−1) +
+/// 10 I(x) + 3 I(x+1), over 32; central differences: I(x)), kept in registers for the
+/// two output rows below it, so that gx = 3 d(y−1) + 10 d(y) + 3 d(y+1) (over 32; central:
+/// d(y) / 2) and gy = s(y+1) − s(y−1) (central: over 2).
+pub(crate) fn gradient_tensor(
+    filter: Derivative,
     t: &ImageView<'_, f32>,
     cols: usize,
     rows: usize,
@@ -167,7 +184,6 @@ pub(crate) fn scharr_tensor(
     gx: &mut [f32],
     gy: &mut [f32],
 ) -> [f32; 3] {
-    let (a, b) = (f32x4::splat(3.0 / 32.0), f32x4::splat(10.0 / 32.0));
     let [vc, vr] = valid;
     let vr = vr.start.min(rows)..vr.end.min(rows);
     for j in (0..vr.start).chain(vr.end..rows) {
@@ -177,6 +193,27 @@ pub(crate) fn scharr_tensor(
             }
         }
     }
+    let job = Strips { t, cols, vc, vr };
+    match filter {
+        Derivative::Scharr => strips::<true>(&job, gx, gy),
+        Derivative::Central => strips::<false>(&job, gx, gy),
+    }
+}
+
+/// What [`strips`] differentiates: the patch, the output row length and the valid
+/// columns and rows.
+struct Strips<'t, 'v> {
+    t: &'t ImageView<'v, f32>,
+    cols: usize,
+    vc: core::ops::Range<usize>,
+    vr: core::ops::Range<usize>,
+}
+
+/// [`gradient_tensor`]'s valid rows, strip by strip, with the Scharr filter or central
+/// differences.
+fn strips<const SCHARR: bool>(job: &Strips<'_, '_>, gx: &mut [f32], gy: &mut [f32]) -> [f32; 3] {
+    let Strips { t, cols, vc, vr } = job;
+    let (a, b) = (f32x4::splat(3.0 / 32.0), f32x4::splat(10.0 / 32.0));
     // Patch row r's (d, s) over the strip's four columns x..x + 4 (zero for a row the
     // patch does not have: it has them all, being (cols + 2) × (rows + 2)).
     let ds = |r: usize, x: usize| {
@@ -185,10 +222,14 @@ pub(crate) fn scharr_tensor(
         };
         let at = |i: usize| f32x4::new(px[i..i + 4].try_into().unwrap_or([0.0; 4]));
         let (l, c, q) = (at(0), at(1), at(2));
-        (q - l, a.mul_add(l + q, b * c))
+        if SCHARR {
+            (q - l, a.mul_add(l + q, b * c))
+        } else {
+            (q - l, c)
+        }
     };
     let (mut sxx, mut sxy, mut syy) = (f32x4::ZERO, f32x4::ZERO, f32x4::ZERO);
-    for x in (0..cols).step_by(4) {
+    for x in (0..*cols).step_by(4) {
         let m = f32x4::new(core::array::from_fn(|i| {
             if vc.contains(&(x + i)) {
                 1.0
@@ -196,11 +237,17 @@ pub(crate) fn scharr_tensor(
                 0.0
             }
         }));
+        // Central differences: the mask and the halving in one factor.
+        let half = m * f32x4::splat(0.5);
         let (mut above, mut here) = (ds(vr.start, x), ds(vr.start + 1, x));
         for j in vr.clone() {
             let below = ds(j + 2, x);
-            let dx = m * a.mul_add(above.0 + below.0, b * here.0);
-            let dy = m * (below.1 - above.1);
+            let (dx, dy) = if SCHARR {
+                let dx = m * a.mul_add(above.0 + below.0, b * here.0);
+                (dx, m * (below.1 - above.1))
+            } else {
+                (half * here.0, half * (below.1 - above.1))
+            };
             let at = j * cols + x..j * cols + x + 4;
             if let (Some(ox), Some(oy)) = (gx.get_mut(at.clone()), gy.get_mut(at)) {
                 ox.copy_from_slice(&dx.to_array());
@@ -529,13 +576,13 @@ pub(crate) fn cubic_clamped(img: &ImageView<'_, f32>, x: f32, y: f32) -> f32 {
 #[cfg(test)]
 mod tests {
     use super::{
-        sample_grid_spline, scharr_tensor, spline_weight_row, spline_weights, CARDINAL,
-        CUBIC_SCRATCH,
+        gradient_tensor, sample_grid_spline, spline_weight_row, spline_weights, Derivative,
+        CARDINAL, CUBIC_SCRATCH,
     };
     use relais_features::ImageView;
 
     #[test]
-    fn the_separable_scharr_matches_the_3x3_kernel_and_zeroes_what_is_not_valid() {
+    fn the_separable_filters_match_their_3x3_kernels_and_zero_what_is_not_valid() {
         // A 21-row window padded to 24 columns, in a patch with its ring and a wider
         // stride; pseudo-random grey levels.
         let (cols, rows, stride) = (24, 21, 30);
@@ -544,31 +591,47 @@ mod tests {
             .collect();
         let t = ImageView::new(&patch, cols + 2, rows + 2, stride).unwrap();
         let at = |x: usize, y: usize| patch[y * stride + x];
-        for valid in [[0..21, 0..21], [3..17, 2..20], [0..21, 5..6], [4..4, 0..21]] {
-            let (mut gx, mut gy) = (vec![f32::NAN; cols * rows], vec![f32::NAN; cols * rows]);
-            let sums = scharr_tensor(&t, cols, rows, valid.clone(), &mut gx, &mut gy);
-            let mut want = [0.0f64; 3];
-            for y in 0..rows {
-                for x in 0..cols {
-                    let (mut dx, mut dy) = (0.0, 0.0);
-                    if valid[0].contains(&x) && valid[1].contains(&y) {
-                        // Scharr: [3 10 3] across, [−1 0 1] along, over 32.
-                        for (k, w) in [(0, 3.0), (1, 10.0), (2, 3.0)] {
-                            dx += w * (at(x + 2, y + k) - at(x, y + k)) / 32.0;
-                            dy += w * (at(x + k, y + 2) - at(x + k, y)) / 32.0;
+        // Scharr: [3 10 3] across, [−1 0 1] along, over 32; central: [−1 0 1] / 2.
+        let filters = [
+            (
+                Derivative::Scharr,
+                [(0, 3.0 / 32.0), (1, 10.0 / 32.0), (2, 3.0 / 32.0)],
+            ),
+            (Derivative::Central, [(0, 0.0), (1, 0.5), (2, 0.0)]),
+        ];
+        for (filter, across) in filters {
+            for valid in [[0..21, 0..21], [3..17, 2..20], [0..21, 5..6], [4..4, 0..21]] {
+                let mut gx = vec![f32::NAN; cols * rows];
+                let mut gy = vec![f32::NAN; cols * rows];
+                let sums = gradient_tensor(filter, &t, cols, rows, valid.clone(), &mut gx, &mut gy);
+                let mut want = [0.0f64; 3];
+                for y in 0..rows {
+                    for x in 0..cols {
+                        let (mut dx, mut dy) = (0.0, 0.0);
+                        if valid[0].contains(&x) && valid[1].contains(&y) {
+                            for (k, w) in across {
+                                dx += w * (at(x + 2, y + k) - at(x, y + k));
+                                dy += w * (at(x + k, y + 2) - at(x + k, y));
+                            }
                         }
+                        let i = y * cols + x;
+                        assert!(
+                            (gx[i] - dx).abs() < 1e-3,
+                            "{filter:?} {valid:?} gx ({x}, {y})"
+                        );
+                        assert!(
+                            (gy[i] - dy).abs() < 1e-3,
+                            "{filter:?} {valid:?} gy ({x}, {y})"
+                        );
+                        let (dx, dy) = (f64::from(dx), f64::from(dy));
+                        want[0] += dx * dx;
+                        want[1] += dx * dy;
+                        want[2] += dy * dy;
                     }
-                    let i = y * cols + x;
-                    assert!((gx[i] - dx).abs() < 1e-3, "{valid:?} gx ({x}, {y})");
-                    assert!((gy[i] - dy).abs() < 1e-3, "{valid:?} gy ({x}, {y})");
-                    let (dx, dy) = (f64::from(dx), f64::from(dy));
-                    want[0] += dx * dx;
-                    want[1] += dx * dy;
-                    want[2] += dy * dy;
                 }
-            }
-            for (got, want) in sums.iter().zip(want) {
-                assert!((f64::from(*got) - want).abs() <= 1e-5 * want.abs().max(1.0));
+                for (got, want) in sums.iter().zip(want) {
+                    assert!((f64::from(*got) - want).abs() <= 1e-5 * want.abs().max(1.0));
+                }
             }
         }
     }

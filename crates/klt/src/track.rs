@@ -3,8 +3,8 @@
 //! previous image and the moved window in the next one.
 
 use crate::patch::{
-    bilinear_clamped, bilinear_residual, cubic_clamped, lanes, sample_grid, sample_grid_cubic,
-    sample_grid_spline, scharr_tensor, CUBIC_SCRATCH, GRID_COLS, GRID_ROWS, LANES,
+    bilinear_clamped, bilinear_residual, cubic_clamped, gradient_tensor, lanes, sample_grid,
+    sample_grid_cubic, sample_grid_spline, Derivative, CUBIC_SCRATCH, GRID_COLS, GRID_ROWS, LANES,
 };
 use crate::solve::solve_spd;
 use crate::{KltError, Pyramid};
@@ -448,7 +448,7 @@ fn template_row<'t>(tv: &ImageView<'t, f32>, j: usize, cols: usize) -> &'t [f32]
         .unwrap_or(&[])
 }
 
-/// The template's gradients into `gx`, `gy` (stride `ws`) and its structure tensor sums
+/// The template's gradients by `filter` into `gx`, `gy` (stride `ws`) and its structure tensor sums
 /// [Σgx², Σgxgy, Σgy²]. Only the window's columns and rows `inside` the image have a
 /// say: the gradients are zero in the lane padding and where the window hangs over the
 /// image edge (the repeated border there is no texture the next image can match; on a
@@ -459,8 +459,9 @@ fn gradients(
     inside: [core::ops::Range<usize>; 2],
     gx: &mut [f32],
     gy: &mut [f32],
+    filter: Derivative,
 ) -> [f32; 3] {
-    scharr_tensor(tv, n.next_multiple_of(LANES), n, inside, gx, gy)
+    gradient_tensor(filter, tv, n.next_multiple_of(LANES), n, inside, gx, gy)
 }
 
 /// Window columns (or rows) 0..n whose pixel lies in [edge, len − 1 − edge] of a level
@@ -626,7 +627,12 @@ fn track_point(
             span(c[0] - PAD_F - half, lw, edge, n),
             span(c[1] - PAD_F - half, lh, edge, n),
         ];
-        tensor = gradients(&tv, n, valid.clone(), &mut sc.gx, &mut sc.gy);
+        let filter = if generic || level == 0 {
+            Derivative::Scharr
+        } else {
+            Derivative::Central
+        };
+        tensor = gradients(&tv, n, valid.clone(), &mut sc.gx, &mut sc.gy, filter);
         template = Some(tv);
         let [sxx, sxy, syy] = tensor;
         let area = (valid[0].len() * valid[1].len()).max(1) as f32;
