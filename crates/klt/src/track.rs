@@ -627,7 +627,7 @@ fn track_point(
             span(c[0] - PAD_F - half, lw, edge, n),
             span(c[1] - PAD_F - half, lh, edge, n),
         ];
-        let filter = if generic || level == 0 {
+        let filter = if generic {
             Derivative::Scharr
         } else {
             Derivative::Central
