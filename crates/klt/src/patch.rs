@@ -150,31 +150,54 @@ pub(crate) fn lanes(s: &[f32]) -> impl Iterator<Item = f32x8> + '_ {
         .map(|c| f32x8::new(c.try_into().unwrap_or([0.0; 8])))
 }
 
-/// The template derivative filters of [`gradient_tensor`] (both normalised: a unit ramp
+/// The template derivative filters of [`gradient_tensor`] (all normalised: a unit ramp
 /// gives 1 per pixel).
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub(crate) enum Derivative {
-    /// Scharr: [3 10 3] / 32 across, [−1 0 1] / 2 along (the level-0 window's and the
-    /// photometric and affine models').
+    /// Scharr: [3 10 3] / 32 across, [−1 0 1] / 2 along (the photometric and affine
+    /// models').
     Scharr,
-    /// Central differences [−1 0 1] / 2, not smoothed across: about two thirds of the
-    /// arithmetic, for the translation model's coarse levels, which only seed the level
-    /// below (on docs/klt.md's geometric cells the sums of the medians and 90th
-    /// percentiles went from 2.113 and 4.110 px with Scharr to 2.112 and 4.105 px, every
-    /// point still tracked, and pyramids + tracking took 3–7 % less time).
+    /// Central differences [−1 0 1] / 2, not smoothed across: for the translation
+    /// model's coarse levels, which only seed the level below (on docs/klt.md's
+    /// geometric cells the sums of the medians and 90th percentiles went from 2.113 and
+    /// 4.110 px with Scharr to 2.112 and 4.105 px, every point still tracked, and
+    /// pyramids + tracking took 3–7 % less time).
     Central,
+    /// The five-point central difference [1 −8 0 8 −1] / 12, not smoothed across, exact
+    /// on polynomials up to degree four: for the translation model's level 0. On
+    /// docs/klt.md's geometric cells the sums of the medians and 90th percentiles were
+    /// 2.112 / 4.105 px with Scharr, 2.077 / 4.002 with central differences and 2.042 /
+    /// 3.934 with these, the cells worse than OpenCV 5, 4 and 2; the gain is broad under
+    /// rotation + scale and perspective (medians 0.002–0.009 px lower on every
+    /// photograph), where Scharr's smoothing across mixes the window's unequal motions.
+    /// On a noise-free pure translation it is a little behind (median error 0.0081 px
+    /// against Scharr's and central differences' 0.0064, `fixtures/klt/
+    /// interpolation_bias.py`). (With the photometric model, central differences raised
+    /// the replay's vision registration error from 0.061 to 0.065 px, so it keeps Scharr.)
+    FivePoint,
 }
 
-/// Derivatives of the inner `cols × rows` pixels of the `(cols + 2) × (rows + 2)` patch
-/// `t` by `filter`, into `gx`, `gy` (row stride `cols`, a multiple of [`LANES`]), zero
-/// outside the columns and rows `valid`; returns the structure tensor sums [Σgx², Σgx gy,
-/// Σgy²] over the valid pixels.
+impl Derivative {
+    /// Pixels of the ring the filter reads around the window.
+    pub(crate) fn ring(self) -> usize {
+        match self {
+            Derivative::Scharr | Derivative::Central => 1,
+            Derivative::FivePoint => 2,
+        }
+    }
+}
+
+/// Derivatives of the inner `cols × rows` pixels of the patch `t`, which has a ring of
+/// `filter.ring()` pixels (`(cols + 2 ring) × (rows + 2 ring)`), by `filter`, into `gx`,
+/// `gy` (row stride `cols`, a multiple of [`LANES`]), zero outside the columns and rows
+/// `valid`; returns the structure tensor sums [Σgx², Σgx gy, Σgy²] over the valid pixels.
 ///
 /// Separably, four columns at a time down the patch: each patch row is read once for
-/// its horizontal difference d = I(x+1) − I(x−1) and its smoothing s (Scharr: 3 I(x−1) +
-/// 10 I(x) + 3 I(x+1), over 32; central differences: I(x)), kept in registers for the
-/// two output rows below it, so that gx = 3 d(y−1) + 10 d(y) + 3 d(y+1) (over 32; central:
-/// d(y) / 2) and gy = s(y+1) − s(y−1) (central: over 2).
+/// its horizontal derivative and its smoothing across, kept in registers for the output
+/// rows below it. Scharr: d = I(x+1) − I(x−1), s = 3 I(x−1) + 10 I(x) + 3 I(x+1) (over
+/// 32), gx = 3 d(y−1) + 10 d(y) + 3 d(y+1) (over 32), gy = s(y+1) − s(y−1); central
+/// differences: gx = d(y) / 2, gy = (I(y+1) − I(y−1)) / 2; five-point: gx the row's own
+/// five-tap derivative, gy the same down the column.
 pub(crate) fn gradient_tensor(
     filter: Derivative,
     t: &ImageView<'_, f32>,
@@ -197,7 +220,60 @@ pub(crate) fn gradient_tensor(
     match filter {
         Derivative::Scharr => strips::<true>(&job, gx, gy),
         Derivative::Central => strips::<false>(&job, gx, gy),
+        Derivative::FivePoint => five_point_strips(&job, gx, gy),
     }
+}
+
+/// The mask of strip `x`'s four columns: 1 in the valid columns, 0 elsewhere.
+fn strip_mask(vc: &core::ops::Range<usize>, x: usize) -> f32x4 {
+    f32x4::new(core::array::from_fn(|i| {
+        if vc.contains(&(x + i)) {
+            1.0
+        } else {
+            0.0
+        }
+    }))
+}
+
+/// [`gradient_tensor`]'s valid rows, strip by strip, with the five-point derivative
+/// (the patch has a two-pixel ring).
+fn five_point_strips(job: &Strips<'_, '_>, gx: &mut [f32], gy: &mut [f32]) -> [f32; 3] {
+    let Strips { t, cols, vc, vr } = job;
+    let (near, far) = (f32x4::splat(8.0 / 12.0), f32x4::splat(-1.0 / 12.0));
+    // Patch row r's horizontal derivative and centre pixels over the strip's four
+    // columns x..x + 4 (zero for a row the patch does not have: it has them all).
+    let row = |r: usize, x: usize| {
+        let Some(px) = t.row(r).and_then(|p| p.get(x..x + 8)) else {
+            return (f32x4::ZERO, f32x4::ZERO);
+        };
+        let at = |i: usize| f32x4::new(px[i..i + 4].try_into().unwrap_or([0.0; 4]));
+        let d = far.mul_add(at(4) - at(0), near * (at(3) - at(1)));
+        (d, at(2))
+    };
+    let mut acc = (f32x4::ZERO, f32x4::ZERO, f32x4::ZERO);
+    for x in (0..*cols).step_by(4) {
+        let m = strip_mask(vc, x);
+        // Rows y − 2 ..= y + 1 of output row y (patch rows j ..= j + 3 for window row j):
+        // their centre pixels, and the derivatives of y and y + 1.
+        let r = [0, 1, 2, 3].map(|k| row(vr.start + k, x));
+        let (mut c, mut d) = (r.map(|v| v.1), [r[2].0, r[3].0]);
+        for j in vr.clone() {
+            let (d4, c4) = row(j + 4, x);
+            let dx = m * d[0];
+            let dy = m * far.mul_add(c4 - c[0], near * (c[3] - c[1]));
+            let at = j * cols + x..j * cols + x + 4;
+            if let (Some(ox), Some(oy)) = (gx.get_mut(at.clone()), gy.get_mut(at)) {
+                ox.copy_from_slice(&dx.to_array());
+                oy.copy_from_slice(&dy.to_array());
+            }
+            acc.0 = dx.mul_add(dx, acc.0);
+            acc.1 = dx.mul_add(dy, acc.1);
+            acc.2 = dy.mul_add(dy, acc.2);
+            c = [c[1], c[2], c[3], c4];
+            d = [d[1], d4];
+        }
+    }
+    [acc.0.reduce_add(), acc.1.reduce_add(), acc.2.reduce_add()]
 }
 
 /// What [`strips`] differentiates: the patch, the output row length and the valid
@@ -230,13 +306,7 @@ fn strips<const SCHARR: bool>(job: &Strips<'_, '_>, gx: &mut [f32], gy: &mut [f3
     };
     let (mut sxx, mut sxy, mut syy) = (f32x4::ZERO, f32x4::ZERO, f32x4::ZERO);
     for x in (0..*cols).step_by(4) {
-        let m = f32x4::new(core::array::from_fn(|i| {
-            if vc.contains(&(x + i)) {
-                1.0
-            } else {
-                0.0
-            }
-        }));
+        let m = strip_mask(vc, x);
         // Central differences: the mask and the halving in one factor.
         let half = m * f32x4::splat(0.5);
         let (mut above, mut here) = (ds(vr.start, x), ds(vr.start + 1, x));
@@ -582,24 +652,38 @@ mod tests {
     use relais_features::ImageView;
 
     #[test]
-    fn the_separable_filters_match_their_3x3_kernels_and_zero_what_is_not_valid() {
+    fn the_separable_filters_match_their_kernels_and_zero_what_is_not_valid() {
         // A 21-row window padded to 24 columns, in a patch with its ring and a wider
         // stride; pseudo-random grey levels.
         let (cols, rows, stride) = (24, 21, 30);
-        let patch: Vec<f32> = (0..stride * (rows + 2))
+        let patch: Vec<f32> = (0..stride * (rows + 4))
             .map(|i| ((i * 7919 + 13) % 251) as f32)
             .collect();
-        let t = ImageView::new(&patch, cols + 2, rows + 2, stride).unwrap();
         let at = |x: usize, y: usize| patch[y * stride + x];
-        // Scharr: [3 10 3] across, [−1 0 1] along, over 32; central: [−1 0 1] / 2.
-        let filters = [
+        // Along-axis taps (offset, weight) of the derivative, at the across offsets
+        // (offset, weight) of its smoothing, for the pixel at (x, y) of the patch.
+        type Taps = &'static [(isize, f32)];
+        let filters: [(Derivative, Taps, Taps); 3] = [
             (
                 Derivative::Scharr,
-                [(0, 3.0 / 32.0), (1, 10.0 / 32.0), (2, 3.0 / 32.0)],
+                &[(-1, -0.5), (1, 0.5)],
+                &[(-1, 3.0 / 16.0), (0, 10.0 / 16.0), (1, 3.0 / 16.0)],
             ),
-            (Derivative::Central, [(0, 0.0), (1, 0.5), (2, 0.0)]),
+            (Derivative::Central, &[(-1, -0.5), (1, 0.5)], &[(0, 1.0)]),
+            (
+                Derivative::FivePoint,
+                &[
+                    (-2, 1.0 / 12.0),
+                    (-1, -8.0 / 12.0),
+                    (1, 8.0 / 12.0),
+                    (2, -1.0 / 12.0),
+                ],
+                &[(0, 1.0)],
+            ),
         ];
-        for (filter, across) in filters {
+        for (filter, along, across) in filters {
+            let ring = filter.ring();
+            let t = ImageView::new(&patch, cols + 2 * ring, rows + 2 * ring, stride).unwrap();
             for valid in [[0..21, 0..21], [3..17, 2..20], [0..21, 5..6], [4..4, 0..21]] {
                 let mut gx = vec![f32::NAN; cols * rows];
                 let mut gy = vec![f32::NAN; cols * rows];
@@ -609,9 +693,13 @@ mod tests {
                     for x in 0..cols {
                         let (mut dx, mut dy) = (0.0, 0.0);
                         if valid[0].contains(&x) && valid[1].contains(&y) {
-                            for (k, w) in across {
-                                dx += w * (at(x + 2, y + k) - at(x, y + k));
-                                dy += w * (at(x + k, y + 2) - at(x + k, y));
+                            let (cx, cy) = ((x + ring) as isize, (y + ring) as isize);
+                            let px = |u: isize, v: isize| at(u as usize, v as usize);
+                            for &(a, wa) in along {
+                                for &(c, wc) in across {
+                                    dx += wa * wc * px(cx + a, cy + c);
+                                    dy += wa * wc * px(cx + c, cy + a);
+                                }
                             }
                         }
                         let i = y * cols + x;
@@ -631,6 +719,42 @@ mod tests {
                 }
                 for (got, want) in sums.iter().zip(want) {
                     assert!((f64::from(*got) - want).abs() <= 1e-5 * want.abs().max(1.0));
+                }
+            }
+        }
+    }
+
+    #[test]
+    fn the_derivatives_are_exact_on_quadratics_and_the_five_point_one_on_quartics() {
+        let (cols, rows, stride) = (8, 3, 12);
+        for (filter, exact) in [
+            (Derivative::Scharr, 2),
+            (Derivative::Central, 2),
+            (Derivative::FivePoint, 4),
+        ] {
+            let ring = filter.ring();
+            // f(x, y) = ((x − 5) / 4)^e + y, e the degree the filter is exact on.
+            let f = |x: f64, y: f64| ((x - 5.0) / 4.0).powi(exact) + y;
+            let patch: Vec<f32> = (0..stride * (rows + 2 * ring))
+                .map(|i| f((i % stride) as f64, (i / stride) as f64) as f32)
+                .collect();
+            let t = ImageView::new(&patch, cols + 2 * ring, rows + 2 * ring, stride).unwrap();
+            let (mut gx, mut gy) = (vec![0.0; cols * rows], vec![0.0; cols * rows]);
+            gradient_tensor(filter, &t, cols, rows, [0..cols, 0..rows], &mut gx, &mut gy);
+            for y in 0..rows {
+                for x in 0..cols {
+                    let u = (x + ring) as f64;
+                    let want = f64::from(exact) * ((u - 5.0) / 4.0).powi(exact - 1) / 4.0;
+                    let i = y * cols + x;
+                    assert!(
+                        (f64::from(gx[i]) - want).abs() < 1e-4,
+                        "{filter:?} ({x}, {y})"
+                    );
+                    assert!(
+                        (gy[i] - 1.0).abs() < 1e-4,
+                        "{filter:?} ({x}, {y}) gy {}",
+                        gy[i]
+                    );
                 }
             }
         }

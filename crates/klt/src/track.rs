@@ -627,12 +627,20 @@ fn track_point(
             span(c[0] - PAD_F - half, lw, edge, n),
             span(c[1] - PAD_F - half, lh, edge, n),
         ];
-        let filter = if generic {
-            Derivative::Scharr
-        } else {
-            Derivative::Central
+        // The translation model's level 0 reads its five-point derivative from the
+        // pyramid in place, with a ring of two (the template keeps a ring of one).
+        let more = Derivative::FivePoint.ring() - 1;
+        let (x0, y0) = (origin(c[0]) - more as f32, origin(c[1]) - more as f32);
+        let (ww, wh) = (patch.0 + 2 * more, patch.1 + 2 * more);
+        let wide = (!generic && level == 0 && x0 >= 0.0 && y0 >= 0.0)
+            .then(|| li.sub_view(x0 as usize, y0 as usize, ww, wh).ok())
+            .flatten();
+        let (filter, gv) = match (generic, wide) {
+            (true, _) => (Derivative::Scharr, tv),
+            (false, Some(wide)) => (Derivative::FivePoint, wide),
+            (false, None) => (Derivative::Central, tv),
         };
-        tensor = gradients(&tv, n, valid.clone(), &mut sc.gx, &mut sc.gy, filter);
+        tensor = gradients(&gv, n, valid.clone(), &mut sc.gx, &mut sc.gy, filter);
         template = Some(tv);
         let [sxx, sxy, syy] = tensor;
         let area = (valid[0].len() * valid[1].len()).max(1) as f32;
