@@ -169,7 +169,7 @@ pub(crate) enum Derivative {
     /// 2.112 / 4.105 px with Scharr, 2.077 / 4.002 with central differences and 2.042 /
     /// 3.934 with these, the cells worse than OpenCV 5, 4 and 2; the gain is broad under
     /// rotation + scale and perspective (medians 0.002–0.009 px lower on every
-    /// photograph), where Scharr's smoothing across mixes the window's unequal motions.
+    /// photograph).
     /// On a noise-free pure translation it is a little behind (median error 0.0081 px
     /// against Scharr's and central differences' 0.0064, `fixtures/klt/
     /// interpolation_bias.py`). (With the photometric model, central differences raised
