@@ -29,13 +29,6 @@ const COARSE_EPSILON: f32 = 0.05;
 /// less time. (With the photometric model, which the replay uses, the same 0.2 raised
 /// the replay's vision position error at the 95th percentile from 0.047 to 0.051 m.)
 const COARSE_EPSILON_TRANSLATION: f32 = 0.2;
-/// Size of the first spline refinement step, pixels, above which a second one is taken.
-/// (A second step at all: with Catmull–Rom steps, docs/klt.md's 5 px medians 0.044 →
-/// 0.042 px on coffee and camera. With the spline, 0.03 instead of 0.01 left the sums of
-/// the geometric cells' medians and 90th percentiles as they were (2.121 → 2.113 and
-/// 4.111 → 4.110 px) and took 3–8 % less time; one step only cost two more cells worse
-/// than OpenCV, e.g. coffee 15 px median 0.026 px against its 0.021.)
-const REFINE_AGAIN: f32 = 0.03;
 
 /// The window's geometric model.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -760,41 +753,35 @@ fn track_point(
         }
         sum / valid_area
     } else {
-        // Gauss–Newton steps with moved windows interpolated by the cardinal cubic spline
-        // remove the bias of the bilinear iterations (and Catmull–Rom's, which the steps
-        // used before: docs/klt.md's translation medians fell by about a third on the
-        // photographs): one, and a second when the first moved by more than REFINE_AGAIN.
-        let mut q = q;
-        let (mut dx, mut dy) = (0.0, 0.0);
-        for _ in 0..2 {
-            sample_grid_spline(
-                &lj,
-                q[0] - half,
-                q[1] - half,
-                ws,
-                n,
-                &mut sc.j,
-                &mut sc.cubic,
-            );
-            subtract_from_template(&tv, n, ws, &mut sc.j);
-            // As in the iterations, pixels outside the image in either window are left
-            // out (the spline's taps reach further: the moved window's edge pixel too).
-            let corner = [q[0] - half - PAD_F, q[1] - half - PAD_F];
-            let both = in_both(&valid, corner, (w, h), 1.0, n);
-            let (b, t) = if both == valid {
-                (dot2(&sc.gx[..m], &sc.gy[..m], &sc.j[..m]), tensor)
-            } else {
-                window_sums(&sc.gx, &sc.gy, &sc.j, ws, &both)
-            };
-            [dx, dy] = solve2(t, b)
-                .filter(|[x, y]| x * x + y * y < 1.0)
-                .unwrap_or([0.0; 2]);
-            (at[0], at[1]) = (at[0] + dx, at[1] + dy);
-            (q[0], q[1]) = (q[0] + dx, q[1] + dy);
-            if dx * dx + dy * dy < REFINE_AGAIN * REFINE_AGAIN {
-                break;
-            }
-        }
+        // A Gauss–Newton step with the moved window interpolated by the cardinal cubic
+        // spline removes the bias of the bilinear iterations (and Catmull–Rom's, which
+        // the step used before: docs/klt.md's translation medians fell by about a third
+        // on the photographs). One step: a second one when the first moved by more than
+        // 0.01 or 0.03 px left the geometric cells' sums of medians and 90th percentiles
+        // at 2.049 / 3.931 and 2.042 / 3.934 px, against 2.042 / 3.929 with one.
+        sample_grid_spline(
+            &lj,
+            q[0] - half,
+            q[1] - half,
+            ws,
+            n,
+            &mut sc.j,
+            &mut sc.cubic,
+        );
+        subtract_from_template(&tv, n, ws, &mut sc.j);
+        // As in the iterations, pixels outside the image in either window are left out
+        // (the spline's taps reach further: the moved window's edge pixel too).
+        let corner = [q[0] - half - PAD_F, q[1] - half - PAD_F];
+        let both = in_both(&valid, corner, (w, h), 1.0, n);
+        let (b, t) = if both == valid {
+            (dot2(&sc.gx[..m], &sc.gy[..m], &sc.j[..m]), tensor)
+        } else {
+            window_sums(&sc.gx, &sc.gy, &sc.j, ws, &both)
+        };
+        let [dx, dy] = solve2(t, b)
+            .filter(|[x, y]| x * x + y * y < 1.0)
+            .unwrap_or([0.0; 2]);
+        (at[0], at[1]) = (at[0] + dx, at[1] + dy);
         // j holds T − J before the step; after it, T − J ≈ (T − J) − ∇T·δ.
         let mut sum = 0.0f32;
         for jy in valid[1].clone() {
