@@ -564,7 +564,9 @@ fn track_point(
     // The translation model puts every level's window on the pixel grid (centred on the
     // pixel nearest the point: a translation is the same for every pixel of the patch,
     // so the template is read in place, not interpolated), iterates with bilinear moved
-    // windows and ends with one or two cardinal-spline steps on level 0 (below). (On the
+    // windows and ends with a cardinal-spline step on level 0 (below); its level-0
+    // gradients are five-point derivatives, the coarse levels' central differences
+    // (`Derivative`). (On the
     // coarse levels that moves the window by up to 2^ℓ / 2 level-0 pixels; before the
     // consensus retry it cost reach at 30 px, camera 98.5 → 97.7 % tracked, and with it
     // every point of docs/klt.md's geometric cells is tracked.) The affine and
