@@ -56,7 +56,8 @@ pub struct KltConfig {
     /// Smallest eigenvalue of the window's mean gradient structure tensor (the mean over
     /// the window's pixels inside the image), (grey level / pixel)², below which the
     /// point is untrackable (default 0.1, which is OpenCV's `minEigThreshold` 1e-4 in
-    /// its fixed-point scale).
+    /// its fixed-point scale). The gradients are the five-point derivative's on level 0
+    /// of the translation model, Scharr's with the affine or photometric model.
     pub min_eigenvalue: f32,
     /// Mean absolute residual over the final window (its pixels inside the image), grey
     /// levels, above which the point is reported lost (default 40).
@@ -441,8 +442,8 @@ fn template_row<'t>(tv: &ImageView<'t, f32>, j: usize, cols: usize) -> &'t [f32]
         .unwrap_or(&[])
 }
 
-/// The template's gradients by `filter` into `gx`, `gy` (stride `ws`) and its structure tensor sums
-/// [Σgx², Σgxgy, Σgy²]. Only the window's columns and rows `inside` the image have a
+/// The template's gradients by `filter` into `gx`, `gy` (stride `ws`) and its structure
+/// tensor sums [Σgx², Σgxgy, Σgy²]. Only the window's columns and rows `inside` the image have a
 /// say: the gradients are zero in the lane padding and where the window hangs over the
 /// image edge (the repeated border there is no texture the next image can match; on a
 /// point that moves into view it pulled the window out of the image).
@@ -563,16 +564,16 @@ fn track_point(
     let half = (n / 2) as f32;
     // The translation model puts every level's window on the pixel grid (centred on the
     // pixel nearest the point: a translation is the same for every pixel of the patch,
-    // so the template is read in place, not interpolated), iterates with bilinear moved
-    // windows and ends with a cardinal-spline step on level 0 (below); its level-0
-    // gradients are five-point derivatives, the coarse levels' central differences
-    // (`Derivative`). (On the
-    // coarse levels that moves the window by up to 2^ℓ / 2 level-0 pixels; before the
-    // consensus retry it cost reach at 30 px, camera 98.5 → 97.7 % tracked, and with it
-    // every point of docs/klt.md's geometric cells is tracked.) The affine and
-    // photometric models centre every window on the point and sample level 0
-    // bicubically (Catmull–Rom) throughout: the spline there raised the replay's vision
-    // registration error from 0.061 to 0.068 px (mean).
+    // so the template is read in place, not interpolated). On the coarse levels that
+    // moves the window by up to 2^ℓ / 2 level-0 pixels; before the consensus retry it
+    // cost reach at 30 px (camera 98.5 → 97.7 % tracked), with it every point of
+    // docs/klt.md's geometric cells is tracked. It differentiates level 0 by the
+    // five-point derivative and the coarse levels by central differences (`Derivative`),
+    // iterates with bilinear moved windows and ends with a cardinal-spline step on level
+    // 0 (below). The affine and photometric models centre every window on the point,
+    // differentiate by Scharr and sample level 0 bicubically (Catmull–Rom) throughout:
+    // the spline there raised the replay's vision registration error from 0.061 to
+    // 0.068 px (mean).
     let generic = config.photometric || config.motion == Motion::Affine;
     let mut tensor = [0.0f32; 3];
     let mut c = [0.0f32; 2];
