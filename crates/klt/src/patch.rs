@@ -224,6 +224,15 @@ pub(crate) fn gradient_tensor(
     }
 }
 
+/// What [`strips`] and [`five_point_strips`] differentiate: the patch, the output row length and the valid
+/// columns and rows.
+struct Strips<'t, 'v> {
+    t: &'t ImageView<'v, f32>,
+    cols: usize,
+    vc: core::ops::Range<usize>,
+    vr: core::ops::Range<usize>,
+}
+
 /// The mask of strip `x`'s four columns: 1 in the valid columns, 0 elsewhere.
 fn strip_mask(vc: &core::ops::Range<usize>, x: usize) -> f32x4 {
     f32x4::new(core::array::from_fn(|i| {
@@ -274,15 +283,6 @@ fn five_point_strips(job: &Strips<'_, '_>, gx: &mut [f32], gy: &mut [f32]) -> [f
         }
     }
     [acc.0.reduce_add(), acc.1.reduce_add(), acc.2.reduce_add()]
-}
-
-/// What [`strips`] differentiates: the patch, the output row length and the valid
-/// columns and rows.
-struct Strips<'t, 'v> {
-    t: &'t ImageView<'v, f32>,
-    cols: usize,
-    vc: core::ops::Range<usize>,
-    vr: core::ops::Range<usize>,
 }
 
 /// [`gradient_tensor`]'s valid rows, strip by strip, with the Scharr filter or central
