@@ -143,6 +143,42 @@ pub(crate) fn bilinear_residual(
     Some([bx.reduce_add(), by.reduce_add()])
 }
 
+/// Σ |e − (gx δx + gy δy)| over the columns and rows `valid` of the `cols`-wide rows of
+/// `e`, `gx`, `gy` (`cols` a multiple of [`LANES`]): the window's residual after a last
+/// step δ, linearised (the translation model's final error), eight columns at a time
+/// with eight partial sums (one running sum waited on itself pixel after pixel).
+pub(crate) fn residual_after_step(
+    e: &[f32],
+    gx: &[f32],
+    gy: &[f32],
+    cols: usize,
+    valid: &[core::ops::Range<usize>; 2],
+    step: [f32; 2],
+) -> f32 {
+    let mut on = [0.0f32; GRID_COLS];
+    for (i, m) in on.iter_mut().enumerate().take(cols) {
+        *m = if valid[0].contains(&i) { 1.0 } else { 0.0 };
+    }
+    let on = on.get(..cols).unwrap_or(&[]);
+    let (dx, dy) = (f32x8::splat(step[0]), f32x8::splat(step[1]));
+    let half = f32x8::splat(0.5);
+    let mut sum = f32x8::ZERO;
+    for jy in valid[1].clone() {
+        let row = jy * cols..(jy + 1) * cols;
+        let (Some(e), Some(x), Some(y)) = (e.get(row.clone()), gx.get(row.clone()), gy.get(row))
+        else {
+            continue;
+        };
+        for (((e, x), y), m) in lanes(e).zip(lanes(x)).zip(lanes(y)).zip(lanes(on)) {
+            let r = (e - x.mul_add(dx, y * dy)).abs();
+            // Columns outside `valid` left out by selection, not by a product (their
+            // values need not be finite).
+            sum += m.simd_gt(half).bitselect(r, f32x8::ZERO);
+        }
+    }
+    sum.reduce_add()
+}
+
 /// The slice as whole 8-lane vectors (a remainder is left out: callers pass multiples
 /// of [`LANES`]).
 pub(crate) fn lanes(s: &[f32]) -> impl Iterator<Item = f32x8> + '_ {
@@ -646,8 +682,8 @@ pub(crate) fn cubic_clamped(img: &ImageView<'_, f32>, x: f32, y: f32) -> f32 {
 #[cfg(test)]
 mod tests {
     use super::{
-        gradient_tensor, sample_grid_spline, spline_weight_row, spline_weights, Derivative,
-        CARDINAL, CUBIC_SCRATCH,
+        gradient_tensor, residual_after_step, sample_grid_spline, spline_weight_row,
+        spline_weights, Derivative, CARDINAL, CUBIC_SCRATCH,
     };
     use relais_features::ImageView;
 
@@ -758,6 +794,33 @@ mod tests {
                 }
             }
         }
+    }
+
+    #[test]
+    fn the_residual_after_a_step_sums_the_valid_pixels_only() {
+        let (cols, rows) = (24, 21);
+        let val = |i: usize, k: usize| ((i * k + 7) % 97) as f32 / 9.0 - 5.0;
+        let (gx, gy): (Vec<f32>, Vec<f32>) =
+            (0..cols * rows).map(|i| (val(i, 13), val(i, 29))).unzip();
+        let mut e: Vec<f32> = (0..cols * rows).map(|i| val(i, 41)).collect();
+        let valid = [3..19, 2..20];
+        // Outside `valid` the values need not be finite.
+        for (i, v) in e.iter_mut().enumerate() {
+            if !valid[0].contains(&(i % cols)) {
+                *v = f32::NAN;
+            }
+        }
+        let step = [0.3f32, -0.7];
+        let mut want = 0.0f64;
+        for y in valid[1].clone() {
+            for x in valid[0].clone() {
+                let i = y * cols + x;
+                let r = e[i] - (gx[i] * step[0] + gy[i] * step[1]);
+                want += f64::from(r.abs());
+            }
+        }
+        let got = residual_after_step(&e, &gx, &gy, cols, &valid, step);
+        assert!((f64::from(got) - want).abs() < 1e-3, "{got} vs {want}");
     }
 
     #[test]

@@ -3,8 +3,9 @@
 //! previous image and the moved window in the next one.
 
 use crate::patch::{
-    bilinear_clamped, bilinear_residual, cubic_clamped, gradient_tensor, lanes, sample_grid,
-    sample_grid_cubic, sample_grid_spline, Derivative, CUBIC_SCRATCH, GRID_COLS, GRID_ROWS, LANES,
+    bilinear_clamped, bilinear_residual, cubic_clamped, gradient_tensor, lanes,
+    residual_after_step, sample_grid, sample_grid_cubic, sample_grid_spline, Derivative,
+    CUBIC_SCRATCH, GRID_COLS, GRID_ROWS, LANES,
 };
 use crate::solve::solve_spd;
 use crate::{KltError, Pyramid};
@@ -786,15 +787,7 @@ fn track_point(
             .unwrap_or([0.0; 2]);
         (at[0], at[1]) = (at[0] + dx, at[1] + dy);
         // j holds T − J before the step; after it, T − J ≈ (T − J) − ∇T·δ.
-        let mut sum = 0.0f32;
-        for jy in valid[1].clone() {
-            let row = jy * ws + valid[0].start..jy * ws + valid[0].end;
-            let e = sc.j[row.clone()].iter();
-            for ((e, x), y) in e.zip(&sc.gx[row.clone()]).zip(&sc.gy[row]) {
-                sum += libm::fabsf(e - (x * dx + y * dy));
-            }
-        }
-        sum / valid_area
+        residual_after_step(&sc.j, &sc.gx, &sc.gy, ws, &valid, [dx, dy]) / valid_area
     };
     if !(within(at[0], at[1], w, h, 0.0)) {
         return lost(Status::OutOfImage, at);
