@@ -190,26 +190,20 @@ pub(crate) fn lanes(s: &[f32]) -> impl Iterator<Item = f32x8> + '_ {
 /// gives 1 per pixel).
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub(crate) enum Derivative {
-    /// Scharr: [3 10 3] / 32 across, [−1 0 1] / 2 along (the photometric and affine
-    /// models').
+    /// Scharr: [3 10 3] / 32 across, [−1 0 1] / 2 along (the coarse levels', and every
+    /// level's of the photometric and affine models).
     Scharr,
-    /// Central differences [−1 0 1] / 2, not smoothed across: for the translation
-    /// model's coarse levels, which only seed the level below (on docs/klt.md's
-    /// geometric cells the sums of the medians and 90th percentiles went from 2.113 and
-    /// 4.110 px with Scharr to 2.112 and 4.105 px, every point still tracked, and
-    /// pyramids + tracking took 3–7 % less time).
-    Central,
     /// The five-point central difference [1 −8 0 8 −1] / 12, not smoothed across, exact
     /// on polynomials up to degree four: for the translation model's level 0. On
-    /// docs/klt.md's geometric cells the sums of the medians and 90th percentiles were
-    /// 2.112 / 4.105 px with Scharr, 2.077 / 4.002 with central differences and 2.042 /
-    /// 3.934 with these, the cells worse than OpenCV 5, 4 and 2; the gain is broad under
-    /// rotation + scale and perspective (medians 0.002–0.009 px lower on every
-    /// photograph).
-    /// On a noise-free pure translation it is a little behind (median error 0.0081 px
-    /// against Scharr's and central differences' 0.0064, `fixtures/klt/
-    /// interpolation_bias.py`). (With the photometric model, central differences raised
-    /// the replay's vision registration error from 0.061 to 0.065 px, so it keeps Scharr.)
+    /// docs/klt.md's geometric cells the sums of the medians and 90th percentiles are
+    /// 2.043 / 3.932 px with it and 2.099 / 4.063 px with Scharr on level 0, the cells
+    /// behind OpenCV 2 and 7; the gain is broad under rotation + scale and perspective
+    /// (medians 0.001–0.009 px lower on every photograph). (Central differences, measured
+    /// in between, gave about half the gain.) On a noise-free pure translation it is a
+    /// little behind (median error 0.0081 px against Scharr's 0.0064,
+    /// `fixtures/klt/interpolation_bias.py`). With the photometric model central
+    /// differences raised the replay's vision registration error from 0.061 to 0.065 px,
+    /// so that model keeps Scharr.
     FivePoint,
 }
 
@@ -217,7 +211,7 @@ impl Derivative {
     /// Pixels of the ring the filter reads around the window.
     pub(crate) fn ring(self) -> usize {
         match self {
-            Derivative::Scharr | Derivative::Central => 1,
+            Derivative::Scharr => 1,
             Derivative::FivePoint => 2,
         }
     }
@@ -231,9 +225,8 @@ impl Derivative {
 /// Separably, four columns at a time down the patch: each patch row is read once for
 /// its horizontal derivative and its smoothing across, kept in registers for the output
 /// rows below it. Scharr: d = I(x+1) − I(x−1), s = 3 I(x−1) + 10 I(x) + 3 I(x+1) (over
-/// 32), gx = 3 d(y−1) + 10 d(y) + 3 d(y+1) (over 32), gy = s(y+1) − s(y−1); central
-/// differences: gx = d(y) / 2, gy = (I(y+1) − I(y−1)) / 2; five-point: gx the row's own
-/// five-tap derivative, gy the same down the column.
+/// 32), gx = 3 d(y−1) + 10 d(y) + 3 d(y+1) (over 32), gy = s(y+1) − s(y−1); five-point:
+/// gx the row's own five-tap derivative, gy the same down the column.
 pub(crate) fn gradient_tensor(
     filter: Derivative,
     t: &ImageView<'_, f32>,
@@ -254,13 +247,12 @@ pub(crate) fn gradient_tensor(
     }
     let job = Strips { t, cols, vc, vr };
     match filter {
-        Derivative::Scharr => strips::<true>(&job, gx, gy),
-        Derivative::Central => strips::<false>(&job, gx, gy),
+        Derivative::Scharr => scharr_strips(&job, gx, gy),
         Derivative::FivePoint => five_point_strips(&job, gx, gy),
     }
 }
 
-/// What [`strips`] and [`five_point_strips`] differentiate: the patch, the output row length and the valid
+/// What [`scharr_strips`] and [`five_point_strips`] differentiate: the patch, the output row length and the valid
 /// columns and rows.
 struct Strips<'t, 'v> {
     t: &'t ImageView<'v, f32>,
@@ -321,9 +313,8 @@ fn five_point_strips(job: &Strips<'_, '_>, gx: &mut [f32], gy: &mut [f32]) -> [f
     [acc.0.reduce_add(), acc.1.reduce_add(), acc.2.reduce_add()]
 }
 
-/// [`gradient_tensor`]'s valid rows, strip by strip, with the Scharr filter or central
-/// differences.
-fn strips<const SCHARR: bool>(job: &Strips<'_, '_>, gx: &mut [f32], gy: &mut [f32]) -> [f32; 3] {
+/// [`gradient_tensor`]'s valid rows, strip by strip, with the Scharr filter.
+fn scharr_strips(job: &Strips<'_, '_>, gx: &mut [f32], gy: &mut [f32]) -> [f32; 3] {
     let Strips { t, cols, vc, vr } = job;
     let (a, b) = (f32x4::splat(3.0 / 32.0), f32x4::splat(10.0 / 32.0));
     // Patch row r's (d, s) over the strip's four columns x..x + 4 (zero for a row the
@@ -334,26 +325,16 @@ fn strips<const SCHARR: bool>(job: &Strips<'_, '_>, gx: &mut [f32], gy: &mut [f3
         };
         let at = |i: usize| f32x4::new(px[i..i + 4].try_into().unwrap_or([0.0; 4]));
         let (l, c, q) = (at(0), at(1), at(2));
-        if SCHARR {
-            (q - l, a.mul_add(l + q, b * c))
-        } else {
-            (q - l, c)
-        }
+        (q - l, a.mul_add(l + q, b * c))
     };
     let (mut sxx, mut sxy, mut syy) = (f32x4::ZERO, f32x4::ZERO, f32x4::ZERO);
     for x in (0..*cols).step_by(4) {
         let m = strip_mask(vc, x);
-        // Central differences: the mask and the halving in one factor.
-        let half = m * f32x4::splat(0.5);
         let (mut above, mut here) = (ds(vr.start, x), ds(vr.start + 1, x));
         for j in vr.clone() {
             let below = ds(j + 2, x);
-            let (dx, dy) = if SCHARR {
-                let dx = m * a.mul_add(above.0 + below.0, b * here.0);
-                (dx, m * (below.1 - above.1))
-            } else {
-                (half * here.0, half * (below.1 - above.1))
-            };
+            let dx = m * a.mul_add(above.0 + below.0, b * here.0);
+            let dy = m * (below.1 - above.1);
             let at = j * cols + x..j * cols + x + 4;
             if let (Some(ox), Some(oy)) = (gx.get_mut(at.clone()), gy.get_mut(at)) {
                 ox.copy_from_slice(&dx.to_array());
@@ -699,13 +680,12 @@ mod tests {
         // Along-axis taps (offset, weight) of the derivative, at the across offsets
         // (offset, weight) of its smoothing, for the pixel at (x, y) of the patch.
         type Taps = &'static [(isize, f32)];
-        let filters: [(Derivative, Taps, Taps); 3] = [
+        let filters: [(Derivative, Taps, Taps); 2] = [
             (
                 Derivative::Scharr,
                 &[(-1, -0.5), (1, 0.5)],
                 &[(-1, 3.0 / 16.0), (0, 10.0 / 16.0), (1, 3.0 / 16.0)],
             ),
-            (Derivative::Central, &[(-1, -0.5), (1, 0.5)], &[(0, 1.0)]),
             (
                 Derivative::FivePoint,
                 &[
@@ -763,11 +743,7 @@ mod tests {
     #[test]
     fn the_derivatives_are_exact_on_quadratics_and_the_five_point_one_on_quartics() {
         let (cols, rows, stride) = (8, 3, 12);
-        for (filter, exact) in [
-            (Derivative::Scharr, 2),
-            (Derivative::Central, 2),
-            (Derivative::FivePoint, 4),
-        ] {
+        for (filter, exact) in [(Derivative::Scharr, 2), (Derivative::FivePoint, 4)] {
             let ring = filter.ring();
             // f(x, y) = ((x − 5) / 4)^e + y, e the degree the filter is exact on.
             let f = |x: f64, y: f64| ((x - 5.0) / 4.0).powi(exact) + y;

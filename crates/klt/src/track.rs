@@ -19,17 +19,12 @@ const MAX_STRIDE: usize = MAX_WINDOW.next_multiple_of(LANES);
 const PATCH: usize = GRID_ROWS * GRID_COLS;
 const WIN: usize = MAX_WINDOW * MAX_STRIDE;
 const PAD_F: f32 = crate::pyramid::PAD as f32;
-/// Update size, pixels of the level, below which a level above 0 stops with the
-/// photometric or affine model: its estimate is doubled and refined on the level below,
-/// so more digits there are wasted work.
+/// Update size, pixels of the level, below which a level above 0 stops: its estimate is
+/// doubled and refined on the level below, so more digits there are wasted work. (0.2
+/// for the translation model was 5–9 % faster with docs/klt.md's cells unchanged, but on
+/// sparse texture the first search then lost or mistracked several times more points:
+/// see `first_search_on_sparse_texture` in tests/retry.rs.)
 const COARSE_EPSILON: f32 = 0.05;
-/// The same for the translation model, whose coarse levels seed only a displacement:
-/// 0.2 px of level 1 is 0.4 px of level 0, well inside a 21-pixel window's reach. On
-/// docs/klt.md's geometric cells the sums of the medians and 90th percentiles moved by
-/// under 0.003 px and every point stayed tracked, and pyramids + tracking took 5–9 %
-/// less time. (With the photometric model, which the replay uses, the same 0.2 raised
-/// the replay's vision position error at the 95th percentile from 0.047 to 0.051 m.)
-const COARSE_EPSILON_TRANSLATION: f32 = 0.2;
 
 /// The window's geometric model.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -563,18 +558,18 @@ fn track_point(
     let ws = n.next_multiple_of(LANES);
     let m = n * ws;
     let half = (n / 2) as f32;
-    // The translation model puts every level's window on the pixel grid (centred on the
+    // The translation model puts the level-0 window on the pixel grid (centred on the
     // pixel nearest the point: a translation is the same for every pixel of the patch,
-    // so the template is read in place, not interpolated). On the coarse levels that
-    // moves the window by up to 2^ℓ / 2 level-0 pixels; before the consensus retry it
-    // cost reach at 30 px (camera 98.5 → 97.7 % tracked), with it every point of
-    // docs/klt.md's geometric cells is tracked. It differentiates level 0 by the
-    // five-point derivative and the coarse levels by central differences (`Derivative`),
-    // iterates with bilinear moved windows and ends with a cardinal-spline step on level
-    // 0 (below). The affine and photometric models centre every window on the point,
-    // differentiate by Scharr and sample level 0 bicubically (Catmull–Rom) throughout:
-    // the spline there raised the replay's vision registration error from 0.061 to
-    // 0.068 px (mean).
+    // so the template is read in place, not interpolated), differentiates it by the
+    // five-point derivative (`Derivative`), iterates with bilinear moved windows and ends
+    // with a cardinal-spline step (below). The coarser levels centre their windows on
+    // the point itself and differentiate by Scharr: on-grid coarse windows and central
+    // differences there were 3–10 % faster with docs/klt.md's cells unchanged, but lost
+    // or mistracked more points of sparse texture in the first search (see
+    // `first_search_on_sparse_texture` in tests/retry.rs). The affine and photometric
+    // models centre every window on the point, differentiate by Scharr and sample level
+    // 0 bicubically (Catmull–Rom) throughout: the spline there raised the replay's vision
+    // registration error from 0.061 to 0.068 px (mean).
     let generic = config.photometric || config.motion == Motion::Affine;
     let mut tensor = [0.0f32; 3];
     let mut c = [0.0f32; 2];
@@ -593,7 +588,7 @@ fn track_point(
         c = [p[0] / scale + PAD_F, p[1] / scale + PAD_F];
         // Top-left of the template patch (with its ring).
         let origin = |c: f32| c - half - 1.0;
-        let in_place = if generic {
+        let in_place = if generic || level > 0 {
             None
         } else {
             c = [libm::roundf(c[0]), libm::roundf(c[1])];
@@ -632,10 +627,9 @@ fn track_point(
         let wide = (!generic && level == 0 && x0 >= 0.0 && y0 >= 0.0)
             .then(|| li.sub_view(x0 as usize, y0 as usize, ww, wh).ok())
             .flatten();
-        let (filter, gv) = match (generic, wide) {
-            (true, _) => (Derivative::Scharr, tv),
-            (false, Some(wide)) => (Derivative::FivePoint, wide),
-            (false, None) => (Derivative::Central, tv),
+        let (filter, gv) = match wide {
+            Some(wide) => (Derivative::FivePoint, wide),
+            None => (Derivative::Scharr, tv),
         };
         tensor = gradients(&gv, n, valid.clone(), &mut sc.gx, &mut sc.gy, filter);
         template = Some(tv);
@@ -654,11 +648,11 @@ fn track_point(
             continue;
         }
         let mut prev_step = [0.0f32; 2];
-        // A coarse level only seeds the next one: it stops at COARSE_EPSILON(_TRANSLATION).
-        let eps = match (level, generic) {
-            (0, _) => config.epsilon,
-            (_, true) => config.epsilon.max(COARSE_EPSILON),
-            (_, false) => config.epsilon.max(COARSE_EPSILON_TRANSLATION),
+        // A coarse level only seeds the next one: it stops at COARSE_EPSILON.
+        let eps = if level == 0 {
+            config.epsilon
+        } else {
+            config.epsilon.max(COARSE_EPSILON)
         };
         for it in 0..config.max_iterations {
             let q = [c[0] + s.d[0], c[1] + s.d[1]];

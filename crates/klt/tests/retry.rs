@@ -114,13 +114,13 @@ fn points_whose_first_search_went_astray_are_found_from_the_consensus() {
 
 #[test]
 fn too_few_tracked_points_leave_the_first_pass_as_it_is() {
-    // Four points the first search misses (20–37 px below the top edge once moved, the
+    // Four points the first search misses (20 px below the top edge once moved, the
     // coarse levels leave the image) and three it finds: seven points, below
     // CONSENSUS_MIN, so no consensus and the same results with and without the retry.
     let shift = (25.5, -15.8);
     let (a, b) = (blobs(1, (0.0, 0.0)), blobs(1, shift));
     let (pts, _) = grid(shift);
-    let few: Vec<[f32; 2]> = [107, 137, 182, 183, 100, 101, 102].map(|i| pts[i]).to_vec();
+    let few: Vec<[f32; 2]> = [137, 152, 167, 182, 100, 101, 102].map(|i| pts[i]).to_vec();
     assert!(few.len() < relais_klt::CONSENSUS_MIN);
     let mut off = KltConfig::default();
     off.consensus_retry = false;
@@ -130,4 +130,37 @@ fn too_few_tracked_points_leave_the_first_pass_as_it_is() {
         [false, false, false, false, true, true, true]
     );
     assert_eq!(run(&a, &b, &few, &KltConfig::default()), first);
+}
+
+#[test]
+fn first_search_on_sparse_texture() {
+    // The first search alone (no retry) on sparse blobs moved by 12–30 px: few points
+    // lost, and few of them tracked to a wrong place. This tracker loses 106 of the 3640
+    // points that stay inside, 51 of them tracked more than 0.1 px off; the bounds leave
+    // a margin. The coarse-level speed-ups measured and not kept (docs/benchmarks.md:
+    // on-grid coarse windows, central differences, stopping at 0.2 px) gave 162 / 81 up
+    // to 622 / 432.
+    let (mut lost, mut mistracked, mut total) = (0, 0, 0);
+    let mut first_only = KltConfig::default();
+    first_only.consensus_retry = false;
+    for seed in 1..=4u64 {
+        for shift in [(25.5, -15.8), (-28.0, 12.5), (18.0, 24.0), (-12.3, -9.7)] {
+            let (a, b) = (blobs(seed, (0.0, 0.0)), blobs(seed, shift));
+            let (pts, keep) = grid(shift);
+            let out = run(&a, &b, &pts, &first_only);
+            let ok = found(&out, &pts, shift);
+            for i in (0..pts.len()).filter(|&i| keep[i]) {
+                total += 1;
+                if !ok[i] {
+                    lost += 1;
+                    mistracked += usize::from(out[i].status == Status::Tracked);
+                }
+            }
+        }
+    }
+    assert_eq!(total, 3640);
+    assert!(
+        lost <= 130 && mistracked <= 65,
+        "{lost} lost, {mistracked} of them tracked off, of {total}"
+    );
 }
