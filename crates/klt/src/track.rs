@@ -26,6 +26,19 @@ const PAD_F: f32 = crate::pyramid::PAD as f32;
 /// see `first_search_on_sparse_texture` in tests/retry.rs.)
 const COARSE_EPSILON: f32 = 0.05;
 
+/// Widest window, pixels, of the translation model's levels between the top level and
+/// level 0: the widest odd side whose rows fill two 8-lane vectors (21 needs three).
+/// Those levels refine an estimate the level above already brought within their reach;
+/// the top level, which finds the motion, and level 0, which measures it, keep
+/// [`KltConfig::window`]. Measured against 21 throughout: docs/klt.md's geometric cells
+/// 2.043 / 3.932 → 2.043 / 3.926 px (sums of the medians and 90th percentiles), every
+/// point still tracked; the first search on sparse texture (`first_search_on_sparse_texture`
+/// in tests/retry.rs) 106 → 110 points lost, 51 → 44 of them tracked off; on 45–70 px
+/// translations of four images, the points within 1 px the same but for coffee at 60 px
+/// (100 → 99.8 %) and texture-1 at 70 px (33.1 → 30.6 %); pyramids + tracking 8 % faster
+/// at 100 points, 13 % at 500.
+const INTERMEDIATE_WINDOW: usize = 15;
+
 /// The window's geometric model.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 #[non_exhaustive]
@@ -41,7 +54,9 @@ pub enum Motion {
 #[derive(Debug, Clone, Copy, PartialEq)]
 #[non_exhaustive]
 pub struct KltConfig {
-    /// Window side, odd, 3 to [`MAX_WINDOW`] (default 21).
+    /// Window side, odd, 3 to [`MAX_WINDOW`] (default 21). With the translation model the
+    /// levels between the top one and level 0 use at most 15, enough to refine an
+    /// estimate the level above has brought within reach.
     pub window: usize,
     /// Gauss–Newton iterations per level at most (default 30).
     pub max_iterations: u32,
@@ -563,10 +578,11 @@ fn track_point(
     // so the template is read in place, not interpolated), differentiates it by the
     // five-point derivative (`Derivative`), iterates with bilinear moved windows and ends
     // with a cardinal-spline step (below). The coarser levels centre their windows on
-    // the point itself and differentiate by Scharr: on-grid coarse windows and central
-    // differences there were 3–10 % faster with docs/klt.md's cells unchanged, but lost
-    // or mistracked more points of sparse texture in the first search (see
-    // `first_search_on_sparse_texture` in tests/retry.rs). The affine and photometric
+    // the point itself and differentiate by Scharr; those between the top level and
+    // level 0 use windows of at most INTERMEDIATE_WINDOW. (On-grid coarse windows and
+    // central differences there were 3–10 % faster with docs/klt.md's cells unchanged,
+    // but lost or mistracked more points of sparse texture in the first search: see
+    // `first_search_on_sparse_texture` in tests/retry.rs.) The affine and photometric
     // models centre every window on the point, differentiate by Scharr and sample level
     // 0 bicubically (Catmull–Rom) throughout: the spline there raised the replay's vision
     // registration error from 0.061 to 0.068 px (mean).
@@ -575,10 +591,21 @@ fn track_point(
     let mut c = [0.0f32; 2];
     // The current level's window columns and rows inside the image.
     let mut valid = [0..0, 0..0];
-    let patch = (ws + 2, n + 2);
     // The current level's template patch, in the pyramid or in `sc.t`.
     let mut template: Option<ImageView<'_, f32>> = None;
     for level in (0..=top).rev() {
+        // This level's window (level 0's is the configured one, which the code after the
+        // loop uses): narrower between the top level and level 0 with the translation
+        // model.
+        let n = if !generic && level > 0 && level < top {
+            n.min(INTERMEDIATE_WINDOW)
+        } else {
+            n
+        };
+        let ws = n.next_multiple_of(LANES);
+        let m = n * ws;
+        let half = (n / 2) as f32;
+        let patch = (ws + 2, n + 2);
         // Padded levels: level pixel (x, y) is at (x + PAD, y + PAD) in these views.
         let (Some(li), Some(lj)) = (prev.padded(level), next.padded(level)) else {
             return lost(Status::OutOfImage, p);
