@@ -353,11 +353,10 @@ fn scharr_strips(job: &Strips<'_, '_>, gx: &mut [f32], gy: &mut [f32]) -> [f32; 
 /// with its one-pixel ring.
 pub(crate) const GRID_COLS: usize = crate::track::MAX_WINDOW.next_multiple_of(LANES) + 2;
 pub(crate) const GRID_ROWS: usize = crate::track::MAX_WINDOW + 2;
-/// Taps per axis of [`sample_grid_spline`], at −2..=3 around the sample (the most of
+/// Taps per axis of [`Interpolation::Spline`], at −2..=3 around the sample (the most of
 /// any kernel here).
 pub(crate) const SPLINE_TAPS: usize = 6;
-/// f32 elements of the intermediate rows of [`sample_grid_cubic`] and
-/// [`sample_grid_spline`].
+/// f32 elements of the intermediate rows of [`resample`]'s separable kernels.
 pub(crate) const CUBIC_SCRATCH: usize = (GRID_ROWS + SPLINE_TAPS - 1) * GRID_COLS;
 
 /// Catmull–Rom (Keys, a = −½) weights of the taps at −1, 0, 1, 2 for a fraction `f`.
@@ -519,23 +518,22 @@ const CARDINAL: [f64; 6] = [
     -0.002_392_339_933_580_262,
 ];
 
-/// [`sample_grid`] interpolated by the cardinal cubic spline ([`spline_weights`]), the
-/// edge replicated: six taps at −2..=3 per axis.
-pub(crate) fn sample_grid_spline(
-    img: &ImageView<'_, f32>,
-    x0: f32,
-    y0: f32,
-    cols: usize,
-    rows: usize,
-    out: &mut [f32],
-    tmp: &mut [f32; CUBIC_SCRATCH],
-) {
-    sample_grid_separable(img, [x0, y0], (cols, rows), out, tmp, spline_weights);
+/// How [`resample`] interpolates.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub(crate) enum Interpolation {
+    /// Bilinear ([`sample_grid`]).
+    Bilinear,
+    /// Catmull–Rom bicubic: four taps at −1..=2 per axis.
+    CatmullRom,
+    /// The cardinal cubic spline ([`spline_weights`]): six taps at −2..=3 per axis.
+    Spline,
 }
 
-/// [`sample_grid`] with Catmull–Rom bicubic interpolation, the edge replicated: four
-/// taps at −1..=2 per axis.
-pub(crate) fn sample_grid_cubic(
+/// The `cols × rows` grid (x0 + i, y0 + j) of `img` into `out` (row stride `cols`) by
+/// `interpolation`, the edge replicated; `tmp` holds the separable kernels' rows.
+#[allow(clippy::too_many_arguments)]
+pub(crate) fn resample(
+    interpolation: Interpolation,
     img: &ImageView<'_, f32>,
     x0: f32,
     y0: f32,
@@ -544,7 +542,16 @@ pub(crate) fn sample_grid_cubic(
     out: &mut [f32],
     tmp: &mut [f32; CUBIC_SCRATCH],
 ) {
-    sample_grid_separable(img, [x0, y0], (cols, rows), out, tmp, cubic_weights);
+    let corner = [x0, y0];
+    match interpolation {
+        Interpolation::Bilinear => sample_grid(img, x0, y0, cols, rows, out),
+        Interpolation::CatmullRom => {
+            sample_grid_separable(img, corner, (cols, rows), out, tmp, cubic_weights);
+        }
+        Interpolation::Spline => {
+            sample_grid_separable(img, corner, (cols, rows), out, tmp, spline_weights);
+        }
+    }
 }
 
 /// The `cols × rows` grid at real top-left `corner` interpolated by a separable kernel of
@@ -663,8 +670,8 @@ pub(crate) fn cubic_clamped(img: &ImageView<'_, f32>, x: f32, y: f32) -> f32 {
 #[cfg(test)]
 mod tests {
     use super::{
-        gradient_tensor, residual_after_step, sample_grid_spline, spline_weight_row,
-        spline_weights, Derivative, CARDINAL, CUBIC_SCRATCH,
+        gradient_tensor, resample, residual_after_step, spline_weight_row, spline_weights,
+        Derivative, Interpolation::Spline, CARDINAL, CUBIC_SCRATCH,
     };
     use relais_features::ImageView;
 
@@ -860,7 +867,7 @@ mod tests {
         let mut out = vec![0.0f32; cols * rows];
         let mut tmp = [0.0f32; CUBIC_SCRATCH];
         // Inside: within a hundredth of a grey level of the smooth function.
-        sample_grid_spline(&view, 10.3, 12.6, cols, rows, &mut out, &mut tmp);
+        resample(Spline, &view, 10.3, 12.6, cols, rows, &mut out, &mut tmp);
         for j in 0..rows {
             for i in 0..cols {
                 let want = f(10.3 + i as f32, 12.6 + j as f32);
@@ -869,7 +876,7 @@ mod tests {
             }
         }
         // Far outside on the left: every tap reads the replicated first column.
-        sample_grid_spline(&view, -20.0, 3.0, cols, rows, &mut out, &mut tmp);
+        resample(Spline, &view, -20.0, 3.0, cols, rows, &mut out, &mut tmp);
         for j in 0..rows {
             let want = img[(3 + j) * w];
             assert!(

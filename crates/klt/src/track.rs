@@ -3,9 +3,9 @@
 //! previous image and the moved window in the next one.
 
 use crate::patch::{
-    bilinear_clamped, bilinear_residual, cubic_clamped, gradient_tensor, lanes,
-    residual_after_step, sample_grid, sample_grid_cubic, sample_grid_spline, Derivative,
-    CUBIC_SCRATCH, GRID_COLS, GRID_ROWS, LANES,
+    bilinear_clamped, bilinear_residual, cubic_clamped, gradient_tensor, lanes, resample,
+    residual_after_step, sample_grid, Derivative, Interpolation, CUBIC_SCRATCH, GRID_COLS,
+    GRID_ROWS, LANES,
 };
 use crate::solve::solve_spd;
 use crate::{KltError, Pyramid};
@@ -627,10 +627,10 @@ fn track_point(
         let tv = match in_place {
             Some(view) => view,
             None => {
-                let bicubic = generic && level == 0;
                 let (x0, y0) = (origin(c[0]), origin(c[1]));
                 let t = &mut sc.t[..patch.0 * patch.1];
-                grid(bicubic, &li, x0, y0, patch.0, patch.1, t, &mut sc.cubic);
+                let how = window_interpolation(generic && level == 0);
+                resample(how, &li, x0, y0, patch.0, patch.1, t, &mut sc.cubic);
                 match ImageView::new(&sc.t[..patch.0 * patch.1], patch.0, patch.1, patch.0) {
                     Ok(view) => view,
                     Err(_) => return lost(Status::OutOfImage, p),
@@ -784,7 +784,8 @@ fn track_point(
         // on the photographs). One step: a second one when the first moved by more than
         // 0.01 or 0.03 px left the geometric cells' sums of medians and 90th percentiles
         // at 2.049 / 3.931 and 2.042 / 3.934 px, against 2.042 / 3.929 with one.
-        sample_grid_spline(
+        resample(
+            Interpolation::Spline,
             &lj,
             q[0] - half,
             q[1] - half,
@@ -826,22 +827,12 @@ fn track_point(
     }
 }
 
-/// Samples a `cols × rows` grid, bicubic or bilinear.
-#[allow(clippy::too_many_arguments)]
-fn grid(
-    bicubic: bool,
-    img: &ImageView<'_, f32>,
-    x0: f32,
-    y0: f32,
-    cols: usize,
-    rows: usize,
-    out: &mut [f32],
-    scratch: &mut [f32; CUBIC_SCRATCH],
-) {
+/// Catmull–Rom for the affine and photometric models' level 0, bilinear elsewhere.
+fn window_interpolation(bicubic: bool) -> Interpolation {
     if bicubic {
-        sample_grid_cubic(img, x0, y0, cols, rows, out, scratch);
+        Interpolation::CatmullRom
     } else {
-        sample_grid(img, x0, y0, cols, rows, out);
+        Interpolation::Bilinear
     }
 }
 
@@ -859,8 +850,8 @@ fn sample_window(
     let half = (n / 2) as f32;
     let ws = n.next_multiple_of(LANES);
     if s.a == [0.0; 4] {
-        grid(
-            level == 0,
+        resample(
+            window_interpolation(level == 0),
             img,
             q[0] - half,
             q[1] - half,
