@@ -872,7 +872,7 @@ mod tests {
             for i in 0..cols {
                 let want = f(10.3 + i as f32, 12.6 + j as f32);
                 let got = out[j * cols + i];
-                assert!((got - want).abs() < 0.05, "({i}, {j}): {got} vs {want}");
+                assert!((got - want).abs() < 0.01, "({i}, {j}): {got} vs {want}");
             }
         }
         // Far outside on the left: every tap reads the replicated first column.

@@ -159,6 +159,8 @@ fn first_search_on_sparse_texture() {
         }
     }
     assert_eq!(total, 3640);
+    // `cargo test -p relais-klt --test retry first_search -- --nocapture` shows the counts.
+    eprintln!("first search: {lost} of {total} lost, {mistracked} of them tracked off");
     assert!(
         lost <= 130 && mistracked <= 65,
         "{lost} lost, {mistracked} of them tracked off, of {total}"
