@@ -196,8 +196,9 @@ pub(crate) enum Derivative {
     /// The five-point central difference [1 −8 0 8 −1] / 12, not smoothed across, exact
     /// on polynomials up to degree four: for the translation model's level 0. On
     /// docs/klt.md's geometric cells the sums of the medians and 90th percentiles are
-    /// 2.043 / 3.932 px with it and 2.099 / 4.063 px with Scharr on level 0, the cells
-    /// behind OpenCV 2 and 7; the gain is broad under rotation + scale and perspective
+    /// 2.043 / 3.926 px with it and 2.098 / 4.054 px with Scharr on level 0, the cells
+    /// behind OpenCV 2 and 7 (`fixtures/klt/worse_cells.py --images` over the six images
+    /// without the blobs); the gain is broad under rotation + scale and perspective
     /// (medians 0.001–0.009 px lower on every photograph). (Central differences, measured
     /// in between, gave about half the gain.) On a noise-free pure translation it is a
     /// little behind (median error 0.0081 px against Scharr's 0.0064,

@@ -783,7 +783,8 @@ fn track_point(
         // the step used before: docs/klt.md's translation medians fell by about a third
         // on the photographs). One step: a second one when the first moved by more than
         // 0.01 or 0.03 px left the geometric cells' sums of medians and 90th percentiles
-        // at 2.049 / 3.931 and 2.042 / 3.934 px, against 2.042 / 3.929 with one.
+        // at 2.049 / 3.931 and 2.042 / 3.934 px, against 2.042 / 3.929 with one (measured
+        // with coarse-level settings since reverted; see INTERMEDIATE_WINDOW for now).
         resample(
             Interpolation::Spline,
             &lj,
