@@ -112,6 +112,11 @@ const DOUBT_FACTOR: f32 = 3.0;
 const NEIGHBOUR_SCAN: usize = 2048;
 /// Top pyramid level of the first second search.
 const RETRY_TOP: usize = 1;
+/// Height of the horizontal bands of level 0 the first pass orders the points by, pixels:
+/// the windows of one band share the rows the cache holds.
+const BAND: usize = 32;
+/// Points the first pass orders at a time (a stack array of their indices).
+const ORDER_CHUNK: usize = 512;
 
 impl Default for KltConfig {
     fn default() -> Self {
@@ -268,8 +273,28 @@ pub fn track(
     let mut scratch = Scratch::new();
     let top = prev.levels() - 1;
     let guess = |i: usize| hints.map_or(points[i], |h| h[i]);
-    for (i, (p, o)) in points.iter().zip(out.iter_mut()).enumerate() {
-        *o = track_checked(prev, next, *p, guess(i), top, config, &mut scratch);
+    // In chunks of ORDER_CHUNK points, each taken band by band and left to right: on
+    // 768 × 576 images, 500 points in input order took 3.26–3.28 ms against 3.14–3.15
+    // (klt_time minima, pyramids included; 100 points: no difference). Each point's
+    // first search is independent of the others, so the order changes no result.
+    let (width, height) = prev.size();
+    let key = |i: usize| {
+        let p = points[i];
+        let clamp = |v: f32, n: usize| (v.max(0.0) as usize).min(n);
+        (clamp(p[1], height) / BAND, clamp(p[0], width))
+    };
+    let mut order = [0u16; ORDER_CHUNK];
+    for start in (0..points.len()).step_by(ORDER_CHUNK) {
+        let len = ORDER_CHUNK.min(points.len() - start);
+        let order = &mut order[..len];
+        for (k, o) in order.iter_mut().enumerate() {
+            *o = k as u16;
+        }
+        order.sort_unstable_by_key(|&k| key(start + usize::from(k)));
+        for &k in order.iter() {
+            let i = start + usize::from(k);
+            out[i] = track_checked(prev, next, points[i], guess(i), top, config, &mut scratch);
+        }
     }
     if !config.consensus_retry {
         return Ok(());

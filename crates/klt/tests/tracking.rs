@@ -147,6 +147,44 @@ fn median_error(out: &[Track], points: &[[f32; 2]], dx: f32, dy: f32) -> f32 {
 }
 
 #[test]
+fn every_point_is_tracked_as_on_its_own_in_any_order() {
+    // More points than the first pass orders at a time (it takes them band by band),
+    // scattered over the image and beyond its edge, forward-backward check on: with the
+    // retry off, each result is the one a call with that point alone gives, bit for bit.
+    let (a, b) = (smooth(0.0, 0.0), smooth(2.7, -1.9));
+    let mut rng = relais_test_support::Rng::new(41);
+    let points: Vec<[f32; 2]> = (0..1100)
+        .map(|_| {
+            let x = rng.uniform(-5.0, W as f64 + 5.0);
+            [x as f32, rng.uniform(-5.0, H as f64 + 5.0) as f32]
+        })
+        .collect();
+    let mut config = KltConfig::default();
+    config.consensus_retry = false;
+    config.fb_threshold = Some(0.5);
+    let mut pair = Pair::new(3);
+    let together = pair.run(&a, &b, 3, &points, None, &config);
+    let tracked = together
+        .iter()
+        .filter(|t| t.status == Status::Tracked)
+        .count();
+    assert!(tracked > 800, "{tracked} of 1100 tracked");
+    for (p, t) in points.iter().zip(&together) {
+        let alone = pair.run(&a, &b, 3, &[*p], None, &config)[0];
+        assert_eq!(
+            (alone.x.to_bits(), alone.y.to_bits(), alone.status),
+            (t.x.to_bits(), t.y.to_bits(), t.status),
+            "{p:?}"
+        );
+        assert_eq!(
+            alone.error.map(f32::to_bits),
+            t.error.map(f32::to_bits),
+            "{p:?}"
+        );
+    }
+}
+
+#[test]
 fn pure_translation_is_recovered_to_a_hundredth_of_a_pixel() {
     let pts = grid();
     let len = Pyramid::buffer_len(W, H, 3).unwrap();
