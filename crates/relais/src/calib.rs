@@ -361,10 +361,7 @@ pub fn run(command: &CalibCommand) -> ExitCode {
         ),
     };
     match result {
-        Ok(v) => {
-            println!("{v}");
-            ExitCode::SUCCESS
-        }
+        Ok(v) => crate::print_result(&format!("relais calib {name}"), v),
         Err(e) => {
             eprintln!("relais calib {name}: {e}");
             ExitCode::FAILURE

@@ -176,17 +176,21 @@ fn detect(args: &DetectArgs) -> Result<(), String> {
             (keypoints, descriptors)
         }
     };
-    for (i, k) in keypoints.iter().take(args.max).enumerate() {
-        let mut v =
-            json!({"x": k.x, "y": k.y, "scale": k.scale, "angle": k.angle, "response": k.response});
-        if args.describe {
-            if let Some(d) = descriptors.get(i) {
-                v["descriptor"] = json!(d.0.to_vec());
+    let lines: Vec<serde_json::Value> = keypoints
+        .iter()
+        .take(args.max)
+        .enumerate()
+        .map(|(i, k)| {
+            let mut v = json!({"x": k.x, "y": k.y, "scale": k.scale, "angle": k.angle, "response": k.response});
+            if args.describe {
+                if let Some(d) = descriptors.get(i) {
+                    v["descriptor"] = json!(d.0.to_vec());
+                }
             }
-        }
-        println!("{v}");
-    }
-    Ok(())
+            v
+        })
+        .collect();
+    relais::print_lines(&lines).map_err(|e| format!("cannot write the output: {e}"))
 }
 
 fn matches(args: &MatchArgs) -> Result<Option<serde_json::Value>, String> {
@@ -250,10 +254,7 @@ pub(crate) fn run(command: &FeaturesCommand) -> ExitCode {
             }
         },
         FeaturesCommand::Match(args) => match matches(args) {
-            Ok(Some(v)) => {
-                println!("{v}");
-                ExitCode::SUCCESS
-            }
+            Ok(Some(v)) => relais::print_result("relais features match", v),
             Ok(None) => {
                 eprintln!(
                     "relais features match: no homography found (too few consistent matches)"

@@ -194,19 +194,26 @@ pub(crate) fn run(args: &GeoArgs) -> ExitCode {
             }
         });
         match result {
-            Ok(text) => {
-                if writeln!(out, "{text}").is_err() {
+            Ok(text) => match relais::write_line(&mut out, text) {
+                Ok(true) => {}
+                // The reader has gone away (`| head`): it has what it wanted.
+                Ok(false) => break,
+                Err(e) => {
+                    eprintln!("relais geo: cannot write the output: {e}");
                     return ExitCode::from(2);
                 }
-            }
+            },
             Err(message) => {
                 eprintln!("relais geo: line {number}: {message}");
                 failures += 1;
             }
         }
     }
-    if out.flush().is_err() {
-        return ExitCode::from(2);
+    if let Err(e) = out.flush() {
+        if e.kind() != io::ErrorKind::BrokenPipe {
+            eprintln!("relais geo: cannot write the output: {e}");
+            return ExitCode::from(2);
+        }
     }
     if failures > 0 {
         eprintln!("relais geo: {failures} line(s) not converted");

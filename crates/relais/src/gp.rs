@@ -189,10 +189,7 @@ pub fn predict_json(text: &str) -> Result<Value, String> {
 pub fn run(command: &GpCommand) -> ExitCode {
     let GpCommand::Predict(args) = command;
     match run_inner(args) {
-        Ok(v) => {
-            println!("{v}");
-            ExitCode::SUCCESS
-        }
+        Ok(v) => crate::print_result("relais gp predict", v),
         Err(e) => {
             eprintln!("relais gp predict: {e}");
             ExitCode::FAILURE

@@ -8,3 +8,5 @@ mod lines;
 pub mod mti;
 pub mod nmea;
 pub mod replay;
+
+pub use lines::{print_lines, print_result, report_write, write_line};

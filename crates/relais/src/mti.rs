@@ -6,9 +6,8 @@ use relais_mti::{
     Value as Packet,
 };
 use serde_json::{json, Map, Value};
-use std::io::Write;
 
-use crate::lines::{print_lines, read_input};
+use crate::lines::{print_lines, read_input, report_write, write_line};
 use std::process::ExitCode;
 use std::time::Duration;
 
@@ -140,7 +139,7 @@ fn read(args: &PortArgs) -> Result<(), String> {
             mid: f.mid,
             data: &f.data,
         };
-        if writeln!(stdout, "{}", frame_json(&frame)).is_err() {
+        if !write_line(&mut stdout, frame_json(&frame)).map_err(cannot_write)? {
             return Ok(());
         }
     }
@@ -153,7 +152,7 @@ fn config(args: &ConfigArgs) -> Result<(), String> {
     dev.go_to_config(timeout).map_err(e)?;
     let accepted = dev.set_output_configuration(&wanted, timeout).map_err(e)?;
     dev.go_to_measurement(timeout).map_err(e)?;
-    println!("{}", outputs(&accepted));
+    print_lines(&[outputs(&accepted)]).map_err(cannot_write)?;
     if accepted != wanted {
         eprintln!("relais mti config: the device changed the configuration it was given");
     }
@@ -326,10 +325,15 @@ fn decode_file(args: &DecodeArgs) -> ExitCode {
         }
     };
     let (out, stats) = decode_bytes(&bytes);
-    print_lines(&out);
+    let written = print_lines(&out);
     eprintln!(
         "relais mti decode: {} frames, {} bytes skipped, rejected: checksum {}, too long {}, bad extended length {}",
         stats.frames, stats.bytes_skipped, stats.bad_checksum, stats.too_long, stats.bad_extended_length
     );
-    ExitCode::SUCCESS
+    report_write("relais mti decode", written)
+}
+
+/// The message of a failed write to standard output.
+fn cannot_write(e: std::io::Error) -> String {
+    format!("cannot write the output: {e}")
 }

@@ -6,9 +6,8 @@ use relais_nmea::{
     decode, f32_decimal, Decoded, FixAssembler, Framed, Framer, FramerStats, GpsFix, Sentence,
 };
 use serde_json::{json, Map, Value};
-use std::io::Write;
 
-use crate::lines::{print_lines, read_input};
+use crate::lines::{print_lines, read_input, report_write, write_line};
 use std::process::ExitCode;
 
 /// `relais nmea` subcommands.
@@ -57,7 +56,7 @@ fn read(args: &ReadArgs) -> Result<(), String> {
         );
         loop {
             let fix = rx.next_fix(timeout).map_err(|e| e.to_string())?;
-            if writeln!(stdout, "{}", fix_json(&fix)).is_err() {
+            if !write_line(&mut stdout, fix_json(&fix)).map_err(cannot_write)? {
                 return Ok(());
             }
         }
@@ -71,7 +70,7 @@ fn read(args: &ReadArgs) -> Result<(), String> {
             Err(e) => return Err(e.to_string()),
         };
         if let Some(d) = &s.decoded {
-            if writeln!(stdout, "{}", sentence_json(&s.text, d)).is_err() {
+            if !write_line(&mut stdout, sentence_json(&s.text, d)).map_err(cannot_write)? {
                 return Ok(());
             }
         }
@@ -214,7 +213,7 @@ pub fn run(command: &NmeaCommand) -> ExitCode {
         }
     };
     let (out, stats, refused) = decode_bytes(&bytes, args.fixes);
-    print_lines(&out);
+    let written = print_lines(&out);
     eprintln!(
         "relais nmea decode: {} sentences accepted, {} rejected (checksum {}, no checksum {}, too long {}, cut short {}, bad byte {}), {} bytes skipped, {} not decodable",
         stats.accepted,
@@ -227,5 +226,10 @@ pub fn run(command: &NmeaCommand) -> ExitCode {
         stats.bytes_skipped,
         refused
     );
-    ExitCode::SUCCESS
+    report_write("relais nmea decode", written)
+}
+
+/// The message of a failed write to standard output.
+fn cannot_write(e: std::io::Error) -> String {
+    format!("cannot write the output: {e}")
 }

@@ -215,10 +215,7 @@ pub(crate) fn run(command: &PoseCommand) -> ExitCode {
         }
     };
     match solve(&problem, args.seed) {
-        Ok(Some(v)) => {
-            println!("{v}");
-            ExitCode::SUCCESS
-        }
+        Ok(Some(v)) => relais::print_result("relais pose solve", v),
         Ok(None) => {
             eprintln!("relais pose solve: no pose has enough inliers");
             ExitCode::FAILURE

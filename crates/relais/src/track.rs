@@ -123,10 +123,7 @@ fn run_inner(args: &TrackArgs) -> Result<Value, String> {
 /// Runs `relais track`: prints one JSON array, one object per input point, in order.
 pub(crate) fn run(args: &TrackArgs) -> ExitCode {
     match run_inner(args) {
-        Ok(v) => {
-            println!("{v}");
-            ExitCode::SUCCESS
-        }
+        Ok(v) => relais::print_result("relais track", v),
         Err(e) => {
             eprintln!("relais track: {e}");
             ExitCode::FAILURE

@@ -133,3 +133,34 @@ fn track_rejects_bad_input_with_a_message() {
     }
     std::fs::remove_dir_all(&dir).ok();
 }
+
+#[test]
+fn a_reader_that_goes_away_ends_the_output_quietly() {
+    // `relais track … | head -c 10`: the pipe closes before the output is written. The
+    // command ends as it would have (success), without a panic on the broken pipe.
+    let dir = scratch_dir("pipe");
+    let (w, h) = (120, 90);
+    let a = texture(w, h, 7);
+    let pa = dir.join("a.png");
+    write_image(&pa, &ImageView::new(&a, w, h, w).expect("view")).expect("write a");
+    let points = dir.join("points.json");
+    std::fs::write(&points, "[[60, 45], [30, 30]]").expect("points");
+    let path = pa.to_str().expect("path");
+    let mut child = Command::new(env!("CARGO_BIN_EXE_relais"))
+        .args([
+            "track",
+            path,
+            path,
+            "--points",
+            points.to_str().expect("path"),
+        ])
+        .stdout(std::process::Stdio::piped())
+        .stderr(std::process::Stdio::piped())
+        .spawn()
+        .expect("run relais");
+    drop(child.stdout.take());
+    let out = child.wait_with_output().expect("wait");
+    let stderr = String::from_utf8_lossy(&out.stderr);
+    assert!(!stderr.contains("panicked"), "{stderr}");
+    assert_eq!(out.status.code(), Some(0), "{stderr}");
+}
