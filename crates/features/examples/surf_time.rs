@@ -1,6 +1,7 @@
 //! Times SURF detect (+ describe) and the Harris response on one image, best of 10, one
 //! thread: `cargo run --release -p relais-features --features std --example surf_time --
-//! IMAGE [LAYERS]` (LAYERS: SURF filter sizes per octave, default 4).
+//! IMAGE [LAYERS [THRESHOLD]]` (LAYERS: SURF filter sizes per octave, default 4; THRESHOLD
+//! default 400).
 //! Used by `fixtures/features/eval_features.py` to time relais beside OpenCV in one run.
 #![allow(missing_docs)]
 
@@ -22,7 +23,7 @@ fn best_ms(mut f: impl FnMut()) -> f64 {
 fn main() {
     let path = std::env::args()
         .nth(1)
-        .expect("usage: surf_time IMAGE [LAYERS]");
+        .expect("usage: surf_time IMAGE [LAYERS [THRESHOLD]]");
     let layers = std::env::args()
         .nth(2)
         .map_or(4, |s| s.parse().expect("LAYERS is a count"));
@@ -30,7 +31,12 @@ fn main() {
     let view = image.view().expect("valid image");
     let (w, h) = (image.width, image.height);
     let mut table = vec![0u32; IntegralImage::buffer_len(w, h)];
-    let config = SurfConfig::default().with_layers(layers);
+    let threshold = std::env::args()
+        .nth(3)
+        .map_or(400.0, |s| s.parse().expect("THRESHOLD is a number"));
+    let config = SurfConfig::default()
+        .with_layers(layers)
+        .with_threshold(threshold);
     let mut buffer = vec![0.0f32; config.buffer_len(w, h)];
     let mut count = 0;
     let detect = best_ms(|| {
