@@ -30,7 +30,8 @@ const COARSE_EPSILON: f32 = 0.05;
 /// level 0: the widest odd side whose rows fill two 8-lane vectors (21 needs three).
 /// Those levels refine an estimate the level above already brought within their reach;
 /// the top level, which finds the motion, and level 0, which measures it, keep
-/// [`KltConfig::window`]. Measured against 21 throughout: docs/klt.md's geometric cells
+/// [`KltConfig::window`]. Measured against 21 throughout (with uniform window weights,
+/// before [`WINDOW_SIGMA`]): docs/klt.md's geometric cells
 /// 2.043 / 3.932 → 2.043 / 3.926 px (sums of the medians and 90th percentiles), every
 /// point still tracked; the first search on sparse texture (`first_search_on_sparse_texture`
 /// in tests/retry.rs) 106 → 110 points lost, 51 → 44 of them tracked off; on 45–70 px
@@ -38,6 +39,22 @@ const COARSE_EPSILON: f32 = 0.05;
 /// (100 → 99.8 %) and texture-1 at 70 px (33.1 → 30.6 %); pyramids + tracking 8 % faster
 /// at 100 points, 13 % at 500.
 const INTERMEDIATE_WINDOW: usize = 15;
+/// Standard deviation of the Gaussian weights of the translation model's level-0 window,
+/// in half windows (13 px for 21 × 21); a window the image edge cuts keeps uniform
+/// weights (see `track_point`). The pixels far from the point move least like it under
+/// rotation, scale or perspective, so they have less say in where it went: over
+/// docs/klt.md's 42 geometric cells the sums of the medians and 90th percentiles fell from
+/// 2.435 / 4.630 px (uniform weights, as OpenCV's) to 2.324 / 4.415 px and the cells
+/// behind OpenCV from 3 to 1 (`fixtures/klt/worse_cells.py`; rotation + scale medians
+/// 4–8 % lower, perspective 3–10 %, translations within ±0.001 px). Narrower weights did
+/// better under deformation and worse under translation: 1.0 gave 2.259 / 4.279 px but 3
+/// cells behind, 0.7 gave 7; wider ones gave back the gain (1.6: 2.361 / 4.480, 2.0:
+/// 2.385 / 4.524). Weighting the coarse levels too changed nothing (2.323 / 4.411). The
+/// photometric and affine models keep uniform weights: weighing the photometric model's
+/// normal equations lowered the default replay's vision registration error from 0.0612
+/// to 0.0589 px (mean), but on the same scenario walked 1.7× faster three corrupted poses
+/// were accepted (`a_faster_walk_recovers_from_every_event_without_false_acceptance`).
+const WINDOW_SIGMA: f32 = 1.3;
 
 /// The window's geometric model.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -270,7 +287,7 @@ pub fn track(
             return Err(KltError::InvalidPoint { index });
         }
     }
-    let mut scratch = Scratch::new();
+    let mut scratch = Scratch::new(config.window);
     let top = prev.levels() - 1;
     let guess = |i: usize| hints.map_or(points[i], |h| h[i]);
     // In chunks of ORDER_CHUNK points, each taken band by band and left to right: on
@@ -456,18 +473,68 @@ struct Scratch {
     /// Moved window, or T − J.
     j: [f32; WIN],
     cubic: [f32; CUBIC_SCRATCH],
+    /// The translation model's level-0 window weights ([`WINDOW_SIGMA`]), and the
+    /// gradients times them.
+    weights: [f32; WIN],
+    wgx: [f32; WIN],
+    wgy: [f32; WIN],
 }
 
 impl Scratch {
-    fn new() -> Self {
-        Scratch {
+    /// Buffers for windows of side `n` (its level-0 weights computed).
+    fn new(n: usize) -> Self {
+        let mut sc = Scratch {
             t: [0.0; PATCH],
             gx: [0.0; WIN],
             gy: [0.0; WIN],
             j: [0.0; WIN],
             cubic: [0.0; CUBIC_SCRATCH],
+            weights: [0.0; WIN],
+            wgx: [0.0; WIN],
+            wgy: [0.0; WIN],
+        };
+        let ws = n.next_multiple_of(LANES);
+        let half = (n / 2) as f32;
+        let sigma = WINDOW_SIGMA * half.max(1.0);
+        // Separable: g(u) g(v), g(u) = exp(−u² / 2σ²).
+        let mut g = [0.0f32; MAX_WINDOW];
+        for (i, v) in g.iter_mut().enumerate().take(n) {
+            let u = i as f32 - half;
+            *v = libm::expf(-0.5 * u * u / (sigma * sigma));
         }
+        for (row, gy) in sc.weights.chunks_exact_mut(ws).zip(&g[..n.min(MAX_WINDOW)]) {
+            for (w, gx) in row.iter_mut().zip(&g[..n.min(MAX_WINDOW)]) {
+                *w = gy * gx;
+            }
+        }
+        sc
     }
+}
+
+/// `wgx`, `wgy` = `weights` times `gx`, `gy` over the first `m` elements; returns the
+/// weighted structure tensor [Σ w gx², Σ w gx gy, Σ w gy²].
+fn weigh(
+    weights: &[f32],
+    [gx, gy]: [&[f32]; 2],
+    [wgx, wgy]: [&mut [f32]; 2],
+    m: usize,
+) -> [f32; 3] {
+    let (mut xx, mut xy, mut yy) = (f32x8::ZERO, f32x8::ZERO, f32x8::ZERO);
+    let outputs = wgx[..m]
+        .chunks_exact_mut(LANES)
+        .zip(wgy[..m].chunks_exact_mut(LANES));
+    let inputs = lanes(&weights[..m])
+        .zip(lanes(&gx[..m]))
+        .zip(lanes(&gy[..m]));
+    for ((ox, oy), ((w, x), y)) in outputs.zip(inputs) {
+        let (wx, wy) = (w * x, w * y);
+        ox.copy_from_slice(&wx.to_array());
+        oy.copy_from_slice(&wy.to_array());
+        xx = wx.mul_add(x, xx);
+        xy = wx.mul_add(y, xy);
+        yy = wy.mul_add(y, yy);
+    }
+    [xx.reduce_add(), xy.reduce_add(), yy.reduce_add()]
 }
 
 /// Template row `j` of an `n`-row window (`cols` wide) held in `tv`, its patch with the
@@ -534,11 +601,12 @@ fn solve2([sxx, sxy, syy]: [f32; 3], [bx, by]: [f32; 2]) -> Option<[f32; 2]> {
     (d[0].is_finite() && d[1].is_finite()).then_some(d)
 }
 
-/// [Σ gx e, Σ gy e] and [Σ gx², Σ gx gy, Σ gy²] over the window's columns and rows
-/// `within` (row stride `ws`).
+/// [Σ wx e, Σ wy e] and [Σ wx gx, Σ wx gy, Σ wy gy] over the window's columns and rows
+/// `within` (row stride `ws`): the weighted Gauss–Newton sums, `wx`, `wy` the gradients
+/// `gx`, `gy` times the pixels' weights (the gradients themselves for uniform weights).
 fn window_sums(
-    gx: &[f32],
-    gy: &[f32],
+    [wx, wy]: [&[f32]; 2],
+    [gx, gy]: [&[f32]; 2],
     e: &[f32],
     ws: usize,
     within: &[core::ops::Range<usize>; 2],
@@ -546,12 +614,14 @@ fn window_sums(
     let (mut b, mut t) = ([0.0f32; 2], [0.0f32; 3]);
     for jy in within[1].clone() {
         let row = jy * ws + within[0].start..jy * ws + within[0].end;
-        for ((x, y), e) in gx[row.clone()].iter().zip(&gy[row.clone()]).zip(&e[row]) {
-            b[0] += x * e;
-            b[1] += y * e;
-            t[0] += x * x;
-            t[1] += x * y;
-            t[2] += y * y;
+        let weighted = wx[row.clone()].iter().zip(&wy[row.clone()]);
+        let plain = gx[row.clone()].iter().zip(&gy[row.clone()]);
+        for (((a, c), (x, y)), e) in weighted.zip(plain).zip(&e[row]) {
+            b[0] += a * e;
+            b[1] += c * e;
+            t[0] += a * x;
+            t[1] += a * y;
+            t[2] += c * y;
         }
     }
     (b, t)
@@ -618,6 +688,8 @@ fn track_point(
     let mut valid = [0..0, 0..0];
     // The current level's template patch, in the pyramid or in `sc.t`.
     let mut template: Option<ImageView<'_, f32>> = None;
+    // Whether the current level's sums use the weighted gradients `sc.wgx`, `sc.wgy`.
+    let mut weighted = false;
     for level in (0..=top).rev() {
         // This level's window (level 0's is the configured one, which the code after the
         // loop uses): narrower between the top level and level 0 with the translation
@@ -699,6 +771,18 @@ fn track_point(
             s.d = [2.0 * s.d[0], 2.0 * s.d[1]];
             continue;
         }
+        // The translation model's level 0 weighs its window (WINDOW_SIGMA) when the
+        // image holds all of it: the Gauss–Newton sums use the weighted gradients and
+        // tensor from here on (the eigenvalue test above and the final residual use the
+        // plain ones). A window the image
+        // edge cuts keeps uniform weights: its point is near the edge, and weighting
+        // towards it put the most weight where the moved window meets what came into
+        // view (`points_moving_into_view_from_the_edge_are_followed`: worst 0.229 px
+        // uniform, 0.270 weighted).
+        weighted = !generic && level == 0 && valid == [0..n, 0..n];
+        if weighted {
+            tensor = weigh(&sc.weights, [&sc.gx, &sc.gy], [&mut sc.wgx, &mut sc.wgy], m);
+        }
         let mut prev_step = [0.0f32; 2];
         // A coarse level only seeds the next one: it stops at COARSE_EPSILON.
         let eps = if level == 0 {
@@ -720,7 +804,7 @@ fn track_point(
             }
             let step = if generic {
                 sample_window(level, &lj, q, &s, n, &mut sc.j, &mut sc.cubic);
-                match generic_step(&mut s, config, n, &tv, &sc.gx, &sc.gy, &sc.j) {
+                match generic_step(&mut s, config, n, &tv, [&sc.gx, &sc.gy], &sc.j) {
                     Some(step) => step,
                     None => break,
                 }
@@ -735,18 +819,23 @@ fn track_point(
                 } else {
                     valid.clone()
                 };
+                let (wx, wy) = if weighted {
+                    (&sc.wgx[..], &sc.wgy[..])
+                } else {
+                    (&sc.gx[..], &sc.gy[..])
+                };
                 let (b, t) = if both == valid {
-                    let fused = bilinear_residual(&lj, x0, y0, ws, n, &tv, &sc.gx, &sc.gy);
+                    let fused = bilinear_residual(&lj, x0, y0, ws, n, &tv, wx, wy);
                     let b = fused.unwrap_or_else(|| {
                         sample_grid(&lj, x0, y0, ws, n, &mut sc.j);
                         subtract_from_template(&tv, n, ws, &mut sc.j);
-                        dot2(&sc.gx[..m], &sc.gy[..m], &sc.j[..m])
+                        dot2(&wx[..m], &wy[..m], &sc.j[..m])
                     });
                     (b, tensor)
                 } else {
                     sample_grid(&lj, x0, y0, ws, n, &mut sc.j);
                     subtract_from_template(&tv, n, ws, &mut sc.j);
-                    window_sums(&sc.gx, &sc.gy, &sc.j, ws, &both)
+                    window_sums([wx, wy], [&sc.gx, &sc.gy], &sc.j, ws, &both)
                 };
                 let Some([dx, dy]) = solve2(t, b) else {
                     break;
@@ -825,10 +914,15 @@ fn track_point(
         // (the spline's taps reach further: the moved window's edge pixel too).
         let corner = [q[0] - half - PAD_F, q[1] - half - PAD_F];
         let both = in_both(&valid, corner, (w, h), 1.0, n);
-        let (b, t) = if both == valid {
-            (dot2(&sc.gx[..m], &sc.gy[..m], &sc.j[..m]), tensor)
+        let (wx, wy) = if weighted {
+            (&sc.wgx[..], &sc.wgy[..])
         } else {
-            window_sums(&sc.gx, &sc.gy, &sc.j, ws, &both)
+            (&sc.gx[..], &sc.gy[..])
+        };
+        let (b, t) = if both == valid {
+            (dot2(&wx[..m], &wy[..m], &sc.j[..m]), tensor)
+        } else {
+            window_sums([wx, wy], [&sc.gx, &sc.gy], &sc.j, ws, &both)
         };
         let [dx, dy] = solve2(t, b)
             .filter(|[x, y]| x * x + y * y < 1.0)
@@ -911,8 +1005,7 @@ fn generic_step(
     config: &KltConfig,
     n: usize,
     template: &ImageView<'_, f32>,
-    gx: &[f32],
-    gy: &[f32],
+    [gx, gy]: [&[f32]; 2],
     j: &[f32],
 ) -> Option<[f32; 2]> {
     // Parameters: dx, dy, [a11, a12, a21, a22], [gain, bias].
@@ -987,4 +1080,56 @@ fn dot2(gx: &[f32], gy: &[f32], e: &[f32]) -> [f32; 2] {
         by = y.mul_add(e, by);
     }
     [bx.reduce_add(), by.reduce_add()]
+}
+
+#[cfg(test)]
+mod tests {
+    use super::{weigh, Scratch, LANES, MAX_WINDOW, WINDOW_SIGMA};
+
+    #[test]
+    fn window_weights_are_a_centred_gaussian_of_window_sigma_half_windows() {
+        for n in [3usize, 15, 21, MAX_WINDOW] {
+            let sc = Scratch::new(n);
+            let (ws, half) = (n.next_multiple_of(LANES), (n / 2) as f32);
+            let sigma = WINDOW_SIGMA * half;
+            for jy in 0..n {
+                for ix in 0..ws {
+                    let w = sc.weights[jy * ws + ix];
+                    if ix >= n {
+                        assert_eq!(w, 0.0, "padding column {ix} of {n}");
+                        continue;
+                    }
+                    let (u, v) = (ix as f32 - half, jy as f32 - half);
+                    let want = (-(u * u + v * v) / (2.0 * sigma * sigma)).exp();
+                    assert!((w - want).abs() < 1e-6, "{n}: ({ix}, {jy}) {w} vs {want}");
+                }
+            }
+            assert_eq!(sc.weights[(n / 2) * ws + n / 2], 1.0);
+        }
+    }
+
+    #[test]
+    fn weighing_scales_the_gradients_and_sums_the_weighted_tensor() {
+        let m = 3 * 2 * LANES;
+        let w: Vec<f32> = (0..m).map(|i| 0.1 + (i % 7) as f32 * 0.1).collect();
+        let gx: Vec<f32> = (0..m).map(|i| (i as f32 * 0.37).sin() * 20.0).collect();
+        let gy: Vec<f32> = (0..m).map(|i| (i as f32 * 0.61).cos() * 15.0).collect();
+        let (mut wgx, mut wgy) = (vec![0.0; m], vec![0.0; m]);
+        let t = weigh(&w, [&gx, &gy], [&mut wgx, &mut wgy], m);
+        let mut want = [0.0f64; 3];
+        for i in 0..m {
+            assert_eq!(wgx[i], w[i] * gx[i]);
+            assert_eq!(wgy[i], w[i] * gy[i]);
+            let (x, y, k) = (f64::from(gx[i]), f64::from(gy[i]), f64::from(w[i]));
+            want[0] += k * x * x;
+            want[1] += k * x * y;
+            want[2] += k * y * y;
+        }
+        for (got, want) in t.iter().zip(want) {
+            assert!(
+                (f64::from(*got) - want).abs() < 1e-4 * want.abs().max(1.0),
+                "{got} vs {want}"
+            );
+        }
+    }
 }
