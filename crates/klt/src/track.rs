@@ -774,11 +774,11 @@ fn track_point(
         // The translation model's level 0 weighs its window (WINDOW_SIGMA) when the
         // image holds all of it: the Gauss–Newton sums use the weighted gradients and
         // tensor from here on (the eigenvalue test above and the final residual use the
-        // plain ones). A window the image
-        // edge cuts keeps uniform weights: its point is near the edge, and weighting
-        // towards it put the most weight where the moved window meets what came into
-        // view (`points_moving_into_view_from_the_edge_are_followed`: worst 0.229 px
-        // uniform, 0.270 weighted).
+        // plain ones). A window the image edge cuts keeps uniform weights: its point is
+        // near the edge, and weighting towards it put the most weight where the moved
+        // window meets what came into view
+        // (`points_moving_into_view_from_the_edge_are_followed`: worst 0.229 px uniform,
+        // 0.270 weighted).
         weighted = !generic && level == 0 && valid == [0..n, 0..n];
         if weighted {
             tensor = weigh(&sc.weights, [&sc.gx, &sc.gy], [&mut sc.wgx, &mut sc.wgy], m);
@@ -804,7 +804,7 @@ fn track_point(
             }
             let step = if generic {
                 sample_window(level, &lj, q, &s, n, &mut sc.j, &mut sc.cubic);
-                match generic_step(&mut s, config, n, &tv, [&sc.gx, &sc.gy], &sc.j) {
+                match generic_step(&mut s, config, n, &tv, &sc.gx, &sc.gy, &sc.j) {
                     Some(step) => step,
                     None => break,
                 }
@@ -1005,7 +1005,8 @@ fn generic_step(
     config: &KltConfig,
     n: usize,
     template: &ImageView<'_, f32>,
-    [gx, gy]: [&[f32]; 2],
+    gx: &[f32],
+    gy: &[f32],
     j: &[f32],
 ) -> Option<[f32; 2]> {
     // Parameters: dx, dy, [a11, a12, a21, a22], [gain, bias].
