@@ -181,7 +181,9 @@ fn detect(args: &DetectArgs) -> Result<(), String> {
         .take(args.max)
         .enumerate()
         .map(|(i, k)| {
-            let mut v = json!({"x": k.x, "y": k.y, "scale": k.scale, "angle": k.angle, "response": k.response});
+            let mut v = json!({
+                "x": k.x, "y": k.y, "scale": k.scale, "angle": k.angle, "response": k.response
+            });
             if args.describe {
                 if let Some(d) = descriptors.get(i) {
                     v["descriptor"] = json!(d.0.to_vec());
@@ -190,7 +192,7 @@ fn detect(args: &DetectArgs) -> Result<(), String> {
             v
         })
         .collect();
-    relais::print_lines(&lines).map_err(|e| format!("cannot write the output: {e}"))
+    relais::print_lines(&lines).map_err(relais::cannot_write)
 }
 
 fn matches(args: &MatchArgs) -> Result<Option<serde_json::Value>, String> {

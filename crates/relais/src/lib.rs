@@ -9,4 +9,4 @@ pub mod mti;
 pub mod nmea;
 pub mod replay;
 
-pub use lines::{print_lines, print_result, report_write, write_line};
+pub use lines::{cannot_write, print_lines, print_result, report_write, write_line};

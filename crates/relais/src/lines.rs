@@ -60,8 +60,13 @@ pub fn report_write(command: &str, r: std::io::Result<()>) -> std::process::Exit
     match r {
         Ok(()) => std::process::ExitCode::SUCCESS,
         Err(e) => {
-            eprintln!("{command}: cannot write the output: {e}");
+            eprintln!("{command}: {}", cannot_write(e));
             std::process::ExitCode::FAILURE
         }
     }
+}
+
+/// The message of a failed write to standard output.
+pub fn cannot_write(e: std::io::Error) -> String {
+    format!("cannot write the output: {e}")
 }

@@ -7,7 +7,7 @@ use relais_mti::{
 };
 use serde_json::{json, Map, Value};
 
-use crate::lines::{print_lines, read_input, report_write, write_line};
+use crate::lines::{cannot_write, print_lines, read_input, report_write, write_line};
 use std::process::ExitCode;
 use std::time::Duration;
 
@@ -331,9 +331,4 @@ fn decode_file(args: &DecodeArgs) -> ExitCode {
         stats.frames, stats.bytes_skipped, stats.bad_checksum, stats.too_long, stats.bad_extended_length
     );
     report_write("relais mti decode", written)
-}
-
-/// The message of a failed write to standard output.
-fn cannot_write(e: std::io::Error) -> String {
-    format!("cannot write the output: {e}")
 }

@@ -7,7 +7,7 @@ use relais_nmea::{
 };
 use serde_json::{json, Map, Value};
 
-use crate::lines::{print_lines, read_input, report_write, write_line};
+use crate::lines::{cannot_write, print_lines, read_input, report_write, write_line};
 use std::process::ExitCode;
 
 /// `relais nmea` subcommands.
@@ -227,9 +227,4 @@ pub fn run(command: &NmeaCommand) -> ExitCode {
         refused
     );
     report_write("relais nmea decode", written)
-}
-
-/// The message of a failed write to standard output.
-fn cannot_write(e: std::io::Error) -> String {
-    format!("cannot write the output: {e}")
 }
