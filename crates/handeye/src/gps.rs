@@ -78,7 +78,7 @@ fn rms3(
 
 /// The thesis's method (eq. 4.28–4.34): normalised differences N_i = (p_j − p_i)/‖·‖ for
 /// i < n/2, j = i + n/2, in both frames; [N_gps + N_cam]× Ω = N_gps − N_cam by least
-/// squares; R = (I + [Ω]×)(I − [Ω]×)⁻¹ (Cayley, θ = 2 atan ‖Ω‖: rotations near 180° are
+/// squares; R = (I + \[Ω\]×)(I − \[Ω\]×)⁻¹ (Cayley, θ = 2 atan ‖Ω‖: rotations near 180° are
 /// out of its reach); t = mean(p_cam) − R mean(p_gps); no scale.
 ///
 /// # Errors

@@ -13,14 +13,15 @@ use std::process::ExitCode;
 /// where named.
 #[derive(Debug, Subcommand)]
 pub enum CalibCommand {
-    /// AX = XB hand-eye with OpenCV's calibrateHandEye names: input {"R_gripper2base":
-    /// [R...], "t_gripper2base": [[3]...], "R_target2cam": [R...], "t_target2cam": [[3]...]};
-    /// output {"R_cam2gripper": R, "t_cam2gripper": [3], "residual_rot_deg", "residual_t_m"}.
+    /// AX = XB hand-eye with OpenCV's calibrateHandEye names: input `{"R_gripper2base":
+    /// [R...], "t_gripper2base": [[3]...], "R_target2cam": [R...], "t_target2cam":
+    /// [[3]...]}`; output `{"R_cam2gripper": R, "t_cam2gripper": [3], "residual_rot_deg",
+    /// "residual_t_m"}`.
     Handeye(HandeyeArgs),
-    /// IMU ↔ camera rotation (methods thesis, gravity, shah, li): input {"R_CW": [R...],
-    /// "R_IG": [R...], "t_CW": [[3]...], "t_IG": [[3]...] (optional; li needs them)};
-    /// output {"R_CI": R,
-    /// "R_GW": R, "theta_GW_deg", "theta_spread_deg", "residual_deg"}.
+    /// IMU ↔ camera rotation (methods thesis, gravity, shah, li): input `{"R_CW": [R...],
+    /// "R_IG": [R...], "t_CW": [[3]...], "t_IG": [[3]...]}` (the translations optional; li
+    /// needs them); output `{"R_CI": R, "R_GW": R, "theta_GW_deg", "theta_spread_deg",
+    /// "residual_deg"}`.
     ImuCamera(ImuCameraArgs),
     /// GPS ↔ camera registration: input {"p_gps": [[x, y(, z)]...], "p_cam": [[...]...]};
     /// output {"R": R (2×2 for 2-D input), "t": [...], "scale", "rms_m": [per axis]}.
