@@ -60,7 +60,15 @@ pub struct Settings {
     pub reacquire: bool,
     /// Zone radius around a point in the reference view at re-initialisation, px.
     pub reinit_reference_zone_px: f32,
-    /// Zone radius around a point projected with the assistance pose, px.
+    /// Zone radius around a point projected with the assistance pose, px (default 75).
+    /// Narrower than the assistance's error, the zones hold the neighbouring façade bay's
+    /// look-alike corners and not the point's own: with 50 px, on the default walk of
+    /// scenario seed 5 (assistance 74 px off after the total occlusion) the
+    /// re-initialisation locked onto the next bay, 3.75 m off, and 202 corrupted vision
+    /// poses were accepted. With 75 px, seeds 1–6 and 2010 accept none on the default walk
+    /// (their vision errors within ±0.003 px of 50 px's); on the 1.7× faster walk six of
+    /// the seven accept none (with 50 px seeds 1, 2 and 4 of 2010 and 1–4 did: 346, 135
+    /// and 27; seed 2 still accepts 123).
     pub reinit_zone_px: f32,
     /// No re-initialisation attempt while the IMU turns faster than this, °/s: the frame
     /// is motion-blurred and fresh detections on it are biased.
@@ -83,7 +91,7 @@ impl Default for Settings {
             klt_imu_hints: true,
             reacquire: true,
             reinit_reference_zone_px: 26.0,
-            reinit_zone_px: 50.0,
+            reinit_zone_px: 75.0,
             reinit_max_rate_deg_s: 20.0,
             seed: 0x5EED,
         }

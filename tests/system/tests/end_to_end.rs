@@ -82,3 +82,27 @@ fn a_faster_walk_recovers_from_every_event_without_false_acceptance() {
         s.assistance_m.mean
     );
 }
+
+/// Scenario seed 5, whose assistance is 74 px off when the total occlusion ends: the
+/// re-initialisation must find the façade bay the points are on, not the look-alike
+/// next one (with 50 px zones it locked onto that, 3.75 m off, and 69 corrupted vision
+/// poses were accepted in these 30 s).
+#[test]
+fn reinitialisation_after_a_long_drift_is_not_fooled_by_the_next_bay() {
+    let scenario = relais_sim::Scenario::default_with(5, 30.0).unwrap();
+    let dir = std::env::temp_dir().join(format!("relais-seed5-{}", std::process::id()));
+    relais_sim::generate(&scenario, &dir).unwrap();
+    let files = relais_sim::ScenarioFiles::load(&dir).unwrap();
+    let replay = run(files, &ReplayOptions::default()).unwrap();
+    let _ = std::fs::remove_dir_all(&dir);
+    let s = &replay.summary;
+    assert_eq!(s.availability, 1.0);
+    assert_eq!(s.false_acceptances, 0, "{:?}", s.transitions);
+    assert!(s.vision_px.mean <= 1.0, "vision {} px", s.vision_px.mean);
+    let reinits = s
+        .transitions
+        .iter()
+        .filter(|t| t.3 == Transition::ReinitSucceeded.name())
+        .count();
+    assert!(reinits >= 2, "{:?}", s.transitions);
+}
