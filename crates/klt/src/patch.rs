@@ -203,9 +203,9 @@ pub(crate) enum Derivative {
     /// scale and perspective (medians 0.001–0.009 px lower on every photograph). (Central
     /// differences, measured in between, gave about half the gain.) On a noise-free pure
     /// translation it is a little behind (median error 0.0081 px against Scharr's 0.0064
-    /// with uniform weights, `fixtures/klt/interpolation_bias.py`). With the photometric model central
-    /// differences raised the replay's vision registration error from 0.061 to 0.065 px,
-    /// so that model keeps Scharr.
+    /// with uniform weights, `fixtures/klt/interpolation_bias.py`). With the photometric
+    /// model central differences raised the replay's vision registration error from 0.061
+    /// to 0.065 px, so that model keeps Scharr.
     FivePoint,
 }
 
@@ -254,8 +254,8 @@ pub(crate) fn gradient_tensor(
     }
 }
 
-/// What [`scharr_strips`] and [`five_point_strips`] differentiate: the patch, the output row length and the valid
-/// columns and rows.
+/// What [`scharr_strips`] and [`five_point_strips`] differentiate: the patch, the output
+/// row length and the valid columns and rows.
 struct Strips<'t, 'v> {
     t: &'t ImageView<'v, f32>,
     cols: usize,

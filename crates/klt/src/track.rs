@@ -493,6 +493,7 @@ impl Scratch {
             wgx: [0.0; WIN],
             wgy: [0.0; WIN],
         };
+        let n = n.clamp(1, MAX_WINDOW);
         let ws = n.next_multiple_of(LANES);
         let half = (n / 2) as f32;
         let sigma = WINDOW_SIGMA * half.max(1.0);
@@ -502,8 +503,8 @@ impl Scratch {
             let u = i as f32 - half;
             *v = libm::expf(-0.5 * u * u / (sigma * sigma));
         }
-        for (row, gy) in sc.weights.chunks_exact_mut(ws).zip(&g[..n.min(MAX_WINDOW)]) {
-            for (w, gx) in row.iter_mut().zip(&g[..n.min(MAX_WINDOW)]) {
+        for (row, gy) in sc.weights.chunks_exact_mut(ws).zip(&g[..n]) {
+            for (w, gx) in row.iter_mut().zip(&g[..n]) {
                 *w = gy * gx;
             }
         }
@@ -511,8 +512,15 @@ impl Scratch {
     }
 }
 
-/// `wgx`, `wgy` = `weights` times `gx`, `gy` over the first `m` elements; returns the
-/// weighted structure tensor [Σ w gx², Σ w gx gy, Σ w gy²].
+/// Whether level 0 weighs its `n`-pixel window, whose columns and rows inside the image
+/// are `valid`: with the translation model, when the image holds all of it.
+fn weighs(generic: bool, valid: &[core::ops::Range<usize>; 2], n: usize) -> bool {
+    !generic && *valid == [0..n, 0..n]
+}
+
+/// `wgx`, `wgy` = `weights` times `gx`, `gy` over the first `m` elements (whole lanes,
+/// and no further than the shortest slice); returns the weighted structure tensor
+/// [Σ w gx², Σ w gx gy, Σ w gy²].
 fn weigh(
     weights: &[f32],
     [gx, gy]: [&[f32]; 2],
@@ -520,13 +528,9 @@ fn weigh(
     m: usize,
 ) -> [f32; 3] {
     let (mut xx, mut xy, mut yy) = (f32x8::ZERO, f32x8::ZERO, f32x8::ZERO);
-    let outputs = wgx[..m]
-        .chunks_exact_mut(LANES)
-        .zip(wgy[..m].chunks_exact_mut(LANES));
-    let inputs = lanes(&weights[..m])
-        .zip(lanes(&gx[..m]))
-        .zip(lanes(&gy[..m]));
-    for ((ox, oy), ((w, x), y)) in outputs.zip(inputs) {
+    let outputs = wgx.chunks_exact_mut(LANES).zip(wgy.chunks_exact_mut(LANES));
+    let inputs = lanes(weights).zip(lanes(gx)).zip(lanes(gy));
+    for ((ox, oy), ((w, x), y)) in outputs.zip(inputs).take(m / LANES) {
         let (wx, wy) = (w * x, w * y);
         ox.copy_from_slice(&wx.to_array());
         oy.copy_from_slice(&wy.to_array());
@@ -546,8 +550,8 @@ fn template_row<'t>(tv: &ImageView<'t, f32>, j: usize, cols: usize) -> &'t [f32]
 }
 
 /// The template's gradients by `filter` into `gx`, `gy` (stride `ws`) and its structure
-/// tensor sums [Σgx², Σgxgy, Σgy²]. Only the window's columns and rows `inside` the image have a
-/// say: the gradients are zero in the lane padding and where the window hangs over the
+/// tensor sums [Σgx², Σgxgy, Σgy²]. Only the window's columns and rows `inside` the
+/// image have a say: the gradients are zero in the lane padding and where the window hangs over the
 /// image edge (the repeated border there is no texture the next image can match; on a
 /// point that moves into view it pulled the window out of the image).
 fn gradients(
@@ -688,8 +692,6 @@ fn track_point(
     let mut valid = [0..0, 0..0];
     // The current level's template patch, in the pyramid or in `sc.t`.
     let mut template: Option<ImageView<'_, f32>> = None;
-    // Whether the current level's sums use the weighted gradients `sc.wgx`, `sc.wgy`.
-    let mut weighted = false;
     for level in (0..=top).rev() {
         // This level's window (level 0's is the configured one, which the code after the
         // loop uses): narrower between the top level and level 0 with the translation
@@ -779,7 +781,7 @@ fn track_point(
         // window meets what came into view
         // (`points_moving_into_view_from_the_edge_are_followed`: worst 0.229 px uniform,
         // 0.270 weighted).
-        weighted = !generic && level == 0 && valid == [0..n, 0..n];
+        let weighted = level == 0 && weighs(generic, &valid, n);
         if weighted {
             tensor = weigh(&sc.weights, [&sc.gx, &sc.gy], [&mut sc.wgx, &mut sc.wgy], m);
         }
@@ -914,7 +916,8 @@ fn track_point(
         // (the spline's taps reach further: the moved window's edge pixel too).
         let corner = [q[0] - half - PAD_F, q[1] - half - PAD_F];
         let both = in_both(&valid, corner, (w, h), 1.0, n);
-        let (wx, wy) = if weighted {
+        // Level 0's valid columns and rows (the loop ends there, or returned lost).
+        let (wx, wy) = if weighs(generic, &valid, n) {
             (&sc.wgx[..], &sc.wgy[..])
         } else {
             (&sc.gx[..], &sc.gy[..])

@@ -138,9 +138,8 @@ fn first_search_on_sparse_texture() {
     // lost, and few of them tracked to a wrong place. This tracker loses 110 of the 3640
     // points that stay inside, 46 of them tracked more than 0.1 px off (44 with uniform
     // window weights); the bounds leave a margin. The coarse-level speed-ups measured and
-    // not kept (docs/benchmarks.md:
-    // on-grid coarse windows, central differences, stopping at 0.2 px) gave 162 / 81 up
-    // to 622 / 432.
+    // not kept (docs/benchmarks.md: on-grid coarse windows, central differences, stopping
+    // at 0.2 px) gave 162 / 81 up to 622 / 432.
     let (mut lost, mut mistracked, mut total) = (0, 0, 0);
     let mut first_only = KltConfig::default();
     first_only.consensus_retry = false;

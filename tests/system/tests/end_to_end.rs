@@ -2,7 +2,7 @@
 //! a total occlusion): a pose at every frame, vision and assistance within the bars of
 //! issue 9, no corrupted vision pose accepted, vision back within 1 s of each occlusion.
 
-use relais::replay::{default_scenario, run, ReplayOptions};
+use relais::replay::{default_scenario, run, ReplayOptions, Summary};
 use relais_supply_fsm::Transition;
 
 #[test]
@@ -63,12 +63,7 @@ fn first_25_seconds_of_the_default_scenario() {
 fn a_faster_walk_recovers_from_every_event_without_false_acceptance() {
     let mut scenario = default_scenario().unwrap().scenario;
     scenario.trajectory.periods = [44.0, 31.0];
-    let dir = std::env::temp_dir().join(format!("relais-fast-walk-{}", std::process::id()));
-    relais_sim::generate(&scenario, &dir).unwrap();
-    let files = relais_sim::ScenarioFiles::load(&dir).unwrap();
-    let replay = run(files, &ReplayOptions::default()).unwrap();
-    let _ = std::fs::remove_dir_all(&dir);
-    let s = &replay.summary;
+    let s = &replay_generated(&scenario, "fast-walk");
     assert_eq!(s.availability, 1.0);
     assert_eq!(s.false_acceptances, 0);
     assert!(s.vision_px.mean <= 1.0, "vision {} px", s.vision_px.mean);
@@ -90,12 +85,7 @@ fn a_faster_walk_recovers_from_every_event_without_false_acceptance() {
 #[test]
 fn reinitialisation_after_a_long_drift_is_not_fooled_by_the_next_bay() {
     let scenario = relais_sim::Scenario::default_with(5, 30.0).unwrap();
-    let dir = std::env::temp_dir().join(format!("relais-seed5-{}", std::process::id()));
-    relais_sim::generate(&scenario, &dir).unwrap();
-    let files = relais_sim::ScenarioFiles::load(&dir).unwrap();
-    let replay = run(files, &ReplayOptions::default()).unwrap();
-    let _ = std::fs::remove_dir_all(&dir);
-    let s = &replay.summary;
+    let s = &replay_generated(&scenario, "seed5");
     assert_eq!(s.availability, 1.0);
     assert_eq!(s.false_acceptances, 0, "{:?}", s.transitions);
     assert!(s.vision_px.mean <= 1.0, "vision {} px", s.vision_px.mean);
@@ -105,4 +95,15 @@ fn reinitialisation_after_a_long_drift_is_not_fooled_by_the_next_bay() {
         .filter(|t| t.3 == Transition::ReinitSucceeded.name())
         .count();
     assert!(reinits >= 2, "{:?}", s.transitions);
+}
+
+/// Generates `scenario` into a temporary directory named after `tag`, replays it with the
+/// default options and returns the summary.
+fn replay_generated(scenario: &relais_sim::Scenario, tag: &str) -> Summary {
+    let dir = std::env::temp_dir().join(format!("relais-{tag}-{}", std::process::id()));
+    relais_sim::generate(scenario, &dir).unwrap();
+    let files = relais_sim::ScenarioFiles::load(&dir).unwrap();
+    let replay = run(files, &ReplayOptions::default()).unwrap();
+    let _ = std::fs::remove_dir_all(&dir);
+    replay.summary
 }
