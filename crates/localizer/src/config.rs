@@ -65,11 +65,21 @@ pub struct Settings {
     /// look-alike corners and not the point's own: with 50 px, on the default walk of
     /// scenario seed 5 (assistance 74 px off after the total occlusion) the
     /// re-initialisation locked onto the next bay, 3.75 m off, and 202 corrupted vision
-    /// poses were accepted. With 75 px, seeds 1–6 and 2010 accept none on the default walk
-    /// (their vision errors within ±0.003 px of 50 px's); on the 1.7× faster walk six of
-    /// the seven accept none (with 50 px seeds 1, 2 and 4 of 2010 and 1–4 did: 346, 135
-    /// and 27; seed 2 still accepts 123).
+    /// poses were accepted (on the 1.7× faster walk seeds 1, 2 and 4: 346, 135 and 27).
+    /// With 75 px only the faster walk of seed 2 still did (123), and since
+    /// [`Settings::reinit_min_support`]'s checks none of seeds 1–6 and 2010 does on either
+    /// walk, with 75 or 50 px.
     pub reinit_zone_px: f32,
+    /// Share of the model points in view that a re-initialised pose must find at their
+    /// projection ([`Vision::model_support`](crate::Vision::model_support): a Harris
+    /// corner within 2 px), default 0.75; below it the pose is dropped and the next frame
+    /// tries again. Before this check the pose's shifts by the model's own spacing are
+    /// tried ([`Vision::best_lattice_shift`](crate::Vision::best_lattice_shift)), and one
+    /// that more points bear out replaces it. Right re-initialisations on scenario seeds
+    /// 1–6 and 2010 find all the points in view after the total occlusion and 78–100 %
+    /// during the partial one; the pose that locked onto the next bay after the total
+    /// occlusion of seed 2's faster walk found 67 %.
+    pub reinit_min_support: f64,
     /// No re-initialisation attempt while the IMU turns faster than this, °/s: the frame
     /// is motion-blurred and fresh detections on it are biased.
     pub reinit_max_rate_deg_s: f64,
@@ -92,6 +102,7 @@ impl Default for Settings {
             reacquire: true,
             reinit_reference_zone_px: 26.0,
             reinit_zone_px: 75.0,
+            reinit_min_support: 0.75,
             reinit_max_rate_deg_s: 20.0,
             seed: 0x5EED,
         }

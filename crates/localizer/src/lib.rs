@@ -18,4 +18,4 @@ pub use ekf::{Ekf, EkfConfig};
 pub use pipeline::{FrameRecord, Localizer, LocalizerError, Timings};
 pub use relais_geodesy::GridToLocal;
 pub use sensors::{gps_fixes, ImuTrack, WorldFix};
-pub use vision::{Tracked, Vision};
+pub use vision::{ModelSupport, Tracked, Vision, SUPPORT_PX};

@@ -2,7 +2,8 @@
 //! in zones around the projected model, SURF descriptors, nearest reference descriptor),
 //! KLT tracking with IMU-predicted displacements, RANSAC + OI pose, re-acquisition of
 //! lost points, and automatic re-initialisation (SURF in zones predicted by the
-//! assistance pose, matched against the last good view, one homography per façade).
+//! assistance pose, matched against the last good view, one homography per façade; the
+//! pose then checked against the model and its shifts by the model's spacing, `support`).
 
 use nalgebra::{Vector2, Vector3};
 use relais_camera_model::Camera;
@@ -17,6 +18,9 @@ use relais_ransac::SplitMix64;
 use relais_supply_fsm::VisionResult;
 
 use crate::config::{ModelPoint, Settings};
+
+mod support;
+pub use support::{ModelSupport, SUPPORT_PX};
 
 /// A model point followed in the image.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -493,8 +497,37 @@ impl Vision {
             }
         }
         reference.keypoints = Some(ref_kp);
-        let result = self.solve(candidates);
+        let mut result = self.solve(candidates);
         self.keep_inliers();
+        let Some(pose) = result.pose else {
+            return result;
+        };
+        // The homography may map the reference view onto a look-alike bay or floor of the
+        // façade (the zones around an assistance projection a bay off hold more of its
+        // corners than of the points' own): the shift by the model's spacing that more
+        // model points bear out, re-solved.
+        let mut support = self.support_in(&cur, &pose);
+        let kept = (result, self.tracked.clone());
+        match self.shift_in(&cur, &pose, support) {
+            Some((shifted, inliers, s)) => {
+                (result, support) = (shifted, s);
+                self.inliers = vec![true; inliers.len()];
+                self.tracked = inliers;
+            }
+            None => {
+                result = kept.0;
+                self.inliers = vec![true; kept.1.len()];
+                self.tracked = kept.1;
+            }
+        }
+        if support.share() < self.settings.reinit_min_support {
+            self.tracked.clear();
+            self.inliers.clear();
+            return VisionResult {
+                pose: None,
+                ..result
+            };
+        }
         result
     }
 }

@@ -6,7 +6,7 @@ use proptest::prelude::*;
 use relais_features::surf::Descriptor;
 use relais_localizer::{
     gps_fixes, Calibration, Ekf, EkfConfig, GridToLocal, ImuTrack, Localizer, LocalizerError,
-    ModelPoint, Settings, Vision,
+    ModelPoint, ModelSupport, Settings, Vision,
 };
 use relais_mti::{CoordinateFrame, DataId, Message, MtData2Writer, Precision, Quantity};
 use relais_pose_oi::Pose;
@@ -110,6 +110,38 @@ fn init_then_tracking_then_reinit_on_rendered_frames() {
     let p = r.pose.expect("re-initialised");
     assert!(centre_error(&p, &t) < 0.1, "{}", centre_error(&p, &t));
     assert!(r.points >= 10);
+}
+
+/// A pose one façade bay (2.9 m) along the street puts the model points beside the next
+/// windows' crosses (the bays vary by ±0.35 m): few are borne out by a corner, and the
+/// shift by the model's own spacing finds the true pose again.
+#[test]
+fn a_pose_one_bay_off_is_not_borne_out_and_its_lattice_shift_is_the_truth() {
+    let (mut w, model) = world();
+    let camera = *w.camera();
+    let mut vision = Vision::new(camera, model, Settings::default());
+    let mut img = vec![0u8; 768 * 576];
+    w.render(150, &mut img);
+    let truth = w.pose(150);
+    let right = vision.model_support(&img, &truth);
+    assert!(right.in_view >= 15 && right.share() >= 0.9, "{right:?}");
+    for bay in [-2.9, 2.9] {
+        let c = truth.camera_centre() + Vector3::new(bay, 0.0, 0.0);
+        let shifted = Pose::new(truth.r_cw, -(truth.r_cw * c));
+        let wrong = vision.model_support(&img, &shifted);
+        assert!(wrong.share() < 0.5, "{bay} m: {wrong:?}");
+        let (found, support) = vision
+            .best_lattice_shift(&img, &shifted)
+            .expect("a shift is borne out by more points");
+        assert!(centre_error(&found, &truth) < 0.1, "{bay} m: {found:?}");
+        assert!(support.confirmed >= right.confirmed - 1, "{support:?}");
+    }
+    // The true pose has no better shift, and a wrong-sized image gives nothing.
+    assert!(vision.best_lattice_shift(&img, &truth).is_none());
+    assert_eq!(
+        vision.model_support(&img[1..], &truth),
+        ModelSupport::default()
+    );
 }
 
 #[test]

@@ -97,13 +97,63 @@ fn reinitialisation_after_a_long_drift_is_not_fooled_by_the_next_bay() {
     assert!(reinits >= 2, "{:?}", s.transitions);
 }
 
+/// Scenario seed 2 with the faster walk: the assistance is a façade bay off when the
+/// total occlusion ends, and the re-initialisation's homography maps the reference view
+/// onto the next bay. Its shift by the model's own spacing that more model points bear out
+/// puts it back (`Vision::best_lattice_shift`); without it the pose on the next bay was
+/// accepted at 23.0 s, and in 60 s 123 corrupted vision poses.
+#[test]
+fn a_reinitialisation_onto_the_next_bay_is_shifted_back() {
+    let mut scenario = relais_sim::Scenario::default_with(2, 30.0).unwrap();
+    scenario.trajectory.periods = [44.0, 31.0];
+    let s = &replay_generated(&scenario, "seed2-fast");
+    assert_after_total_occlusion(s);
+}
+
+/// The same check on seed 1's faster walk with re-initialisation zones of 50 px, narrower
+/// than the assistance's error after the total occlusion: the zones hold the next bay's
+/// corners more than the points' own, and the lattice shift and the model-support check
+/// still accept no corrupted pose (with the zones alone, 346 in 60 s).
+#[test]
+fn narrow_reinitialisation_zones_are_not_fooled_by_the_next_bay() {
+    let mut scenario = relais_sim::Scenario::default_with(1, 30.0).unwrap();
+    scenario.trajectory.periods = [44.0, 31.0];
+    let mut options = ReplayOptions::default();
+    options.settings.reinit_zone_px = 50.0;
+    let s = &replay_generated_with(&scenario, "seed1-fast-50px", &options);
+    assert_after_total_occlusion(s);
+}
+
+/// No corrupted vision pose, vision back within 1 s of the end of every event, the total
+/// occlusion's included.
+fn assert_after_total_occlusion(s: &Summary) {
+    assert_eq!(s.availability, 1.0);
+    assert_eq!(s.false_acceptances, 0, "{:?}", s.transitions);
+    assert!(s.vision_px.mean <= 1.0, "vision {} px", s.vision_px.mean);
+    let total = s.recoveries.iter().find(|r| r.event == "TotalOcclusion");
+    assert!(total.is_some_and(|r| r.lost), "{:?}", s.recoveries);
+    for r in s.recoveries.iter().filter(|r| r.span.1 <= 29.0) {
+        let back = r.back_after_s.expect("vision comes back");
+        assert!(back <= 1.0, "{r:?}");
+    }
+}
+
 /// Generates `scenario` into a temporary directory named after `tag`, replays it with the
 /// default options and returns the summary.
 fn replay_generated(scenario: &relais_sim::Scenario, tag: &str) -> Summary {
+    replay_generated_with(scenario, tag, &ReplayOptions::default())
+}
+
+/// [`replay_generated`] with `options`.
+fn replay_generated_with(
+    scenario: &relais_sim::Scenario,
+    tag: &str,
+    options: &ReplayOptions,
+) -> Summary {
     let dir = std::env::temp_dir().join(format!("relais-{tag}-{}", std::process::id()));
     relais_sim::generate(scenario, &dir).unwrap();
     let files = relais_sim::ScenarioFiles::load(&dir).unwrap();
-    let replay = run(files, &ReplayOptions::default()).unwrap();
+    let replay = run(files, options).unwrap();
     let _ = std::fs::remove_dir_all(&dir);
     replay.summary
 }

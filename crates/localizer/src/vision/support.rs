@@ -1,0 +1,235 @@
+//! Whether a pose is borne out by the model in an image: every model point is a corner
+//! (a window cross), so under a right pose nearly every model point in view has a Harris
+//! corner at its projection. A pose shifted onto a look-alike bay or floor of a façade
+//! misses the points the bays' irregular spacing moves and those beyond the façade's
+//! ends; [`Vision::best_lattice_shift`] looks for the pose shifted by the model's own
+//! spacing that more points bear out.
+
+use nalgebra::Vector2;
+use relais_features::ImageView;
+use relais_pose_oi::Pose;
+use relais_supply_fsm::VisionResult;
+
+use super::{view, Tracked, Vision};
+
+/// Distance from a model point's projection within which a Harris corner confirms it
+/// ([`Vision::model_support`]), px.
+pub const SUPPORT_PX: f32 = 2.0;
+/// Distance from a shifted projection within which a corner supports a shift
+/// ([`Vision::best_lattice_shift`]): the spacing varies across the image with the
+/// perspective, px.
+const SHIFT_PX: f32 = 6.0;
+/// Offsets between neighbouring projections closer than this are the same shift, px.
+const SHIFT_MERGE_PX: f64 = 12.0;
+/// Neighbours per projected point whose offsets are candidate shifts.
+const SHIFT_NEIGHBOURS: usize = 4;
+/// Points a candidate shift must come from (a shift of the lattice, not one pair).
+const SHIFT_MIN_PAIRS: usize = 3;
+/// Confirmed points more than the unshifted pose's that a shifted pose must have.
+const SHIFT_MARGIN: usize = 2;
+/// Matches a shift needs to be solved for a pose.
+const SHIFT_MIN_MATCHES: usize = 6;
+
+/// How many of the model points in view under a pose have a corner at their projection.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub struct ModelSupport {
+    /// Model points with a Harris corner within [`SUPPORT_PX`] of their projection.
+    pub confirmed: usize,
+    /// Model points projected inside the image (in front of the camera, 12 px from the
+    /// edges).
+    pub in_view: usize,
+}
+
+impl ModelSupport {
+    /// confirmed / in view (0 with none in view).
+    pub fn share(&self) -> f64 {
+        if self.in_view == 0 {
+            0.0
+        } else {
+            self.confirmed as f64 / self.in_view as f64
+        }
+    }
+}
+
+impl Vision {
+    /// The model points in view under `pose` (R_CW, metres) in `image` (row-major grey
+    /// levels, the camera's size) and how many have a Harris corner within
+    /// [`SUPPORT_PX`] of their projection. The re-initialisation drops poses with a share
+    /// below [`Settings::reinit_min_support`](crate::Settings::reinit_min_support).
+    pub fn model_support(&mut self, image: &[u8], pose: &Pose) -> ModelSupport {
+        match view(image, self.width, self.height) {
+            Some(img) => self.support_in(&img, pose),
+            None => ModelSupport::default(),
+        }
+    }
+
+    /// [`Vision::model_support`] on a view.
+    pub(super) fn support_in(&mut self, image: &ImageView<'_, u8>, pose: &Pose) -> ModelSupport {
+        self.confirm(image, pose).0
+    }
+
+    /// [`Vision::model_support`] and the confirming corners as matches.
+    fn confirm(&mut self, image: &ImageView<'_, u8>, pose: &Pose) -> (ModelSupport, Vec<Tracked>) {
+        let points = self.in_view(pose);
+        let found: Vec<Tracked> = points
+            .iter()
+            .filter_map(|&(i, u)| self.corner_at(image, i, u, SUPPORT_PX))
+            .collect();
+        let support = ModelSupport {
+            confirmed: found.len(),
+            in_view: points.len(),
+        };
+        (support, found)
+    }
+
+    /// The pose among the shifts of `pose` by the model's own spacing (one bay across,
+    /// one floor up or down) that more model points bear out, with its support, when one
+    /// beats `pose` by two confirmed points; `None` otherwise (or for an image of the
+    /// wrong size). The candidate shifts are the offsets from each projected point to its
+    /// nearest projected neighbours that at least three points share; a corner within
+    /// 6 px of a shifted projection is a match, and the matches of each shift are solved
+    /// (RANSAC + OI) for its pose. The points being tracked are left as they were.
+    pub fn best_lattice_shift(
+        &mut self,
+        image: &[u8],
+        pose: &Pose,
+    ) -> Option<(Pose, ModelSupport)> {
+        let img = view(image, self.width, self.height)?;
+        let base = self.support_in(&img, pose);
+        // The tracked points are the solver's working set: kept as they were.
+        let tracked = (
+            core::mem::take(&mut self.tracked),
+            core::mem::take(&mut self.inliers),
+        );
+        let found = self.shift_in(&img, pose, base);
+        (self.tracked, self.inliers) = tracked;
+        found.and_then(|(r, _, s)| r.pose.map(|p| (p, s)))
+    }
+
+    /// [`Vision::best_lattice_shift`] from `pose`, whose support is `base`: the shifted
+    /// pose's result, its inlier matches and its support.
+    pub(super) fn shift_in(
+        &mut self,
+        image: &ImageView<'_, u8>,
+        pose: &Pose,
+        base: ModelSupport,
+    ) -> Option<(VisionResult, Vec<Tracked>, ModelSupport)> {
+        let points = self.in_view(pose);
+        let mut best: Option<(VisionResult, Vec<Tracked>, ModelSupport)> = None;
+        for d in candidate_shifts(&points) {
+            let matches: Vec<Tracked> = points
+                .iter()
+                .filter_map(|&(i, u)| self.corner_at(image, i, u + d, SHIFT_PX))
+                .collect();
+            if matches.len() < SHIFT_MIN_MATCHES {
+                continue;
+            }
+            let Some(p) = self.solve(matches).pose else {
+                continue;
+            };
+            // Solved again from every model point the shifted pose confirms (the shift's
+            // matches are only within 6 px).
+            let (_, confirmed) = self.confirm(image, &p);
+            let result = self.solve(confirmed);
+            self.keep_inliers();
+            let Some(p) = result.pose else {
+                continue;
+            };
+            let support = self.support_in(image, &p);
+            let better = match &best {
+                None => support.confirmed >= base.confirmed + SHIFT_MARGIN,
+                Some(b) => support.confirmed > b.2.confirmed,
+            };
+            if better {
+                best = Some((result, self.tracked.clone(), support));
+            }
+        }
+        best
+    }
+
+    /// The model points projected inside the image under `pose`.
+    fn in_view(&self, pose: &Pose) -> Vec<(usize, Vector2<f64>)> {
+        (0..self.model.len())
+            .filter_map(|i| self.project(pose, i).map(|u| (i, u)))
+            .collect()
+    }
+
+    /// The strongest Harris corner near `u` (refined), as model point `i`'s match, if it
+    /// is within `within` px of `u`.
+    fn corner_at(
+        &mut self,
+        image: &ImageView<'_, u8>,
+        i: usize,
+        u: Vector2<f64>,
+        within: f32,
+    ) -> Option<Tracked> {
+        let c = *self
+            .corner_near(image, u.x as f32, u.y as f32, within + 2.0, 1)
+            .first()?;
+        let d = (f64::from(c[0]) - u.x).hypot(f64::from(c[1]) - u.y);
+        (d < f64::from(within)).then_some(Tracked { model: i, px: c })
+    }
+}
+
+/// The offsets from each projected point to its [`SHIFT_NEIGHBOURS`] nearest, merged
+/// within [`SHIFT_MERGE_PX`] (a running mean), kept when [`SHIFT_MIN_PAIRS`] share them;
+/// the most shared first.
+fn candidate_shifts(points: &[(usize, Vector2<f64>)]) -> Vec<Vector2<f64>> {
+    let mut clusters: Vec<(Vector2<f64>, usize)> = Vec::new();
+    for (k, &(_, u)) in points.iter().enumerate() {
+        let mut near: Vec<Vector2<f64>> = points
+            .iter()
+            .enumerate()
+            .filter(|&(j, _)| j != k)
+            .map(|(_, &(_, v))| v - u)
+            .collect();
+        near.sort_by(|a, b| a.norm().total_cmp(&b.norm()));
+        for d in near.into_iter().take(SHIFT_NEIGHBOURS) {
+            match clusters
+                .iter_mut()
+                .find(|(c, _)| (c - d).norm() < SHIFT_MERGE_PX)
+            {
+                Some((c, n)) => {
+                    *n += 1;
+                    *c += (d - *c) / *n as f64;
+                }
+                None => clusters.push((d, 1)),
+            }
+        }
+    }
+    clusters.retain(|&(_, n)| n >= SHIFT_MIN_PAIRS);
+    clusters.sort_by_key(|c| core::cmp::Reverse(c.1));
+    clusters.into_iter().map(|(c, _)| c).collect()
+}
+
+#[cfg(test)]
+mod tests {
+    use super::candidate_shifts;
+    use nalgebra::Vector2;
+
+    #[test]
+    fn a_lattice_gives_its_spacings_as_shifts_and_scattered_points_none() {
+        // A 4 × 3 lattice, 90 px across and 85 down.
+        let lattice: Vec<(usize, Vector2<f64>)> = (0..12)
+            .map(|k| {
+                let (c, r) = ((k % 4) as f64, (k / 4) as f64);
+                (k, Vector2::new(100.0 + 90.0 * c, 80.0 + 85.0 * r))
+            })
+            .collect();
+        let shifts = candidate_shifts(&lattice);
+        for want in [[90.0, 0.0], [-90.0, 0.0], [0.0, 85.0], [0.0, -85.0]] {
+            let want = Vector2::new(want[0], want[1]);
+            assert!(
+                shifts.iter().any(|s| (s - want).norm() < 1e-9),
+                "{want:?} in {shifts:?}"
+            );
+        }
+        // Three points far apart in no pattern: no offset is shared.
+        let scattered = [
+            (0, Vector2::new(10.0, 10.0)),
+            (1, Vector2::new(300.0, 47.0)),
+            (2, Vector2::new(120.0, 400.0)),
+        ];
+        assert!(candidate_shifts(&scattered).is_empty());
+    }
+}
