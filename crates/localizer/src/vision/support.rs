@@ -171,7 +171,8 @@ impl Vision {
     }
 }
 
-/// The offsets from each projected point to its [`SHIFT_NEIGHBOURS`] nearest, merged
+/// The offsets from each projected point to its [`SHIFT_NEIGHBOURS`] nearest (and any
+/// as near as the last of them), merged
 /// within [`SHIFT_MERGE_PX`] (a running mean), kept when [`SHIFT_MIN_PAIRS`] share them;
 /// the most shared first.
 fn candidate_shifts(points: &[(usize, Vector2<f64>)]) -> Vec<Vector2<f64>> {
@@ -184,7 +185,12 @@ fn candidate_shifts(points: &[(usize, Vector2<f64>)]) -> Vec<Vector2<f64>> {
             .map(|(_, &(_, v))| v - u)
             .collect();
         near.sort_by(|a, b| a.norm().total_cmp(&b.norm()));
-        for d in near.into_iter().take(SHIFT_NEIGHBOURS) {
+        // The nearest ones, with those as near as the last of them (within 5 %): which of
+        // two equally near neighbours counts does not then depend on rounding.
+        let reach = near
+            .get(SHIFT_NEIGHBOURS.min(near.len()).saturating_sub(1))
+            .map_or(0.0, |d| 1.05 * d.norm());
+        for d in near.into_iter().take_while(|d| d.norm() <= reach) {
             match clusters
                 .iter_mut()
                 .find(|(c, _)| (c - d).norm() < SHIFT_MERGE_PX)
@@ -206,6 +212,41 @@ fn candidate_shifts(points: &[(usize, Vector2<f64>)]) -> Vec<Vector2<f64>> {
 mod tests {
     use super::candidate_shifts;
     use nalgebra::Vector2;
+    use proptest::prelude::*;
+
+    proptest! {
+        /// The shifts are offsets between the points, so the same wherever the points
+        /// are moved together, and on a lattice they are lattice vectors.
+        #[test]
+        fn shifts_do_not_depend_on_where_the_lattice_is(
+            cols in 2usize..6,
+            rows in 2usize..4,
+            across in 60.0f64..120.0,
+            down in 60.0f64..120.0,
+            at in (-500.0f64..500.0, -500.0f64..500.0),
+        ) {
+            let lattice = |o: Vector2<f64>| -> Vec<(usize, Vector2<f64>)> {
+                (0..cols * rows)
+                    .map(|k| {
+                        let (c, r) = ((k % cols) as f64, (k / cols) as f64);
+                        (k, o + Vector2::new(across * c, down * r))
+                    })
+                    .collect()
+            };
+            let here = candidate_shifts(&lattice(Vector2::zeros()));
+            let there = candidate_shifts(&lattice(Vector2::new(at.0, at.1)));
+            prop_assert_eq!(here.len(), there.len());
+            for (a, b) in here.iter().zip(&there) {
+                prop_assert!((a - b).norm() < 1e-6, "{:?} vs {:?}", a, b);
+            }
+            // Each is a lattice vector.
+            for s in &here {
+                let (i, j) = (s.x / across, s.y / down);
+                let whole = (i - i.round()).abs() < 1e-6 && (j - j.round()).abs() < 1e-6;
+                prop_assert!(whole && s.norm() > 1.0, "{:?}", s);
+            }
+        }
+    }
 
     #[test]
     fn a_lattice_gives_its_spacings_as_shifts_and_scattered_points_none() {
