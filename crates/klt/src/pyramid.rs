@@ -38,7 +38,8 @@ impl Level {
 /// pixels, so windows reaching past the edge are read like interior ones.
 ///
 /// Build the next frame's pyramid into a second buffer and swap: tracking needs the
-/// previous and the current one, and neither is rebuilt.
+/// previous and the current one, and neither is rebuilt ([`PyramidBuffer`] keeps a built
+/// pyramid readable where a borrowed one cannot be held, in a struct).
 #[derive(Debug, Clone, Copy)]
 pub struct Pyramid<'a> {
     data: &'a [f32],
@@ -229,6 +230,84 @@ impl<'a> Pyramid<'a> {
     }
 }
 
+/// A pyramid buffer that keeps what was last built in it, so a struct can hold the
+/// previous frame's pyramid and read it again at the next frame without rebuilding it
+/// (a [`Pyramid`] borrows its buffer, which a struct cannot hold next to the buffer).
+/// `B` is the storage: a `Vec<f32>`, a `&mut [f32]` or a `[f32; N]`.
+///
+/// ```
+/// use relais_features::ImageView;
+/// use relais_klt::{track, KltConfig, Pyramid, PyramidBuffer, Track};
+/// let (w, h) = (64, 48);
+/// let frames: Vec<Vec<u8>> = (0..3)
+///     .map(|k| (0..w * h).map(|i| ((i % w + k + i / w) * 5 % 256) as u8).collect())
+///     .collect();
+/// let len = Pyramid::buffer_len(w, h, 3)?;
+/// let (mut prev, mut next) = (PyramidBuffer::new(vec![0.0; len]), PyramidBuffer::new(vec![0.0; len]));
+/// prev.build(&ImageView::new(&frames[0], w, h, w)?, 3)?;
+/// let mut out = [Track::default(); 1];
+/// for frame in &frames[1..] {
+///     // Only the new frame's pyramid is built; the previous one is read again.
+///     next.build(&ImageView::new(frame, w, h, w)?, 3)?;
+///     let (Some(a), Some(b)) = (prev.pyramid(), next.pyramid()) else { unreachable!() };
+///     track(&a, &b, &[[30.0, 20.0]], None, &KltConfig::default(), &mut out)?;
+///     core::mem::swap(&mut prev, &mut next);
+/// }
+/// # Ok::<(), Box<dyn std::error::Error>>(())
+/// ```
+#[derive(Debug, Clone)]
+pub struct PyramidBuffer<B> {
+    buffer: B,
+    /// The layout of the last build, `None` before the first one.
+    built: Option<([Level; MAX_LEVELS], usize)>,
+}
+
+impl<B: AsRef<[f32]> + AsMut<[f32]>> PyramidBuffer<B> {
+    /// An empty buffer ([`Pyramid::buffer_len`] elements for the images it will hold).
+    pub fn new(buffer: B) -> Self {
+        PyramidBuffer {
+            buffer,
+            built: None,
+        }
+    }
+
+    /// Builds the pyramid of `image` into the buffer ([`Pyramid::build`]) and keeps it
+    /// for [`PyramidBuffer::pyramid`]; a failed build leaves the buffer empty.
+    ///
+    /// # Errors
+    /// As [`Pyramid::build`].
+    pub fn build<T: Pixel>(
+        &mut self,
+        image: &ImageView<'_, T>,
+        levels: usize,
+    ) -> Result<Pyramid<'_>, KltError> {
+        self.built = None;
+        let p = Pyramid::build(image, levels, self.buffer.as_mut())?;
+        self.built = Some((p.levels, p.count));
+        Ok(p)
+    }
+
+    /// The pyramid last built, or `None` before a build (or after a failed one).
+    pub fn pyramid(&self) -> Option<Pyramid<'_>> {
+        let (levels, count) = self.built?;
+        Some(Pyramid {
+            data: self.buffer.as_ref(),
+            levels,
+            count,
+        })
+    }
+
+    /// Forgets the pyramid (the next [`PyramidBuffer::pyramid`] is `None`).
+    pub fn clear(&mut self) {
+        self.built = None;
+    }
+
+    /// The storage.
+    pub fn into_inner(self) -> B {
+        self.buffer
+    }
+}
+
 mod sealed {
     pub trait Sealed {}
     impl Sealed for u8 {}
@@ -402,6 +481,37 @@ mod tests {
         assert!(!u8::decimate_input(&view, &mut dst, 9, 2));
         assert!(!u8::decimate_input(&view, &mut dst, 3, 7));
         assert!(!u8::decimate_input(&view, &mut dst[..10], 3, 2));
+    }
+
+    #[test]
+    fn a_pyramid_buffer_reads_back_what_it_built_and_nothing_before() {
+        use super::PyramidBuffer;
+        let (w, h) = (23usize, 17usize);
+        let img: Vec<u8> = (0..w * h).map(|i| (i * 29 % 253) as u8).collect();
+        let view = ImageView::new(&img, w, h, w).unwrap();
+        let n = Pyramid::buffer_len(w, h, 3).unwrap();
+        let mut direct = vec![0.0; n];
+        let want = Pyramid::build(&view, 3, &mut direct).unwrap();
+        let mut kept = PyramidBuffer::new(vec![0.0f32; n]);
+        assert!(kept.pyramid().is_none());
+        kept.build(&view, 3).unwrap();
+        let got = kept.pyramid().unwrap();
+        assert_eq!((got.levels(), got.size()), (3, (w, h)));
+        for l in 0..3 {
+            let (a, b) = (got.level(l).unwrap(), want.level(l).unwrap());
+            for y in 0..a.height() {
+                assert_eq!(a.row(y), b.row(y), "level {l} row {y}");
+            }
+        }
+        // A failed build (too many levels) empties it.
+        assert!(kept.build(&view, 99).is_err());
+        assert!(kept.pyramid().is_none());
+        kept.build(&view, 2).unwrap();
+        kept.clear();
+        assert!(kept.pyramid().is_none());
+        let mut short = PyramidBuffer::new(vec![0.0f32; 10]);
+        assert!(short.build(&view, 3).is_err());
+        assert_eq!(short.into_inner().len(), 10);
     }
 
     #[test]

@@ -12,7 +12,7 @@ use relais_features::{
     corners_in_zone, estimate_homography, match_descriptors, refine_corner, HarrisConfig,
     ImageView, IntegralImage, MatchConfig, RefineConfig, Zone,
 };
-use relais_klt::{track, KltConfig, Pyramid, Status, Track};
+use relais_klt::{track, KltConfig, Pyramid, PyramidBuffer, Status, Track};
 use relais_pose_oi::{solve_robust, Pose, RobustConfig};
 use relais_ransac::SplitMix64;
 use relais_supply_fsm::VisionResult;
@@ -59,8 +59,14 @@ pub struct Vision {
     inliers: Vec<bool>,
     prev: Vec<u8>,
     has_prev: bool,
-    pyr_a: Vec<f32>,
-    pyr_b: Vec<f32>,
+    /// The image the last `track` call was given, while `current_pyramid` is its pyramid.
+    current: Vec<u8>,
+    /// Whether `pyr_b` holds the pyramid of `current` (until the next `set_previous`).
+    current_pyramid: bool,
+    /// Whether `pyr_a` holds the pyramid of `prev`.
+    prev_pyramid: bool,
+    pyr_a: PyramidBuffer<Vec<f32>>,
+    pyr_b: PyramidBuffer<Vec<f32>>,
     ii: Vec<u32>,
     ii_ref: Vec<u32>,
     harris: Vec<f32>,
@@ -90,8 +96,11 @@ impl Vision {
             model,
             prev: vec![0; w * h],
             has_prev: false,
-            pyr_a: vec![0.0; pyr],
-            pyr_b: vec![0.0; pyr],
+            current: vec![0; w * h],
+            current_pyramid: false,
+            prev_pyramid: false,
+            pyr_a: PyramidBuffer::new(vec![0.0; pyr]),
+            pyr_b: PyramidBuffer::new(vec![0.0; pyr]),
             ii: vec![0; IntegralImage::buffer_len(w, h)],
             ii_ref: vec![0; IntegralImage::buffer_len(w, h)],
             harris: vec![0.0; HarrisConfig::scratch_len(w, h) + 256 * 256],
@@ -112,12 +121,22 @@ impl Vision {
         self.inliers.clear();
     }
 
-    /// Keeps `image` as the previous frame of the next KLT step.
+    /// Keeps `image` as the previous frame of the next KLT step. When it is the image the
+    /// last [`Vision::track`] was given, that call's pyramid is kept with it and the next
+    /// step builds only the new frame's.
     pub fn set_previous(&mut self, image: &[u8]) {
-        if image.len() == self.prev.len() {
-            self.prev.copy_from_slice(image);
-            self.has_prev = true;
+        if image.len() != self.prev.len() {
+            return;
         }
+        let tracked = core::mem::take(&mut self.current_pyramid) && image == self.current;
+        if tracked {
+            core::mem::swap(&mut self.prev, &mut self.current);
+            core::mem::swap(&mut self.pyr_a, &mut self.pyr_b);
+        } else {
+            self.prev.copy_from_slice(image);
+        }
+        self.prev_pyramid = tracked;
+        self.has_prev = true;
     }
 
     fn project(&self, pose: &Pose, i: usize) -> Option<Vector2<f64>> {
@@ -277,10 +296,15 @@ impl Vision {
             return self.solve(Vec::new());
         };
         let levels = relais_klt::DEFAULT_LEVELS;
-        let (Ok(pa), Ok(pb)) = (
-            Pyramid::build(&a, levels, &mut self.pyr_a),
-            Pyramid::build(&b, levels, &mut self.pyr_b),
-        ) else {
+        // The previous frame's pyramid is kept from its own step when there was one.
+        if !(self.prev_pyramid && self.pyr_a.pyramid().is_some_and(|p| p.levels() == levels)) {
+            self.prev_pyramid = self.pyr_a.build(&a, levels).is_ok();
+        }
+        self.current_pyramid = self.pyr_b.build(&b, levels).is_ok();
+        if self.current_pyramid {
+            self.current.copy_from_slice(image);
+        }
+        let (Some(pa), Some(pb)) = (self.pyr_a.pyramid(), self.pyr_b.pyramid()) else {
             return self.solve(Vec::new());
         };
         let points: Vec<[f32; 2]> = self.tracked.iter().map(|t| t.px).collect();

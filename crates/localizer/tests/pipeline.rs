@@ -112,6 +112,54 @@ fn init_then_tracking_then_reinit_on_rendered_frames() {
     assert!(r.points >= 10);
 }
 
+/// The pyramid built for a tracked frame is kept as the next step's previous one only when
+/// that frame is the one `set_previous` is given: tracking with it is the same as with a
+/// rebuilt pyramid, and another image given instead is what the next step tracks from.
+#[test]
+fn the_previous_pyramid_is_kept_only_for_the_image_it_was_built_from() {
+    let (mut w, model) = world();
+    let camera = *w.camera();
+    let mut img = vec![0u8; 768 * 576];
+    w.render(0, &mut img);
+    let predefined = w.scenario.init.apply(&w.pose(0));
+    let (mut kept, mut rebuilt) = (
+        Vision::new(camera, model.clone(), Settings::default()),
+        Vision::new(camera, model, Settings::default()),
+    );
+    let blank = vec![128u8; 768 * 576];
+    let mut last = [predefined; 2];
+    for (k, v) in [&mut kept, &mut rebuilt].into_iter().enumerate() {
+        last[k] = v.init(&img, &predefined).pose.expect("init");
+        v.accept(&img, &last[k], true);
+        v.set_previous(&img);
+    }
+    for frame in 1..=8 {
+        w.render(frame, &mut img);
+        let mut poses = Vec::new();
+        for (k, v) in [&mut kept, &mut rebuilt].into_iter().enumerate() {
+            let r = v.track(&img, Some(&last[k]));
+            last[k] = r.pose.expect("tracked");
+            poses.push((r, v.tracked().to_vec()));
+            v.accept(&img, &last[k], true);
+            if k == 1 {
+                // Another image first: the pyramid of this frame is not kept.
+                v.set_previous(&blank);
+            }
+            v.set_previous(&img);
+        }
+        assert_eq!(poses[0], poses[1], "frame {frame}");
+    }
+    // Given the blank image right after tracking frame 9, the next step tracks from the
+    // blank image, not from frame 9's pyramid.
+    w.render(9, &mut img);
+    let r = kept.track(&img, Some(&last[0]));
+    assert!(r.pose.is_some());
+    kept.set_previous(&blank);
+    w.render(10, &mut img);
+    let r = kept.track(&img, Some(&last[0]));
+    assert!(r.pose.is_none() || r.points < 4, "{r:?}");
+}
+
 /// A pose one façade bay (2.9 m) along the street puts the model points beside the next
 /// windows' crosses (the bays vary by ±0.35 m): few are borne out by a corner, and the
 /// shift by the model's own spacing finds the true pose again.
