@@ -1,4 +1,4 @@
-//! `relais sim generate DIR [--seed N --duration S]` and `relais sim render DIR --frame K OUT.png`.
+//! `relais sim generate DIR [--seed N --duration S --periods A,B]` and `relais sim render DIR --frame K OUT.png`.
 
 use clap::{Args, Subcommand};
 use relais_sim::{generate, Scenario, ScenarioFiles, World};
@@ -26,6 +26,10 @@ pub(crate) struct GenerateArgs {
     /// Duration, s.
     #[arg(long, default_value_t = 60.0)]
     duration: f64,
+    /// Periods of the walk's two oscillations, s (across and along the street; shorter is
+    /// faster): default 80,47; the system tests' faster walk is 44,31.
+    #[arg(long, value_delimiter = ',', value_name = "ACROSS,ALONG")]
+    periods: Option<Vec<f64>>,
 }
 
 /// Arguments of `relais sim render`.
@@ -43,7 +47,15 @@ pub(crate) struct RenderArgs {
 fn run_inner(command: &SimCommand) -> Result<(), String> {
     match command {
         SimCommand::Generate(a) => {
-            let s = Scenario::default_with(a.seed, a.duration).map_err(|e| e.to_string())?;
+            let mut s = Scenario::default_with(a.seed, a.duration).map_err(|e| e.to_string())?;
+            if let Some(p) = &a.periods {
+                match p.as_slice() {
+                    &[x, y] if x.is_finite() && y.is_finite() && x > 0.0 && y > 0.0 => {
+                        s.trajectory.periods = [x, y];
+                    }
+                    _ => return Err(format!("--periods needs two positive seconds, got {p:?}")),
+                }
+            }
             let w = generate(&s, &a.dir).map_err(|e| e.to_string())?;
             eprintln!(
                 "relais sim generate: {} frames, {} model points, written to {}",
