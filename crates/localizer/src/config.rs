@@ -72,13 +72,16 @@ pub struct Settings {
     pub reinit_zone_px: f32,
     /// Share of the model points in view that a re-initialised pose must find at their
     /// projection ([`Vision::model_support`](crate::Vision::model_support): a Harris
-    /// corner within 2 px), default 0.75; below it the pose is dropped and the next frame
-    /// tries again. Before this check the pose's shifts by the model's own spacing are
+    /// corner within 2 px whose descriptor is within `max_descriptor_distance` of the
+    /// point's), default 0.75; below it the pose is dropped and the next frame tries
+    /// again. Before this check the pose's shifts by the model's own spacing are
     /// tried ([`Vision::best_lattice_shift`](crate::Vision::best_lattice_shift)), and one
     /// that more points bear out replaces it. Right re-initialisations on scenario seeds
     /// 1–6 and 2010 find all the points in view after the total occlusion and 78–100 %
     /// during the partial one; the pose that locked onto the next bay after the total
-    /// occlusion of seed 2's faster walk found 67 %.
+    /// occlusion of seed 2's faster walk found 67 %. Right matches lie 0.15–0.39 from the
+    /// model's descriptors, a window frame's T-junctions (where a pose half a window off
+    /// puts the crosses) 1.0–1.2.
     pub reinit_min_support: f64,
     /// No re-initialisation attempt while the IMU turns faster than this, °/s: the frame
     /// is motion-blurred and fresh detections on it are biased.

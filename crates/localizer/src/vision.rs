@@ -530,9 +530,19 @@ impl Vision {
         // façade (the zones around an assistance projection a bay off hold more of its
         // corners than of the points' own): the shift by the model's spacing that more
         // model points bear out, re-solved.
-        let mut support = self.support_in(&cur, &pose);
+        let mut ii_buf = core::mem::take(&mut self.ii);
+        let Ok(ii) = IntegralImage::compute(&cur, &mut ii_buf) else {
+            self.ii = ii_buf;
+            return VisionResult {
+                pose: None,
+                ..result
+            };
+        };
+        let mut support = self.support_in(&cur, &ii, &pose);
         let kept = (result, self.tracked.clone());
-        match self.shift_in(&cur, &pose, support) {
+        let shifted = self.shift_in(&cur, &ii, &pose, support);
+        self.ii = ii_buf;
+        match shifted {
             Some((shifted, inliers, s)) => {
                 (result, support) = (shifted, s);
                 self.inliers = vec![true; inliers.len()];

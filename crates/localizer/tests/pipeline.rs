@@ -184,6 +184,11 @@ fn a_pose_one_bay_off_is_not_borne_out_and_its_lattice_shift_is_the_truth() {
         assert!(centre_error(&found, &truth) < 0.1, "{bay} m: {found:?}");
         assert!(support.confirmed >= right.confirmed - 1, "{support:?}");
     }
+    // Half a window (0.6 m) along: the crosses land on the frames' T-junctions, corners
+    // too, but not looking like the crosses.
+    let c = truth.camera_centre() + Vector3::new(0.6, 0.0, 0.0);
+    let half = vision.model_support(&img, &Pose::new(truth.r_cw, -(truth.r_cw * c)));
+    assert!(half.share() < 0.5, "{half:?}");
     // The true pose has no better shift, and a wrong-sized image gives nothing.
     assert!(vision.best_lattice_shift(&img, &truth).is_none());
     assert_eq!(

@@ -124,6 +124,18 @@ fn narrow_reinitialisation_zones_are_not_fooled_by_the_next_bay() {
     assert_after_total_occlusion(s);
 }
 
+/// Seed 6 walked 3.5× faster (periods 23, 13 s): during the partial occlusion a shift of
+/// the re-initialised pose by half a window put every model point on a T-junction of the
+/// window frames, a corner too, and was taken; the model's descriptors tell the junctions
+/// from the crosses (without them, 429 corrupted vision poses in 60 s).
+#[test]
+fn a_pose_half_a_window_off_is_told_by_the_model_descriptors() {
+    let mut scenario = relais_sim::Scenario::default_with(6, 30.0).unwrap();
+    scenario.trajectory.periods = [23.0, 13.0];
+    let s = &replay_generated(&scenario, "seed6-fastest");
+    assert_after_total_occlusion(s);
+}
+
 /// No corrupted vision pose, vision back within 1 s of the end of every event, the total
 /// occlusion's included.
 fn assert_after_total_occlusion(s: &Summary) {

@@ -1,16 +1,18 @@
 //! Whether a pose is borne out by the model in an image: every model point is a corner
-//! (a window cross), so under a right pose nearly every model point in view has a Harris
-//! corner at its projection. A pose shifted onto a look-alike bay or floor of a façade
-//! misses the points the bays' irregular spacing moves and those beyond the façade's
-//! ends; [`Vision::best_lattice_shift`] looks for the pose shifted by the model's own
+//! (a window cross) with a reference descriptor, so under a right pose nearly every model
+//! point in view has a Harris corner at its projection that looks like it. A pose shifted
+//! onto a look-alike bay or floor of a façade misses the points the bays' irregular
+//! spacing moves and those beyond the façade's ends; one shifted by half a window finds
+//! corners (the frames' T-junctions) that do not look like the crosses; [`Vision::best_lattice_shift`] looks for the pose shifted by the model's own
 //! spacing that more points bear out.
 
 use nalgebra::Vector2;
-use relais_features::ImageView;
+use relais_features::surf::describe;
+use relais_features::{ImageView, IntegralImage};
 use relais_pose_oi::Pose;
 use relais_supply_fsm::VisionResult;
 
-use super::{view, Tracked, Vision};
+use super::{keypoint, view, Tracked, Vision};
 
 /// Distance from a model point's projection within which a Harris corner confirms it
 /// ([`Vision::model_support`]), px.
@@ -30,10 +32,14 @@ const SHIFT_MARGIN: usize = 2;
 /// Matches a shift needs to be solved for a pose.
 const SHIFT_MIN_MATCHES: usize = 6;
 
-/// How many of the model points in view under a pose have a corner at their projection.
+/// How many of the model points in view under a pose have a corner at their projection
+/// that looks like them.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
 pub struct ModelSupport {
-    /// Model points with a Harris corner within [`SUPPORT_PX`] of their projection.
+    /// Model points with a Harris corner within [`SUPPORT_PX`] of their projection whose
+    /// SURF descriptor is within
+    /// [`Settings::max_descriptor_distance`](crate::Settings::max_descriptor_distance) of
+    /// the point's own (a corner alone for a point without a descriptor).
     pub confirmed: usize,
     /// Model points projected inside the image (in front of the camera, 12 px from the
     /// edges).
@@ -54,26 +60,44 @@ impl ModelSupport {
 impl Vision {
     /// The model points in view under `pose` (R_CW, metres) in `image` (row-major grey
     /// levels, the camera's size) and how many have a Harris corner within
-    /// [`SUPPORT_PX`] of their projection. The re-initialisation drops poses with a share
-    /// below [`Settings::reinit_min_support`](crate::Settings::reinit_min_support).
+    /// [`SUPPORT_PX`] of their projection that looks like them (their SURF descriptors
+    /// within `max_descriptor_distance`: a pose shifted by half a window puts the crosses
+    /// on the frame's T-junctions, corners too). The re-initialisation drops poses with a
+    /// share below [`Settings::reinit_min_support`](crate::Settings::reinit_min_support).
     pub fn model_support(&mut self, image: &[u8], pose: &Pose) -> ModelSupport {
-        match view(image, self.width, self.height) {
-            Some(img) => self.support_in(&img, pose),
-            None => ModelSupport::default(),
-        }
+        let Some(img) = view(image, self.width, self.height) else {
+            return ModelSupport::default();
+        };
+        let mut buf = core::mem::take(&mut self.ii);
+        let support = match IntegralImage::compute(&img, &mut buf) {
+            Ok(ii) => self.support_in(&img, &ii, pose),
+            Err(_) => ModelSupport::default(),
+        };
+        self.ii = buf;
+        support
     }
 
-    /// [`Vision::model_support`] on a view.
-    pub(super) fn support_in(&mut self, image: &ImageView<'_, u8>, pose: &Pose) -> ModelSupport {
-        self.confirm(image, pose).0
+    /// [`Vision::model_support`] on a view and its integral image.
+    pub(super) fn support_in(
+        &mut self,
+        image: &ImageView<'_, u8>,
+        ii: &IntegralImage<'_>,
+        pose: &Pose,
+    ) -> ModelSupport {
+        self.confirm(image, ii, pose).0
     }
 
     /// [`Vision::model_support`] and the confirming corners as matches.
-    fn confirm(&mut self, image: &ImageView<'_, u8>, pose: &Pose) -> (ModelSupport, Vec<Tracked>) {
+    fn confirm(
+        &mut self,
+        image: &ImageView<'_, u8>,
+        ii: &IntegralImage<'_>,
+        pose: &Pose,
+    ) -> (ModelSupport, Vec<Tracked>) {
         let points = self.in_view(pose);
         let found: Vec<Tracked> = points
             .iter()
-            .filter_map(|&(i, u)| self.corner_at(image, i, u, SUPPORT_PX))
+            .filter_map(|&(i, u)| self.corner_at(image, ii, i, u, SUPPORT_PX))
             .collect();
         let support = ModelSupport {
             confirmed: found.len(),
@@ -87,22 +111,27 @@ impl Vision {
     /// beats `pose` by two confirmed points; `None` otherwise (or for an image of the
     /// wrong size). The candidate shifts are the offsets from each projected point to its
     /// nearest projected neighbours that at least three points share; a corner within
-    /// 6 px of a shifted projection is a match, and the matches of each shift are solved
-    /// (RANSAC + OI) for its pose. The points being tracked are left as they were.
+    /// 6 px of a shifted projection that looks like the point is a match, and the matches
+    /// of each shift are solved (RANSAC + OI) for its pose. The points being tracked are
+    /// left as they were.
     pub fn best_lattice_shift(
         &mut self,
         image: &[u8],
         pose: &Pose,
     ) -> Option<(Pose, ModelSupport)> {
         let img = view(image, self.width, self.height)?;
-        let base = self.support_in(&img, pose);
+        let mut buf = core::mem::take(&mut self.ii);
         // The tracked points are the solver's working set: kept as they were.
         let tracked = (
             core::mem::take(&mut self.tracked),
             core::mem::take(&mut self.inliers),
         );
-        let found = self.shift_in(&img, pose, base);
+        let found = IntegralImage::compute(&img, &mut buf).ok().and_then(|ii| {
+            let base = self.support_in(&img, &ii, pose);
+            self.shift_in(&img, &ii, pose, base)
+        });
         (self.tracked, self.inliers) = tracked;
+        self.ii = buf;
         found.and_then(|(r, _, s)| r.pose.map(|p| (p, s)))
     }
 
@@ -111,6 +140,7 @@ impl Vision {
     pub(super) fn shift_in(
         &mut self,
         image: &ImageView<'_, u8>,
+        ii: &IntegralImage<'_>,
         pose: &Pose,
         base: ModelSupport,
     ) -> Option<(VisionResult, Vec<Tracked>, ModelSupport)> {
@@ -119,7 +149,7 @@ impl Vision {
         for d in candidate_shifts(&points) {
             let matches: Vec<Tracked> = points
                 .iter()
-                .filter_map(|&(i, u)| self.corner_at(image, i, u + d, SHIFT_PX))
+                .filter_map(|&(i, u)| self.corner_at(image, ii, i, u + d, SHIFT_PX))
                 .collect();
             if matches.len() < SHIFT_MIN_MATCHES {
                 continue;
@@ -129,13 +159,13 @@ impl Vision {
             };
             // Solved again from every model point the shifted pose confirms (the shift's
             // matches are only within 6 px).
-            let (_, confirmed) = self.confirm(image, &p);
+            let (_, confirmed) = self.confirm(image, ii, &p);
             let result = self.solve(confirmed);
             self.keep_inliers();
             let Some(p) = result.pose else {
                 continue;
             };
-            let support = self.support_in(image, &p);
+            let support = self.support_in(image, ii, &p);
             let better = match &best {
                 None => support.confirmed >= base.confirmed + SHIFT_MARGIN,
                 Some(b) => support.confirmed > b.2.confirmed,
@@ -155,10 +185,12 @@ impl Vision {
     }
 
     /// The strongest Harris corner near `u` (refined), as model point `i`'s match, if it
-    /// is within `within` px of `u`.
+    /// is within `within` px of `u` and its SURF descriptor (upright, at the model's
+    /// scale) within `max_descriptor_distance` of the point's, when the point has one.
     fn corner_at(
         &mut self,
         image: &ImageView<'_, u8>,
+        ii: &IntegralImage<'_>,
         i: usize,
         u: Vector2<f64>,
         within: f32,
@@ -167,7 +199,14 @@ impl Vision {
             .corner_near(image, u.x as f32, u.y as f32, within + 2.0, 1)
             .first()?;
         let d = (f64::from(c[0]) - u.x).hypot(f64::from(c[1]) - u.y);
-        (d < f64::from(within)).then_some(Tracked { model: i, px: c })
+        if !(d < f64::from(within)) {
+            return None;
+        }
+        let looks_like = self.model[i].descriptor.is_none_or(|r| {
+            let k = keypoint(&c, self.settings.descriptor_scale);
+            describe(ii, &k).distance2(&r).sqrt() <= self.settings.max_descriptor_distance
+        });
+        looks_like.then_some(Tracked { model: i, px: c })
     }
 }
 
