@@ -538,7 +538,7 @@ impl Vision {
                 ..result
             };
         };
-        let mut support = self.support_in(&cur, &ii, &pose);
+        let (mut support, confirmed) = self.confirm(&cur, &ii, &pose);
         let kept = (result, self.tracked.clone());
         let shifted = self.shift_in(&cur, &ii, &pose, support);
         self.ii = ii_buf;
@@ -551,7 +551,23 @@ impl Vision {
             None => {
                 result = kept.0;
                 self.inliers = vec![true; kept.1.len()];
-                self.tracked = kept.1;
+                self.tracked.clone_from(&kept.1);
+                // Every model point the pose confirms, not only the reference view's
+                // (which may be few: a reference taken in a partial occlusion held 9, below
+                // the validation's 10, while the right pose confirmed 20 of 20): solved
+                // again from them.
+                if support.share() >= self.settings.reinit_min_support
+                    && confirmed.len() > self.tracked.len()
+                {
+                    let again = self.solve(confirmed);
+                    self.keep_inliers();
+                    if again.pose.is_some() {
+                        result = again;
+                    } else {
+                        self.inliers = vec![true; kept.1.len()];
+                        self.tracked = kept.1;
+                    }
+                }
             }
         }
         if support.share() < self.settings.reinit_min_support {

@@ -136,6 +136,18 @@ fn a_pose_half_a_window_off_is_told_by_the_model_descriptors() {
     assert_after_total_occlusion(s);
 }
 
+/// The default seed walked 5× faster (periods 16, 9.4 s): the re-initialisation's reference
+/// view, taken in the partial occlusion, holds 9 points, below the validation's 10, and its
+/// right poses were refused for 5 s although they confirmed 20 of 20 model points. Solved
+/// again from every point the pose confirms, vision is back before the occlusion ends.
+#[test]
+fn a_reference_of_few_points_is_completed_from_the_model() {
+    let mut scenario = relais_sim::Scenario::default_with(2010, 30.0).unwrap();
+    scenario.trajectory.periods = [16.0, 9.4];
+    let s = &replay_generated(&scenario, "seed2010-5x");
+    assert_after_total_occlusion(s);
+}
+
 /// No corrupted vision pose, vision back within 1 s of the end of every event, the total
 /// occlusion's included.
 fn assert_after_total_occlusion(s: &Summary) {

@@ -88,7 +88,7 @@ impl Vision {
     }
 
     /// [`Vision::model_support`] and the confirming corners as matches.
-    fn confirm(
+    pub(super) fn confirm(
         &mut self,
         image: &ImageView<'_, u8>,
         ii: &IntegralImage<'_>,
