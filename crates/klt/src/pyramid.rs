@@ -198,7 +198,7 @@ impl<'a> Pyramid<'a> {
         let lv = *self.levels[..self.count].get(l)?;
         let start = lv.offset + PAD * lv.stride() + PAD;
         ImageView::new(
-            &self.data[start..lv.offset + lv.len()],
+            self.data.get(start..lv.offset + lv.len())?,
             lv.width,
             lv.height,
             lv.stride(),
@@ -210,7 +210,7 @@ impl<'a> Pyramid<'a> {
     pub(crate) fn padded(&self, l: usize) -> Option<ImageView<'a, f32>> {
         let lv = *self.levels[..self.count].get(l)?;
         ImageView::new(
-            &self.data[lv.offset..lv.offset + lv.len()],
+            self.data.get(lv.offset..lv.offset + lv.len())?,
             lv.stride(),
             lv.height + 2 * PAD,
             lv.stride(),

@@ -551,9 +551,9 @@ fn template_row<'t>(tv: &ImageView<'t, f32>, j: usize, cols: usize) -> &'t [f32]
 
 /// The template's gradients by `filter` into `gx`, `gy` (stride `ws`) and its structure
 /// tensor sums [Σgx², Σgxgy, Σgy²]. Only the window's columns and rows `inside` the
-/// image have a say: the gradients are zero in the lane padding and where the window hangs over the
-/// image edge (the repeated border there is no texture the next image can match; on a
-/// point that moves into view it pulled the window out of the image).
+/// image have a say: the gradients are zero in the lane padding and where the window
+/// hangs over the image edge (the repeated border there is no texture the next image can
+/// match; on a point that moves into view it pulled the window out of the image).
 fn gradients(
     tv: &ImageView<'_, f32>,
     n: usize,

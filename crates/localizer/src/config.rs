@@ -76,12 +76,13 @@ pub struct Settings {
     /// point's), default 0.75; below it the pose is dropped and the next frame tries
     /// again. Before this check the pose's shifts by the model's own spacing are
     /// tried ([`Vision::best_lattice_shift`](crate::Vision::best_lattice_shift)), and one
-    /// that more points bear out replaces it. Right re-initialisations on scenario seeds
-    /// 1–6 and 2010 find all the points in view after the total occlusion and 78–100 %
-    /// during the partial one; the pose that locked onto the next bay after the total
-    /// occlusion of seed 2's faster walk found 67 %. Right matches lie 0.15–0.39 from the
-    /// model's descriptors, a window frame's T-junctions (where a pose half a window off
-    /// puts the crosses) 1.0–1.2.
+    /// that more points bear out replaces it. Measured with corners alone, before the
+    /// descriptor condition: right re-initialisations on scenario seeds 1–6 and 2010 found
+    /// all the points in view after the total occlusion and 78–100 % during the partial
+    /// one; the pose that locked onto the next bay after the total occlusion of seed 2's
+    /// faster walk found 67 %. Right matches lie 0.15–0.39 from the model's descriptors,
+    /// a window frame's T-junctions (where a pose half a window off puts the crosses)
+    /// 1.0–1.2 (both from the re-initialisations of two replays).
     pub reinit_min_support: f64,
     /// No re-initialisation attempt while the IMU turns faster than this, °/s: the frame
     /// is motion-blurred and fresh detections on it are biased.

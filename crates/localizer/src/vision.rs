@@ -297,7 +297,7 @@ impl Vision {
         };
         let levels = relais_klt::DEFAULT_LEVELS;
         // The previous frame's pyramid is kept from its own step when there was one.
-        if !(self.prev_pyramid && self.pyr_a.pyramid().is_some_and(|p| p.levels() == levels)) {
+        if !self.prev_pyramid {
             self.prev_pyramid = self.pyr_a.build(&a, levels).is_ok();
         }
         self.current_pyramid = self.pyr_b.build(&b, levels).is_ok();
@@ -521,7 +521,7 @@ impl Vision {
             }
         }
         reference.keypoints = Some(ref_kp);
-        let mut result = self.solve(candidates);
+        let result = self.solve(candidates);
         self.keep_inliers();
         let Some(pose) = result.pose else {
             return result;
@@ -538,38 +538,25 @@ impl Vision {
                 ..result
             };
         };
-        let (mut support, confirmed) = self.confirm(&cur, &ii, &pose);
-        let kept = (result, self.tracked.clone());
-        let shifted = self.shift_in(&cur, &ii, &pose, support);
+        let (support, confirmed) = self.confirm(&cur, &ii, &pose);
+        let kept = (result, self.tracked.clone(), support);
+        let chosen = match self.shift_in(&cur, &ii, &pose, support) {
+            Some(shifted) => Some(shifted),
+            // Every model point the pose confirms, not only the reference view's (which may
+            // be few: a reference taken in a partial occlusion held 9, below the
+            // validation's 10, while the right pose confirmed 20 of 20): solved again from
+            // them.
+            None if support.share() >= self.settings.reinit_min_support
+                && confirmed.len() > kept.1.len() =>
+            {
+                self.solved(confirmed).map(|(_, r, t)| (r, t, support))
+            }
+            None => None,
+        };
         self.ii = ii_buf;
-        match shifted {
-            Some((shifted, inliers, s)) => {
-                (result, support) = (shifted, s);
-                self.inliers = vec![true; inliers.len()];
-                self.tracked = inliers;
-            }
-            None => {
-                result = kept.0;
-                self.inliers = vec![true; kept.1.len()];
-                self.tracked.clone_from(&kept.1);
-                // Every model point the pose confirms, not only the reference view's
-                // (which may be few: a reference taken in a partial occlusion held 9, below
-                // the validation's 10, while the right pose confirmed 20 of 20): solved
-                // again from them.
-                if support.share() >= self.settings.reinit_min_support
-                    && confirmed.len() > self.tracked.len()
-                {
-                    let again = self.solve(confirmed);
-                    self.keep_inliers();
-                    if again.pose.is_some() {
-                        result = again;
-                    } else {
-                        self.inliers = vec![true; kept.1.len()];
-                        self.tracked = kept.1;
-                    }
-                }
-            }
-        }
+        let (result, tracked, support) = chosen.unwrap_or(kept);
+        self.inliers = vec![true; tracked.len()];
+        self.tracked = tracked;
         if support.share() < self.settings.reinit_min_support {
             self.tracked.clear();
             self.inliers.clear();

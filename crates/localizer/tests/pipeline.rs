@@ -60,17 +60,29 @@ fn localizer(
     )
 }
 
+/// The default scenario's world, a vision subsystem with the default settings, and frame
+/// `frame` rendered.
+fn vision_on_frame(frame: usize) -> (World, Vision, Vec<u8>) {
+    let (mut w, model) = world();
+    let vision = Vision::new(*w.camera(), model, Settings::default());
+    let mut img = vec![0u8; 768 * 576];
+    w.render(frame, &mut img);
+    (w, vision, img)
+}
+
+/// `pose` with its camera centre moved by `dx` metres along W's x (façade 0's axis).
+fn moved_along(pose: &Pose, dx: f64) -> Pose {
+    let c = pose.camera_centre() + Vector3::new(dx, 0.0, 0.0);
+    Pose::new(pose.r_cw, -(pose.r_cw * c))
+}
+
 fn centre_error(a: &Pose, b: &Pose) -> f64 {
     (a.camera_centre() - b.camera_centre()).norm()
 }
 
 #[test]
 fn init_then_tracking_then_reinit_on_rendered_frames() {
-    let (mut w, model) = world();
-    let camera = *w.camera();
-    let mut vision = Vision::new(camera, model, Settings::default());
-    let mut img = vec![0u8; 768 * 576];
-    w.render(0, &mut img);
+    let (mut w, mut vision, mut img) = vision_on_frame(0);
     let truth = w.pose(0);
     let predefined = w.scenario.init.apply(&truth);
     let r = vision.init(&img, &predefined);
@@ -165,29 +177,23 @@ fn the_previous_pyramid_is_kept_only_for_the_image_it_was_built_from() {
 /// shift by the model's own spacing finds the true pose again.
 #[test]
 fn a_pose_one_bay_off_is_not_borne_out_and_its_lattice_shift_is_the_truth() {
-    let (mut w, model) = world();
-    let camera = *w.camera();
-    let mut vision = Vision::new(camera, model, Settings::default());
-    let mut img = vec![0u8; 768 * 576];
-    w.render(150, &mut img);
+    let (w, mut vision, img) = vision_on_frame(150);
     let truth = w.pose(150);
     let right = vision.model_support(&img, &truth);
     assert!(right.in_view >= 15 && right.share() >= 0.9, "{right:?}");
     for bay in [-2.9, 2.9] {
-        let c = truth.camera_centre() + Vector3::new(bay, 0.0, 0.0);
-        let shifted = Pose::new(truth.r_cw, -(truth.r_cw * c));
+        let shifted = moved_along(&truth, bay);
         let wrong = vision.model_support(&img, &shifted);
         assert!(wrong.share() < 0.5, "{bay} m: {wrong:?}");
         let (found, support) = vision
             .best_lattice_shift(&img, &shifted)
             .expect("a shift is borne out by more points");
-        assert!(centre_error(&found, &truth) < 0.1, "{bay} m: {found:?}");
+        assert!(centre_error(&found, &truth) < 0.05, "{bay} m: {found:?}");
         assert!(support.confirmed >= right.confirmed - 1, "{support:?}");
     }
     // Half a window (0.6 m) along: the crosses land on the frames' T-junctions, corners
     // too, but not looking like the crosses.
-    let c = truth.camera_centre() + Vector3::new(0.6, 0.0, 0.0);
-    let half = vision.model_support(&img, &Pose::new(truth.r_cw, -(truth.r_cw * c)));
+    let half = vision.model_support(&img, &moved_along(&truth, 0.6));
     assert!(half.share() < 0.5, "{half:?}");
     // The true pose has no better shift, and a wrong-sized image gives nothing.
     assert!(vision.best_lattice_shift(&img, &truth).is_none());

@@ -104,24 +104,18 @@ fn reinitialisation_after_a_long_drift_is_not_fooled_by_the_next_bay() {
 /// accepted at 23.0 s, and in 60 s 123 corrupted vision poses.
 #[test]
 fn a_reinitialisation_onto_the_next_bay_is_shifted_back() {
-    let mut scenario = relais_sim::Scenario::default_with(2, 30.0).unwrap();
-    scenario.trajectory.periods = [44.0, 31.0];
-    let s = &replay_generated(&scenario, "seed2-fast");
-    assert_after_total_occlusion(s);
+    recovers_on_walk(2, [44.0, 31.0], &ReplayOptions::default());
 }
 
 /// The same check on seed 1's faster walk with re-initialisation zones of 50 px, narrower
 /// than the assistance's error after the total occlusion: the zones hold the next bay's
 /// corners more than the points' own, and the lattice shift and the model-support check
-/// still accept no corrupted pose (with the zones alone, 346 in 60 s).
+/// still accept no corrupted pose (with the zones alone, 65 in these 30 s, 346 in 60 s).
 #[test]
 fn narrow_reinitialisation_zones_are_not_fooled_by_the_next_bay() {
-    let mut scenario = relais_sim::Scenario::default_with(1, 30.0).unwrap();
-    scenario.trajectory.periods = [44.0, 31.0];
     let mut options = ReplayOptions::default();
     options.settings.reinit_zone_px = 50.0;
-    let s = &replay_generated_with(&scenario, "seed1-fast-50px", &options);
-    assert_after_total_occlusion(s);
+    recovers_on_walk(1, [44.0, 31.0], &options);
 }
 
 /// Seed 6 walked 3.5× faster (periods 23, 13 s): during the partial occlusion a shift of
@@ -130,10 +124,7 @@ fn narrow_reinitialisation_zones_are_not_fooled_by_the_next_bay() {
 /// from the crosses (without them, 429 corrupted vision poses in 60 s).
 #[test]
 fn a_pose_half_a_window_off_is_told_by_the_model_descriptors() {
-    let mut scenario = relais_sim::Scenario::default_with(6, 30.0).unwrap();
-    scenario.trajectory.periods = [23.0, 13.0];
-    let s = &replay_generated(&scenario, "seed6-fastest");
-    assert_after_total_occlusion(s);
+    recovers_on_walk(6, [23.0, 13.0], &ReplayOptions::default());
 }
 
 /// The default seed walked 5× faster (periods 16, 9.4 s): the re-initialisation's reference
@@ -142,15 +133,17 @@ fn a_pose_half_a_window_off_is_told_by_the_model_descriptors() {
 /// again from every point the pose confirms, vision is back before the occlusion ends.
 #[test]
 fn a_reference_of_few_points_is_completed_from_the_model() {
-    let mut scenario = relais_sim::Scenario::default_with(2010, 30.0).unwrap();
-    scenario.trajectory.periods = [16.0, 9.4];
-    let s = &replay_generated(&scenario, "seed2010-5x");
-    assert_after_total_occlusion(s);
+    recovers_on_walk(2010, [16.0, 9.4], &ReplayOptions::default());
 }
 
-/// No corrupted vision pose, vision back within 1 s of the end of every event, the total
-/// occlusion's included.
-fn assert_after_total_occlusion(s: &Summary) {
+/// The first 30 s of scenario `seed` with the walk's `periods` (s), replayed with
+/// `options`: no corrupted vision pose, vision back within 1 s of the end of every event,
+/// the total occlusion's included.
+fn recovers_on_walk(seed: u64, periods: [f64; 2], options: &ReplayOptions) {
+    let mut scenario = relais_sim::Scenario::default_with(seed, 30.0).unwrap();
+    scenario.trajectory.periods = periods;
+    let tag = format!("seed{seed}-walk{}-{}", periods[0], periods[1]);
+    let s = &replay_generated_with(&scenario, &tag, options);
     assert_eq!(s.availability, 1.0);
     assert_eq!(s.false_acceptances, 0, "{:?}", s.transitions);
     assert!(s.vision_px.mean <= 1.0, "vision {} px", s.vision_px.mean);

@@ -3,8 +3,9 @@
 //! point in view has a Harris corner at its projection that looks like it. A pose shifted
 //! onto a look-alike bay or floor of a façade misses the points the bays' irregular
 //! spacing moves and those beyond the façade's ends; one shifted by half a window finds
-//! corners (the frames' T-junctions) that do not look like the crosses; [`Vision::best_lattice_shift`] looks for the pose shifted by the model's own
-//! spacing that more points bear out.
+//! corners (the frames' T-junctions) that do not look like the crosses.
+//! [`Vision::best_lattice_shift`] looks for the pose shifted by the model's own spacing
+//! that more points bear out.
 
 use nalgebra::Vector2;
 use relais_features::surf::describe;
@@ -160,9 +161,7 @@ impl Vision {
             // Solved again from every model point the shifted pose confirms (the shift's
             // matches are only within 6 px).
             let (_, confirmed) = self.confirm(image, ii, &p);
-            let result = self.solve(confirmed);
-            self.keep_inliers();
-            let Some(p) = result.pose else {
+            let Some((p, result, inliers)) = self.solved(confirmed) else {
                 continue;
             };
             let support = self.support_in(image, ii, &p);
@@ -171,10 +170,20 @@ impl Vision {
                 Some(b) => support.confirmed > b.2.confirmed,
             };
             if better {
-                best = Some((result, self.tracked.clone(), support));
+                best = Some((result, inliers, support));
             }
         }
         best
+    }
+
+    /// The pose of `matches` (RANSAC + OI), the result and the inliers, when they give one.
+    pub(super) fn solved(
+        &mut self,
+        matches: Vec<Tracked>,
+    ) -> Option<(Pose, VisionResult, Vec<Tracked>)> {
+        let result = self.solve(matches);
+        self.keep_inliers();
+        result.pose.map(|p| (p, result, self.tracked.clone()))
     }
 
     /// The model points projected inside the image under `pose`.
@@ -210,10 +219,9 @@ impl Vision {
     }
 }
 
-/// The offsets from each projected point to its [`SHIFT_NEIGHBOURS`] nearest (and any
-/// as near as the last of them), merged
-/// within [`SHIFT_MERGE_PX`] (a running mean), kept when [`SHIFT_MIN_PAIRS`] share them;
-/// the most shared first.
+/// The offsets from each projected point to its [`SHIFT_NEIGHBOURS`] nearest (and any as
+/// near as the last of them), merged within [`SHIFT_MERGE_PX`] (a running mean), kept
+/// when [`SHIFT_MIN_PAIRS`] share them; the most shared first.
 fn candidate_shifts(points: &[(usize, Vector2<f64>)]) -> Vec<Vector2<f64>> {
     let mut clusters: Vec<(Vector2<f64>, usize)> = Vec::new();
     for (k, &(_, u)) in points.iter().enumerate() {
