@@ -9,6 +9,8 @@ use crate::{ImageError, ImageView, Zone};
 use heapless::Vec;
 use wide::f32x8;
 
+mod tile;
+
 /// Which corner measure of the structure tensor M = [[Σ Ix², Σ IxIy], [Σ IxIy, Σ Iy²]].
 #[derive(Debug, Clone, Copy, PartialEq)]
 #[non_exhaustive]
@@ -57,6 +59,24 @@ impl HarrisConfig {
         width
             .saturating_add(2 * MAX_RADIUS)
             .saturating_mul(3 * (2 * MAX_RADIUS + 5) + 1)
+    }
+
+    /// Scratch (f32 elements) with which [`corners_in_zone`] takes its faster path for
+    /// zones of `radius` (px) away from the image edges; enough for its other path too.
+    /// Zero for a radius that is not a positive number or invalid settings (the zone or
+    /// the settings are then refused).
+    pub fn zone_scratch_len(&self, radius: f32) -> usize {
+        let Ok(r) = self.radius() else {
+            return 0;
+        };
+        if !(radius.is_finite() && radius > 0.0) {
+            return 0;
+        }
+        // A zone of half side ρ spans at most ⌊2ρ⌋ + 2 pixels (⌊c + ρ⌋ − ⌊c − ρ⌋ + 1),
+        // plus a margin pixel each side.
+        let n = (libm::floorf(2.0 * radius.min(1e9)) as usize).saturating_add(4);
+        let streaming = Self::scratch_len(n, n).saturating_add(n.saturating_mul(n));
+        tile::tile_len(n, n, r).max(streaming)
     }
 
     fn radius(&self) -> Result<usize, ImageError> {
@@ -702,7 +722,8 @@ const MASK_RUN: usize = 64;
 /// The `N` strongest corners in `zone`, computing the response only there (the
 /// semi-automatic initialisation of SPEC §3 looks around each projected model point).
 /// `scratch` needs [`HarrisConfig::scratch_len`] of the zone's size plus
-/// (2r+2)² for the response.
+/// (2r+2)² for the response; with [`HarrisConfig::zone_scratch_len`] of its radius, a
+/// zone away from the image edges takes a faster path to the same corners.
 ///
 /// # Errors
 /// [`ImageError`] for a zone outside the image, short scratch or invalid settings.
@@ -714,19 +735,27 @@ pub fn corners_in_zone<const N: usize>(
     scratch: &mut [f32],
 ) -> Result<Vec<Corner, N>, ImageError> {
     let (w, h) = (image.width(), image.height());
+    let r = config.radius()?;
     // One pixel of margin so the zone's border pixels have their 3×3 neighbourhood.
     let rect = zone.rect(w, h, 1)?;
     let (rw, rh) = (rect.x1 - rect.x0, rect.y1 - rect.y0);
-    let needed = rw * rh;
-    if scratch.len() < needed {
-        return Err(ImageError::BufferTooSmall {
-            needed,
-            got: scratch.len(),
-        });
-    }
-    let (out, work) = scratch.split_at_mut(needed);
-    response_rect(image, rect, config, work, out, rw)?;
-    let view = ImageView::new(&*out, rw, rh, rw)?;
+    let view = match tile::response_tile(image, rect, config, r, scratch) {
+        Some((offset, stride)) => {
+            ImageView::new(scratch.get(offset..).unwrap_or(&[]), rw, rh, stride)?
+        }
+        None => {
+            let needed = rw * rh;
+            if scratch.len() < needed {
+                return Err(ImageError::BufferTooSmall {
+                    needed,
+                    got: scratch.len(),
+                });
+            }
+            let (out, work) = scratch.split_at_mut(needed);
+            response_rect(image, rect, config, work, out, rw)?;
+            ImageView::new(&*out, rw, rh, rw)?
+        }
+    };
     let local = Zone {
         x: zone.x - rect.x0 as f32,
         y: zone.y - rect.y0 as f32,
