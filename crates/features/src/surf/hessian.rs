@@ -126,13 +126,13 @@ impl Kernel {
                         acc[i] += weight * b;
                     }
                 } else {
-                    for (i, a) in acc.iter_mut().enumerate() {
-                        let o = i * step;
-                        let b = table[at(c[0]) + o]
-                            .wrapping_sub(table[at(c[1]) + o])
-                            .wrapping_sub(table[at(c[2]) + o])
-                            .wrapping_add(table[at(c[3]) + o])
-                            as i32;
+                    // Strided: each corner's samples as one stepped slice iterator, so
+                    // the run is checked once per corner, not per sample.
+                    let span = (n - 1) * step + 1;
+                    let corner = |k: usize| table[at(c[k])..at(c[k]) + span].iter().step_by(step);
+                    let taps = corner(0).zip(corner(1)).zip(corner(2)).zip(corner(3));
+                    for (a, (((t0, t1), t2), t3)) in acc.iter_mut().zip(taps) {
+                        let b = t0.wrapping_sub(*t1).wrapping_sub(*t2).wrapping_add(*t3) as i32;
                         *a += weight * b;
                     }
                 }
