@@ -70,6 +70,15 @@ pub struct Settings {
     /// [`Settings::reinit_min_support`]'s checks none of seeds 1–6 and 2010 does on either
     /// walk, with 75 or 50 px.
     pub reinit_zone_px: f32,
+    /// Zone radius of a second try in the same frame when the zones of
+    /// [`Settings::reinit_zone_px`] give no pose, px (default 40; `None`: no second try).
+    /// Where the façade is seen from further than the reference view, a wide zone holds
+    /// several of its look-alike window corners and the descriptor matches are ambiguous:
+    /// on scenario seed 2 walked 5× faster, after the abrupt motion the camera had backed
+    /// away to about twice the reference view's distance and every try in 75 px zones
+    /// failed for 8.5 s, also with the assistance only 5–12 px off; narrow zones found the
+    /// pose 1.0 s after the event.
+    pub reinit_narrow_zone_px: Option<f32>,
     /// Share of the model points in view that a re-initialised pose must find at their
     /// projection ([`Vision::model_support`](crate::Vision::model_support): a Harris
     /// corner within 2 px whose descriptor is within `max_descriptor_distance` of the
@@ -106,6 +115,7 @@ impl Default for Settings {
             reacquire: true,
             reinit_reference_zone_px: 26.0,
             reinit_zone_px: 75.0,
+            reinit_narrow_zone_px: Some(40.0),
             reinit_min_support: 0.75,
             reinit_max_rate_deg_s: 20.0,
             seed: 0x5EED,

@@ -389,7 +389,19 @@ impl Vision {
         let Some(mut reference) = self.reference.take() else {
             return self.solve(Vec::new());
         };
-        let result = self.reinit_with(&mut reference, image, al, w, h);
+        let mut result = self.reinit_with(
+            &mut reference,
+            image,
+            al,
+            w,
+            h,
+            self.settings.reinit_zone_px,
+        );
+        if result.pose.is_none() {
+            if let Some(narrow) = self.settings.reinit_narrow_zone_px {
+                result = self.reinit_with(&mut reference, image, al, w, h, narrow);
+            }
+        }
         self.reference = Some(reference);
         result
     }
@@ -401,6 +413,7 @@ impl Vision {
         al: &Pose,
         w: usize,
         h: usize,
+        zone_px: f32,
     ) -> VisionResult {
         let (Some(cur), Some(refv)) = (view(image, w, h), view(&reference.image, w, h)) else {
             return self.solve(Vec::new());
@@ -421,7 +434,7 @@ impl Vision {
             .iter()
             .filter_map(|t| {
                 let px = self.project(al, t.model)?;
-                Zone::new(px.x as f32, px.y as f32, self.settings.reinit_zone_px)
+                Zone::new(px.x as f32, px.y as f32, zone_px)
                     .ok()
                     .map(|z| (t.model, z))
             })
