@@ -72,12 +72,12 @@ pub struct Settings {
     pub reinit_zone_px: f32,
     /// Zone radius of a second try in the same frame when the zones of
     /// [`Settings::reinit_zone_px`] give no pose, px (default 40; `None`: no second try).
-    /// Where the façade is seen from further than the reference view, a wide zone holds
-    /// several of its look-alike window corners and the descriptor matches are ambiguous:
-    /// on scenario seed 2 walked 5× faster, after the abrupt motion the camera had backed
-    /// away to about twice the reference view's distance and every try in 75 px zones
-    /// failed for 8.5 s, also with the assistance only 5–12 px off; narrow zones found the
-    /// pose 1.0 s after the event.
+    /// Seen from another direction than the reference view, a wide zone's look-alike window
+    /// corners make the descriptor matches ambiguous: on scenario seed 2 walked 5× faster,
+    /// after the abrupt motion the camera looked at the façade 7–19° away from the
+    /// reference view's direction (and up to 1.25× as far), and every try in 75 px zones
+    /// failed for 8.5 s (4–6 homography inliers, no candidate), also with the assistance
+    /// only 5–12 px off; 40 px zones found the pose 0.7 s after the event.
     pub reinit_narrow_zone_px: Option<f32>,
     /// Share of the model points in view that a re-initialised pose must find at their
     /// projection ([`Vision::model_support`](crate::Vision::model_support): a Harris

@@ -175,14 +175,13 @@ fn replay_generated_with(
     replay.summary
 }
 
-/// Seed 2 walked 5× faster (periods 16, 9.4 s): after the abrupt motion the camera has
-/// backed away to about twice the reference view's distance, so each 75 px zone holds
-/// several of the façade's look-alike window corners and the descriptor matches are
-/// ambiguous. Every try failed for 8.5 s, also with the assistance only 5–12 px off; zones
-/// of 40 px, tried next in the same frame (`Settings::reinit_narrow_zone_px`), find the
-/// pose 0.7 s after the event.
+/// Seed 2 walked 5× faster (periods 16, 9.4 s): after the abrupt motion the camera looks
+/// at the façade 7–19° away from the reference view's direction, and each 75 px zone's
+/// look-alike window corners make the descriptor matches ambiguous. Every try failed for
+/// 8.5 s, also with the assistance only 5–12 px off; zones of 40 px, tried next in the same
+/// frame (`Settings::reinit_narrow_zone_px`), find the pose 0.7 s after the event.
 #[test]
-fn a_view_from_further_away_is_reinitialised_in_narrower_zones() {
+fn a_view_from_another_direction_is_reinitialised_in_narrower_zones() {
     let mut scenario = relais_sim::Scenario::default_with(2, 45.0).unwrap();
     scenario.trajectory.periods = [16.0, 9.4];
     let s = &replay_generated(&scenario, "seed2-walk16-9.4-45s");
