@@ -71,7 +71,8 @@ pub struct Settings {
     /// walk, with 75 or 50 px.
     pub reinit_zone_px: f32,
     /// Zone radius of a second try in the same frame when the zones of
-    /// [`Settings::reinit_zone_px`] give no pose, px (default 40; `None`: no second try).
+    /// [`Settings::reinit_zone_px`] give no pose, px (default 40; `None`, or a radius not
+    /// below `reinit_zone_px`: no second try).
     /// Seen from another direction than the reference view, a wide zone's look-alike window
     /// corners make the descriptor matches ambiguous: on scenario seed 2 walked 5× faster,
     /// after the abrupt motion the camera looked at the façade 7–19° away from the

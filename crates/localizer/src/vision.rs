@@ -398,8 +398,11 @@ impl Vision {
             self.settings.reinit_zone_px,
         );
         if result.pose.is_none() {
-            if let Some(narrow) = self.settings.reinit_narrow_zone_px {
-                result = self.reinit_with(&mut reference, image, al, w, h, narrow);
+            match self.settings.reinit_narrow_zone_px {
+                Some(narrow) if narrow < self.settings.reinit_zone_px => {
+                    result = self.reinit_with(&mut reference, image, al, w, h, narrow);
+                }
+                _ => {}
             }
         }
         self.reference = Some(reference);

@@ -2,11 +2,16 @@
 //! as a few passes over a whole tile: the tile's rows are stored one after the other and
 //! every stage runs as one loop over the flattened planes, each output reading its taps
 //! at constant offsets (±1 and ±t along a row, ±stride and ±t·stride across rows).
-//! Outputs whose taps wrap into the neighbouring row are computed and never read. On a
-//! 31 × 31 zone this removes the per-row set-up of the streaming pass in `response_rect`,
-//! which dominates there; the values are the same, operation for operation.
+//! Outputs whose taps wrap into the neighbouring row are computed and never read. The
+//! derivative and the products are this module's; the two windows and the measure are the
+//! streaming pass's own kernels (`blur_taps`, `vertical_measure`) given the flattened
+//! planes as one run. On a 31 × 31 zone this removes the per-row set-up of the streaming
+//! pass in `response_rect`, which dominates there; the values are the same, operation for
+//! operation.
 
-use super::{gaussian_kernel, lane, put, CornerMeasure, HarrisConfig, LANES};
+use super::{
+    blur_taps, gaussian_kernel, lane, put, vertical_measure, HarrisConfig, VerticalJob, LANES,
+};
 use crate::zone::Rect;
 use crate::ImageView;
 use wide::f32x8;
@@ -78,25 +83,29 @@ pub(super) fn response_tile(
     let kernel = gaussian_kernel(config.sigma, r);
     let kernel = &kernel[..=2 * r];
     let (windowed, products) = planes.split_at_mut(3 * len);
-    match r {
-        1 => horizontal::<1>(products, windowed, kernel),
-        2 => horizontal::<2>(products, windowed, kernel),
-        3 => horizontal::<3>(products, windowed, kernel),
-        _ => horizontal::<4>(products, windowed, kernel),
-    }
-    let response = &mut products[..len];
-    let job = Vertical {
-        len,
-        stride: tw,
-        first: (r + 1) * tw,
-        end: (th - r - 1) * tw,
+    // Along the rows: the streaming pass's taps over the three planes as one run.
+    blur_taps(products, windowed, kernel, r, r, 3 * len - r);
+    // Across the rows, with the measure: the streaming pass's kernel, given for each
+    // window row the flattened run from that row's offset (plane p's part at p · len).
+    let (first, end) = ((r + 1) * tw, (th - r - 1) * tw);
+    let windowed = &*windowed;
+    let rows = |j: usize| windowed.get(first + j * tw - r * tw..).unwrap_or(&[]);
+    let job = VerticalJob {
+        y: r,
+        kernel,
+        pw: len,
+        n: end - first,
         measure: config.measure,
     };
-    match r {
-        1 => vertical::<1>(windowed, response, kernel, &job),
-        2 => vertical::<2>(windowed, response, kernel, &job),
-        3 => vertical::<3>(windowed, response, kernel, &job),
-        _ => vertical::<4>(windowed, response, kernel, &job),
+    let response = &mut products[first..end];
+    let done = match r {
+        1 => vertical_measure::<1>(&rows, &job, response),
+        2 => vertical_measure::<2>(&rows, &job, response),
+        3 => vertical_measure::<3>(&rows, &job, response),
+        _ => vertical_measure::<4>(&rows, &job, response),
+    };
+    if !done {
+        return None;
     }
     Some((3 * len + (r + 1) * tw + r + 1, tw))
 }
@@ -166,85 +175,6 @@ fn gradient_products(d: &[f32], s: &[f32], out: &mut [f32], stride: usize, a: f3
         put(xx, i, gx * gx);
         put(yy, i, gy * gy);
         put(xy, i, gx * gy);
-    });
-}
-
-/// The Gaussian window of radius `R` along the rows of the three product planes (one
-/// run over all of them) into `out`; the R elements at either end are not written.
-fn horizontal<const R: usize>(p: &[f32], out: &mut [f32], kernel: &[f32]) {
-    let mut k = [0.0f32; MAX_TILE_RADIUS + 1];
-    k[..=R].copy_from_slice(&kernel[R..=2 * R]);
-    let kv = k.map(f32x8::splat);
-    let m = p.len() - 2 * R;
-    let out = &mut out[R..R + m];
-    for_chunks(m, |i| {
-        // One bounds check per chunk: the taps are constant offsets into `win`.
-        let Some(win) = p.get(i..i + 2 * R + LANES) else {
-            return;
-        };
-        let mut v = kv[0] * lane(win, R);
-        for t in 1..=R {
-            v += kv[t] * (lane(win, R - t) + lane(win, R + t));
-        }
-        put(out, i, v);
-    });
-}
-
-/// What [`vertical`] computes: plane length, row stride, the flattened range of
-/// outputs and the measure.
-struct Vertical {
-    len: usize,
-    stride: usize,
-    first: usize,
-    end: usize,
-    measure: CornerMeasure,
-}
-
-/// The Gaussian window of radius `R` across the rows of the three windowed planes, and
-/// the corner measure, for the elements `first..end` of `out`.
-fn vertical<const R: usize>(h: &[f32], out: &mut [f32], kernel: &[f32], job: &Vertical) {
-    let Vertical {
-        len,
-        stride,
-        first,
-        end,
-        measure,
-    } = *job;
-    let mut k = [0.0f32; MAX_TILE_RADIUS + 1];
-    k[..=R].copy_from_slice(&kernel[R..=2 * R]);
-    let kv = k.map(f32x8::splat);
-    let m = end - first;
-    // Per plane, the runs of its window rows −R..=R (index R the centre), all m long.
-    let mut rows: [[&[f32]; 2 * MAX_TILE_RADIUS + 1]; 3] = [[&[]; 2 * MAX_TILE_RADIUS + 1]; 3];
-    for (p, plane) in rows.iter_mut().enumerate() {
-        for (j, run) in plane.iter_mut().enumerate().take(2 * R + 1) {
-            let at = p * len + first + j * stride - R * stride;
-            *run = &h[at..at + m];
-        }
-    }
-    let out = &mut out[first..end];
-    let sum = |p: usize, i: usize| {
-        let rows = &rows[p];
-        let mut v = kv[0] * lane(rows[R], i);
-        for t in 1..=R {
-            v += kv[t] * (lane(rows[R - t], i) + lane(rows[R + t], i));
-        }
-        v
-    };
-    for_chunks(m, |i| {
-        let (a, b, c) = (sum(0, i), sum(1, i), sum(2, i));
-        let v = match measure {
-            CornerMeasure::Harris { k } => {
-                let tr = a + b;
-                a * b - c * c - f32x8::splat(k) * tr * tr
-            }
-            CornerMeasure::ShiTomasi => {
-                let half = f32x8::splat(0.5);
-                let (half_tr, d) = (half * (a + b), half * (a - b));
-                half_tr - (d * d + c * c).sqrt()
-            }
-        };
-        put(out, i, v);
     });
 }
 
