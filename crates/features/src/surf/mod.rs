@@ -47,9 +47,11 @@ pub struct SurfConfig {
     /// Filter sizes per octave, 4 to [`MAX_LAYERS`] (default 4: two detection scales per
     /// octave, as in Bay et al.). 5 detects three scales per octave, as many as OpenCV's
     /// `nOctaveLayers = 3`, but on Bay et al.'s sizes, whose octaves overlap: the sizes 27,
-    /// 51, 99, … are detected in two octaves, at two sampling steps. That gives better
-    /// repeatability and matching (docs/benchmarks.md; dropping the repeated scales lost
-    /// it) for about a third more time.
+    /// 51, 99, … are detected in two octaves, at two sampling steps. On Mikolajczyk &
+    /// Schmid's protocol (docs/features.md) it scores within about 0.01 of 4 layers
+    /// (ahead on five transform families, behind on viewpoint), for about a third more
+    /// time; a position-only count that credits a blob found twice put it further ahead
+    /// (docs/benchmarks.md).
     pub layers: usize,
 }
 
