@@ -78,7 +78,8 @@ pub struct Settings {
     /// after the abrupt motion the camera looked at the façade 7–19° away from the
     /// reference view's direction (and up to 1.25× as far), and every try in 75 px zones
     /// failed for 8.5 s (4–6 homography inliers, no candidate), also with the assistance
-    /// only 5–12 px off; 40 px zones found the pose 0.7 s after the event.
+    /// only 5–12 px off; 40 px zones found the pose 0.7 s after the event (1.0 s since the
+    /// SURF descriptor takes the signed square roots of its sums).
     pub reinit_narrow_zone_px: Option<f32>,
     /// Share of the model points in view that a re-initialised pose must find at their
     /// projection ([`Vision::model_support`](crate::Vision::model_support): a Harris

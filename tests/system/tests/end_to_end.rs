@@ -179,7 +179,9 @@ fn replay_generated_with(
 /// at the façade 7–19° away from the reference view's direction, and each 75 px zone's
 /// look-alike window corners make the descriptor matches ambiguous. Every try failed for
 /// 8.5 s, also with the assistance only 5–12 px off; zones of 40 px, tried next in the same
-/// frame (`Settings::reinit_narrow_zone_px`), find the pose 0.7 s after the event.
+/// frame (`Settings::reinit_narrow_zone_px`), find the pose within about a second of the
+/// event (0.7 s with the SURF descriptor's plain normalisation, 1.0 s with its signed
+/// square roots, in the full replay of `scripts/replay-seeds`).
 #[test]
 fn a_view_from_another_direction_is_reinitialised_in_narrower_zones() {
     let mut scenario = relais_sim::Scenario::default_with(2, 45.0).unwrap();

@@ -1,16 +1,25 @@
 //! The SURF descriptor (Bay et al. §4.2): a 20s square oriented along the keypoint,
 //! 4 × 4 sub-regions of 5 × 5 samples, Haar responses of side 2s rotated into the
 //! keypoint's frame and Gaussian-weighted (σ = 3.3s); per sub-region Σdx, Σ|dx|, Σdy,
-//! Σ|dy|; normalised to unit length (invariance to contrast).
+//! Σ|dy|; normalised to unit L1 length (invariance to contrast) and mapped to the signed
+//! square roots of its components, so that the Euclidean distance of two descriptors is
+//! the Hellinger distance of their magnitudes (unit L2 length as a consequence).
 
 use super::hessian::{haar_at, haar_inside, haar_quad_inside};
 use super::Keypoint;
 use crate::IntegralImage;
+use wide::f32x8;
 
 /// Length of a SURF descriptor.
 pub const DESCRIPTOR_LEN: usize = 64;
 
-/// A 64-D SURF descriptor, unit length (all zeros on a uniform patch).
+/// A 64-D SURF descriptor: the signed square roots of the L1-normalised sums, so unit
+/// length (all zeros on a uniform patch). Comparing square roots is Arandjelović &
+/// Zisserman's RootSIFT (CVPR 2012: Euclidean distance between them is the Hellinger
+/// kernel on the originals, which gives the large components less say); on
+/// docs/features.md's protocol it raised the matching score on six of seven transform
+/// families (blur +0.028, gamma +0.013, persp. +0.010) and lowered it under scale by 0.005
+/// (docs/benchmarks.md).
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct Descriptor(pub [f32; DESCRIPTOR_LEN]);
 
@@ -150,19 +159,60 @@ pub fn describe_with(
             d[cell + 3] += ry.abs();
         }
     }
-    let norm = libm::sqrtf(d.iter().map(|v| v * v).sum());
-    if norm > 0.0 && norm.is_finite() {
-        for v in d.iter_mut() {
-            *v /= norm;
-        }
-    } else {
-        d = [0.0; DESCRIPTOR_LEN];
+    finish(d)
+}
+
+/// The sums `d` as a descriptor: sign(v) √(|v| / Σ|v|) for each component (zeros when
+/// the sums are all zero or not finite).
+fn finish(d: [f32; DESCRIPTOR_LEN]) -> Descriptor {
+    let l1: f32 = d.iter().map(|v| v.abs()).sum();
+    if !(l1 > 0.0 && l1.is_finite()) {
+        return Descriptor([0.0; DESCRIPTOR_LEN]);
     }
-    Descriptor(d)
+    // Eight components at a time (a scalar square root per component cost about 0.3 ms
+    // of the 1610 keypoints of docs/features.md's astronaut).
+    let l1 = f32x8::splat(l1);
+    let mut out = [0.0f32; DESCRIPTOR_LEN];
+    for (o, v) in out.chunks_exact_mut(8).zip(d.chunks_exact(8)) {
+        let v = f32x8::new(v.try_into().unwrap_or([0.0; 8]));
+        let root = (v.abs() / l1).sqrt();
+        o.copy_from_slice(&v.simd_lt(f32x8::ZERO).bitselect(-root, root).to_array());
+    }
+    Descriptor(out)
 }
 
 #[cfg(test)]
 mod tests {
+    use super::{finish, DESCRIPTOR_LEN};
+
+    #[test]
+    fn the_descriptor_is_the_signed_root_of_the_l1_normalised_sums() {
+        let mut d = [0.0f32; DESCRIPTOR_LEN];
+        d[0] = 9.0;
+        d[1] = -4.0;
+        d[5] = 3.0;
+        let out = finish(d).0;
+        // Σ|v| = 16: √(9/16), −√(4/16), √(3/16), zeros elsewhere; unit L2 length.
+        assert!((out[0] - 0.75).abs() < 1e-6 && (out[1] + 0.5).abs() < 1e-6);
+        assert!((out[5] - 0.75f32.sqrt() / 2.0).abs() < 1e-6);
+        assert!(out
+            .iter()
+            .enumerate()
+            .all(|(i, &v)| [0, 1, 5].contains(&i) || v == 0.0));
+        assert!((out.iter().map(|v| v * v).sum::<f32>() - 1.0).abs() < 1e-6);
+        // The same sums scaled (a contrast change): the same descriptor.
+        assert_eq!(
+            finish(d.map(|v| 3.5 * v)).0.map(|v| (v * 1e5).round()),
+            out.map(|v| (v * 1e5).round())
+        );
+        // Zero or non-finite sums: zeros.
+        assert_eq!(finish([0.0; DESCRIPTOR_LEN]).0, [0.0; DESCRIPTOR_LEN]);
+        d[7] = f32::NAN;
+        assert_eq!(finish(d).0, [0.0; DESCRIPTOR_LEN]);
+        d[7] = f32::INFINITY;
+        assert_eq!(finish(d).0, [0.0; DESCRIPTOR_LEN]);
+    }
+
     #[test]
     fn the_weight_table_is_libms() {
         let inv_2sigma2 = 1.0f32 / (2.0 * 3.3 * 3.3);
