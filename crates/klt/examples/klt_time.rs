@@ -1,5 +1,8 @@
 //! Times pyramids + tracking on two images, as `fixtures/klt/eval_klt.py` times OpenCV:
-//! `klt_time A.png B.png POINTS.json REPEATS` prints the median and the minimum in ms.
+//! `klt_time A.png B.png POINTS.json REPEATS [--sequence]` prints the median and the
+//! minimum in ms. Each run builds both pyramids and tracks; with `--sequence` A's
+//! pyramid is built once, before the runs, and each run builds B's and tracks: the cost
+//! of a frame in a sequence, whose previous pyramid is kept (as the localizer keeps it).
 #![allow(clippy::unwrap_used, clippy::expect_used)]
 
 use relais_features::io::read_image;
@@ -9,7 +12,11 @@ use std::time::Instant;
 
 fn main() {
     let args: Vec<String> = std::env::args().collect();
-    assert!(args.len() == 5, "usage: klt_time A B POINTS.json REPEATS");
+    let sequence = args.len() == 6 && args[5] == "--sequence";
+    assert!(
+        args.len() == 5 || sequence,
+        "usage: klt_time A B POINTS.json REPEATS [--sequence]"
+    );
     let a = read_image(Path::new(&args[1])).expect("image A");
     let b = read_image(Path::new(&args[2])).expect("image B");
     let text = std::fs::read_to_string(&args[3]).expect("points file");
@@ -27,12 +34,22 @@ fn main() {
     let mut out = vec![Track::default(); points.len()];
     let config = KltConfig::default();
     let mut times = Vec::with_capacity(repeats);
-    for _ in 0..repeats {
-        let start = Instant::now();
+    if sequence {
         let pa = Pyramid::build(&a.view().unwrap(), DEFAULT_LEVELS, &mut buf_a).unwrap();
-        let pb = Pyramid::build(&b.view().unwrap(), DEFAULT_LEVELS, &mut buf_b).unwrap();
-        track(&pa, &pb, &points, None, &config, &mut out).unwrap();
-        times.push(start.elapsed().as_secs_f64() * 1e3);
+        for _ in 0..repeats {
+            let start = Instant::now();
+            let pb = Pyramid::build(&b.view().unwrap(), DEFAULT_LEVELS, &mut buf_b).unwrap();
+            track(&pa, &pb, &points, None, &config, &mut out).unwrap();
+            times.push(start.elapsed().as_secs_f64() * 1e3);
+        }
+    } else {
+        for _ in 0..repeats {
+            let start = Instant::now();
+            let pa = Pyramid::build(&a.view().unwrap(), DEFAULT_LEVELS, &mut buf_a).unwrap();
+            let pb = Pyramid::build(&b.view().unwrap(), DEFAULT_LEVELS, &mut buf_b).unwrap();
+            track(&pa, &pb, &points, None, &config, &mut out).unwrap();
+            times.push(start.elapsed().as_secs_f64() * 1e3);
+        }
     }
     times.sort_by(f64::total_cmp);
     println!(

@@ -761,11 +761,16 @@ fn track_point(
         template = Some(tv);
         let [sxx, sxy, syy] = tensor;
         let area = (valid[0].len() * valid[1].len()).max(1) as f32;
-        let half_tr = 0.5 * (sxx + syy);
-        let disc = libm::sqrtf(0.25 * (sxx - syy) * (sxx - syy) + sxy * sxy);
-        let min_eig = (half_tr - disc) / area;
+        // Smallest eigenvalue of the mean tensor at least the threshold t:
+        // tr/2 − √disc ≥ t·area, tested squared (m ≥ 0 and m² ≥ disc). libm's square root
+        // is a legacy-SSE `sqrtss` in inline assembly, which stalls code built for AVX
+        // (`-C target-cpu=x86-64-v3`: pyramids + 500 points 3.14 → 2.88 ms without it;
+        // baseline x86-64 builds the same).
+        let margin = 0.5 * (sxx + syy) - config.min_eigenvalue * area;
+        let disc = 0.25 * (sxx - syy) * (sxx - syy) + sxy * sxy;
+        let textured = margin >= 0.0 && margin * margin >= disc;
         let det = sxx * syy - sxy * sxy;
-        if !(min_eig >= config.min_eigenvalue) || !(det > f32::EPSILON) {
+        if !textured || !(det > f32::EPSILON) {
             if level == 0 {
                 return lost(Status::LowTexture, [p[0] + s.d[0], p[1] + s.d[1]]);
             }
