@@ -3,6 +3,7 @@
 
 use crate::KltError;
 use relais_features::ImageView;
+use wide::{f32x4, i16x8};
 
 /// Most pyramid levels a [`Pyramid`] holds.
 pub const MAX_LEVELS: usize = 8;
@@ -351,14 +352,22 @@ impl Pixel for f32 {}
 /// Outputs per column chunk of [`pyr_down_u8`].
 const CHUNK: usize = 128;
 
-/// The first decimation of a u8 image in 16-bit integers, eight or sixteen lanes per
-/// instruction: the 5×5 binomial sums of 0–255 values stay below 2^16 (16 · 16 · 255),
-/// so the result is the f32 computation's exactly (the sum / 256). Columns are done in
-/// chunks of [`CHUNK`] outputs through stack rows, edge pixels repeated.
+/// The first decimation of a u8 image in 16-bit integers: the vertical taps eight or
+/// sixteen lanes per instruction, the horizontal ones four outputs at a time as dot
+/// products of adjacent column pairs (`pmaddwd` on x86: output x is
+/// (v₂ₓ, v₂ₓ₊₁)·(1, 4) + (v₂ₓ₊₂, v₂ₓ₊₃)·(6, 4) + (v₂ₓ₊₄, v₂ₓ₊₅)·(1, 0)). The vertical
+/// sums stay below 2^12 (16 · 255) and the full ones below 2^16, so the result is the f32
+/// computation's exactly (the sum / 256). Columns are done in chunks of [`CHUNK`]
+/// outputs through a stack row, edge pixels repeated.
 fn pyr_down_u8(image: &ImageView<'_, u8>, dst: &mut [f32], dw: usize, dh: usize) {
     let (sw, sh) = (image.width(), image.height());
     let ds = dw + 2 * PAD;
-    let mut v = [0u16; 2 * CHUNK + 4];
+    // The vertical sums of 2 · CHUNK + 4 source columns, and a vector's slack for the
+    // last group of four outputs.
+    let mut v = [0i16; 2 * CHUNK + 4 + 8];
+    let pair = |w: [i16; 2]| i16x8::new([w[0], w[1], w[0], w[1], w[0], w[1], w[0], w[1]]);
+    let (k0, k1, k2) = (pair([1, 4]), pair([6, 4]), pair([1, 0]));
+    let scale = f32x4::splat(1.0 / 256.0);
     for y in 0..dh {
         let row = |k: usize| {
             let ry = (2 * y + k).saturating_sub(2).min(sh - 1);
@@ -391,20 +400,28 @@ fn pyr_down_u8(image: &ImageView<'_, u8>, dst: &mut [f32], dw: usize, dh: usize)
                 .zip(cols(3))
                 .zip(cols(4));
             for (t, ((((a, b), c), d), e)) in v[off..off + n].iter_mut().zip(taps) {
-                let w = |p: &u8| u16::from(*p);
+                let w = |p: &u8| i16::from(*p);
                 *t = w(a) + w(e) + 4 * (w(b) + w(d)) + 6 * w(c);
             }
             let (left, right) = (v[off], v[off + n - 1]);
             v[..off].fill(left);
             v[off + n..count].fill(right);
-            // Horizontal taps at every other column: output x reads v[2x..2x + 5].
-            for (q, t) in out[x0..x0 + cw]
-                .iter_mut()
-                .zip(v[..count].windows(5).step_by(2))
-            {
-                let sum = t[0] + t[4] + 4 * (t[1] + t[3]) + 6 * t[2];
-                *q = f32::from(sum) * (1.0 / 256.0);
+            // Horizontal taps at every other column: output x reads v[2x..2x + 5], group g
+            // (outputs 4g..4g + 4) the pairs from v[8g..].
+            let group = |g: usize| {
+                let at = |o: usize| i16x8::from_slice_unaligned(&v[8 * g + o..8 * g + o + 8]);
+                let sum = at(0).dot(k0) + at(2).dot(k1) + at(4).dot(k2);
+                (sum.round_float() * scale).to_array()
+            };
+            let mut quads = out[x0..x0 + cw].chunks_exact_mut(4);
+            let mut g = 0;
+            for q in &mut quads {
+                q.copy_from_slice(&group(g));
+                g += 1;
             }
+            let rest = quads.into_remainder();
+            let len = rest.len();
+            rest.copy_from_slice(&group(g)[..len]);
         }
     }
 }
@@ -454,9 +471,23 @@ mod tests {
 
     #[test]
     fn the_integer_decimation_of_u8_input_equals_the_f32_one_exactly() {
-        // Odd and even sizes, one to three column chunks, 1-pixel-wide images.
-        for (w, h) in [(7usize, 5usize), (1, 9), (8, 1), (300, 7), (517, 12)] {
-            let img: Vec<u8> = (0..w * h).map(|i| ((i * 37 + i / 3) % 256) as u8).collect();
+        // Odd and even sizes, one to three column chunks, 1-pixel-wide images, and an
+        // all-255 image (the largest sums).
+        let sizes = [
+            (7usize, 5usize, false),
+            (1, 9, false),
+            (8, 1, false),
+            (300, 7, false),
+        ];
+        for (w, h, white) in sizes.into_iter().chain([(517, 12, false), (517, 12, true)]) {
+            let pattern = |i: usize| {
+                if white {
+                    255
+                } else {
+                    ((i * 37 + i / 3) % 256) as u8
+                }
+            };
+            let img: Vec<u8> = (0..w * h).map(pattern).collect();
             let img_f: Vec<f32> = img.iter().map(|&v| f32::from(v)).collect();
             let n = Pyramid::buffer_len(w, h, 4).unwrap();
             let (mut b8, mut bf) = (vec![0.0; n], vec![0.0; n]);
