@@ -3,6 +3,7 @@
 //! over the image or in a zone, and sub-pixel refinement by a quadratic fit.
 
 pub use crate::gradient::Gradient;
+use crate::lanes::{lane, put, LANES};
 use crate::strongest::insert_strongest;
 use crate::zone::Rect;
 use crate::{ImageError, ImageView, Zone};
@@ -558,21 +559,6 @@ fn blur_taps_fixed<const R: usize>(
         }
         x = (x + LANES).min(last);
     }
-}
-
-/// Lanes of the vector kernels.
-const LANES: usize = 8;
-
-/// `s[i..i + 8]` as a vector (callers stay inside `s`: a slice past its end panics).
-#[inline(always)]
-fn lane(s: &[f32], i: usize) -> f32x8 {
-    f32x8::new(<[f32; LANES]>::try_from(&s[i..i + LANES]).unwrap_or_default())
-}
-
-/// Stores `v` into `s[i..i + 8]` (callers stay inside `s`).
-#[inline(always)]
-fn put(s: &mut [f32], i: usize, v: f32x8) {
-    s[i..i + LANES].copy_from_slice(&v.to_array());
 }
 
 /// Starts of the 8-lane chunks covering 0..n, n ≥ 8: the multiples of 8 below n − 8,

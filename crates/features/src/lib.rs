@@ -15,6 +15,7 @@ mod image;
 mod integral;
 #[cfg(feature = "std")]
 pub mod io;
+mod lanes;
 mod matching;
 mod refine;
 mod strongest;

@@ -9,9 +9,8 @@
 //! pass in `response_rect`, which dominates there; the values are the same, operation for
 //! operation.
 
-use super::{
-    blur_taps, gaussian_kernel, lane, put, vertical_measure, HarrisConfig, VerticalJob, LANES,
-};
+use super::{blur_taps, gaussian_kernel, vertical_measure, HarrisConfig, VerticalJob};
+use crate::lanes::{lane, put, LANES};
 use crate::zone::Rect;
 use crate::ImageView;
 use wide::f32x8;

@@ -7,6 +7,7 @@
 
 use super::hessian::{haar_at, haar_inside, haar_quad_inside};
 use super::Keypoint;
+use crate::lanes::{lane, put, LANES};
 use crate::IntegralImage;
 use wide::f32x8;
 
@@ -173,10 +174,10 @@ fn finish(d: [f32; DESCRIPTOR_LEN]) -> Descriptor {
     // of the 1610 keypoints of docs/features.md's astronaut).
     let l1 = f32x8::splat(l1);
     let mut out = [0.0f32; DESCRIPTOR_LEN];
-    for (o, v) in out.chunks_exact_mut(8).zip(d.chunks_exact(8)) {
-        let v = f32x8::new(v.try_into().unwrap_or([0.0; 8]));
+    for (o, v) in out.chunks_exact_mut(LANES).zip(d.chunks_exact(LANES)) {
+        let v = lane(v, 0);
         let root = (v.abs() / l1).sqrt();
-        o.copy_from_slice(&v.simd_lt(f32x8::ZERO).bitselect(-root, root).to_array());
+        put(o, 0, v.simd_lt(f32x8::ZERO).bitselect(-root, root));
     }
     Descriptor(out)
 }

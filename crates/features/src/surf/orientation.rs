@@ -3,6 +3,7 @@
 //! π/3; the longest sum gives the orientation.
 
 use super::hessian::{corner_of, haar_at, haar_inside};
+use crate::lanes::{lane, put};
 use crate::IntegralImage;
 use core::f32::consts::PI;
 use wide::f32x8;
@@ -101,8 +102,7 @@ pub fn orientation(ii: &IntegralImage<'_>, x: f32, y: f32, scale: f32) -> f32 {
         .zip(dxs.chunks_exact(8))
         .zip(dys.chunks_exact(8))
     {
-        let v = |c: &[f32]| f32x8::new(<[f32; 8]>::try_from(c).unwrap_or_default());
-        a.copy_from_slice(&fast_atan2_x8(v(y), v(x)).to_array());
+        put(a, 0, fast_atan2_x8(lane(y, 0), lane(x, 0)));
     }
     let samples: [(f32, f32, f32); SAMPLES] = core::array::from_fn(|k| (angles[k], dxs[k], dys[k]));
     // Sorted by angle through integer keys (the angle's bits in total order, then the
