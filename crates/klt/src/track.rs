@@ -764,8 +764,8 @@ fn track_point(
         // Smallest eigenvalue of the mean tensor at least the threshold t:
         // tr/2 − √disc ≥ t·area, tested squared (m ≥ 0 and m² ≥ disc). libm's square root
         // is a legacy-SSE `sqrtss` in inline assembly, which stalls code built for AVX
-        // (`-C target-cpu=x86-64-v3`: pyramids + 500 points 3.14 → 2.88 ms without it;
-        // baseline x86-64 builds the same).
+        // (`-C target-cpu=x86-64-v3`: pyramids + 500 points 3.08 → 2.73 ms without it,
+        // `klt_time` minima; baseline x86-64 builds the same).
         let margin = 0.5 * (sxx + syy) - config.min_eigenvalue * area;
         let disc = 0.25 * (sxx - syy) * (sxx - syy) + sxy * sxy;
         let textured = margin >= 0.0 && margin * margin >= disc;

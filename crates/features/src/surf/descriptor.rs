@@ -170,8 +170,11 @@ fn finish(d: [f32; DESCRIPTOR_LEN]) -> Descriptor {
     if !(l1 > 0.0 && l1.is_finite()) {
         return Descriptor([0.0; DESCRIPTOR_LEN]);
     }
-    // Eight components at a time (a scalar square root per component cost about 0.3 ms
-    // of the 1610 keypoints of docs/features.md's astronaut).
+    // Eight components at a time. On baseline x86-64 the scalar form (libm::sqrtf per
+    // component) measured the same (SURF detect + describe on astronaut 36.0–37.5 ms
+    // against 35.7–37.3, four interleaved `surf_time` runs); the vector form also keeps
+    // libm's legacy-SSE `sqrtss` out of AVX builds, where it stalls (relais-klt's
+    // eigenvalue test).
     let l1 = f32x8::splat(l1);
     let mut out = [0.0f32; DESCRIPTOR_LEN];
     for (o, v) in out.chunks_exact_mut(LANES).zip(d.chunks_exact(LANES)) {
