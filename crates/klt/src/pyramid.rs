@@ -146,8 +146,14 @@ impl<'a> Pyramid<'a> {
         }
         let top = lv[levels - 1];
         let (levels_data, tmp) = buffer.split_at_mut(top.offset + top.len());
-        {
-            let base = &mut levels_data[..lv[0].len()];
+        // Levels 0 and 1 in one pass where the pixel type has one (u8).
+        let (base, above) = levels_data.split_at_mut(lv[0].len());
+        let first_two = levels > 1 && {
+            let at = lv[1].offset - lv[0].len();
+            let level1 = &mut above[at..at + lv[1].len()];
+            T::first_levels(image, base, level1, lv[1].width, lv[1].height)
+        };
+        if !first_two {
             let stride = lv[0].stride();
             for y in 0..h {
                 let start = (y + PAD) * stride + PAD;
@@ -157,17 +163,14 @@ impl<'a> Pyramid<'a> {
                     }
                 }
             }
-            fill_border(base, w, h);
         }
+        fill_border(base, w, h);
         for l in 1..levels {
             let (src, dst) = (lv[l - 1], lv[l]);
-            if l == 1 {
+            if l == 1 && first_two {
                 let (_, above) = levels_data.split_at_mut(dst.offset);
-                let dst_data = &mut above[..dst.len()];
-                if T::decimate_input(image, dst_data, dst.width, dst.height) {
-                    fill_border(dst_data, dst.width, dst.height);
-                    continue;
-                }
+                fill_border(&mut above[..dst.len()], dst.width, dst.height);
+                continue;
             }
             let (below, above) = levels_data.split_at_mut(dst.offset);
             let src_data = &below[src.offset..src.offset + src.len()];
@@ -319,27 +322,42 @@ mod sealed {
 /// Pixel types a [`Pyramid`] is built from: u8 and u16 grey levels, or f32 (rendered or
 /// high dynamic range input).
 pub trait Pixel: Copy + Into<f32> + sealed::Sealed {
-    /// Writes level 1 (`dw × dh`, into the interior of the padded level `dst`) straight
-    /// from the input when the type has a faster way than decimating the f32 copy of
-    /// level 0; returns whether it did (never for sizes other than the build's).
+    /// Writes the interiors of level 0 (the input as f32, into the padded level `base`)
+    /// and of level 1 (`dw × dh`, into the padded level `level1`) in one pass over the
+    /// input, when the type has a faster way than copying it and decimating the copy;
+    /// returns whether it did (never for sizes other than the build's).
     #[doc(hidden)]
-    fn decimate_input(image: &ImageView<'_, Self>, dst: &mut [f32], dw: usize, dh: usize) -> bool {
-        let _ = (image, dst, dw, dh);
+    fn first_levels(
+        image: &ImageView<'_, Self>,
+        base: &mut [f32],
+        level1: &mut [f32],
+        dw: usize,
+        dh: usize,
+    ) -> bool {
+        let _ = (image, base, level1, dw, dh);
         false
     }
 }
 
 impl Pixel for u8 {
-    fn decimate_input(image: &ImageView<'_, u8>, dst: &mut [f32], dw: usize, dh: usize) -> bool {
-        // Only the level `Pyramid::build` lays out: half the input rounded up, padded.
+    fn first_levels(
+        image: &ImageView<'_, u8>,
+        base: &mut [f32],
+        level1: &mut [f32],
+        dw: usize,
+        dh: usize,
+    ) -> bool {
+        // Only the levels `Pyramid::build` lays out: level 1 half the input rounded up,
+        // both padded.
         let (sw, sh) = (image.width(), image.height());
         let fits = sw > 0
             && sh > 0
             && dw == sw.div_ceil(2)
             && dh == sh.div_ceil(2)
-            && dst.len() >= (dw + 2 * PAD) * (dh + 2 * PAD);
+            && level1.len() >= (dw + 2 * PAD) * (dh + 2 * PAD)
+            && base.len() >= (sw + 2 * PAD) * (sh + 2 * PAD);
         if fits {
-            pyr_down_u8(image, dst, dw, dh);
+            pyr_down_u8(image, base, level1, dw, dh);
         }
         fits
     }
@@ -358,10 +376,14 @@ const CHUNK: usize = 128;
 /// (v₂ₓ, v₂ₓ₊₁)·(1, 4) + (v₂ₓ₊₂, v₂ₓ₊₃)·(6, 4) + (v₂ₓ₊₄, v₂ₓ₊₅)·(1, 0)). The vertical
 /// sums stay below 2^12 (16 · 255) and the full ones below 2^16, so the result is the f32
 /// computation's exactly (the sum / 256). Columns are done in chunks of [`CHUNK`]
-/// outputs through a stack row, edge pixels repeated.
-fn pyr_down_u8(image: &ImageView<'_, u8>, dst: &mut [f32], dw: usize, dh: usize) {
+/// outputs through a stack row, edge pixels repeated. Each chunk also writes its columns
+/// of the two new source rows, as f32, into the interior of level 0 (`base`): the copy is
+/// bound by its stores, and interleaved with the decimation's arithmetic two pyramids
+/// took 0.358 instead of 0.380 ms (`klt_time --split` minima, 768 × 576).
+fn pyr_down_u8(image: &ImageView<'_, u8>, base: &mut [f32], dst: &mut [f32], dw: usize, dh: usize) {
     let (sw, sh) = (image.width(), image.height());
     let ds = dw + 2 * PAD;
+    let bs = sw + 2 * PAD;
     // The vertical sums of 2 · CHUNK + 4 source columns, and a vector's slack for the
     // last group of four outputs.
     let mut v = [0i16; 2 * CHUNK + 4 + 8];
@@ -402,6 +424,19 @@ fn pyr_down_u8(image: &ImageView<'_, u8>, dst: &mut [f32], dw: usize, dh: usize)
             for (t, ((((a, b), c), d), e)) in v[off..off + n].iter_mut().zip(taps) {
                 let w = |p: &u8| i16::from(*p);
                 *t = w(a) + w(e) + 4 * (w(b) + w(d)) + 6 * w(c);
+            }
+            // Level 0's source rows 2y and 2y + 1 over this chunk's columns.
+            let (a, b) = (first, (first + 2 * cw).min(sw));
+            for (k, sy) in [(2usize, 2 * y), (3, 2 * y + 1)] {
+                if sy >= sh {
+                    continue;
+                }
+                let at = (sy + PAD) * bs + PAD;
+                if let Some(d) = base.get_mut(at + a..at + b) {
+                    for (d, s) in d.iter_mut().zip(&r[k][a..b]) {
+                        *d = f32::from(*s);
+                    }
+                }
             }
             let (left, right) = (v[off], v[off + n - 1]);
             v[..off].fill(left);
@@ -508,10 +543,12 @@ mod tests {
         let img = [7u8; 6 * 4];
         let view = ImageView::new(&img, 6, 4, 6).unwrap();
         let mut dst = vec![0.0f32; (3 + 2 * PAD) * (2 + 2 * PAD)];
-        assert!(u8::decimate_input(&view, &mut dst, 3, 2));
-        assert!(!u8::decimate_input(&view, &mut dst, 9, 2));
-        assert!(!u8::decimate_input(&view, &mut dst, 3, 7));
-        assert!(!u8::decimate_input(&view, &mut dst[..10], 3, 2));
+        let mut base = vec![0.0f32; (6 + 2 * PAD) * (4 + 2 * PAD)];
+        assert!(u8::first_levels(&view, &mut base, &mut dst, 3, 2));
+        assert!(!u8::first_levels(&view, &mut base, &mut dst, 9, 2));
+        assert!(!u8::first_levels(&view, &mut base, &mut dst, 3, 7));
+        assert!(!u8::first_levels(&view, &mut base, &mut dst[..10], 3, 2));
+        assert!(!u8::first_levels(&view, &mut base[..10], &mut dst, 3, 2));
     }
 
     #[test]
