@@ -25,6 +25,16 @@ const PAD_F: f32 = crate::pyramid::PAD as f32;
 /// sparse texture the first search then lost or mistracked several times more points:
 /// see `first_search_on_sparse_texture` in tests/retry.rs.)
 const COARSE_EPSILON: f32 = 0.05;
+/// Update size, pixels, below which the translation model's bilinear iterations on level
+/// 0 stop: the cardinal-spline step after them measures the position (see `track_point`),
+/// and the bilinear windows' own bias is about 0.02 px, so iterating them further buys
+/// nothing. Against stopping at [`KltConfig::epsilon`]'s 0.01: docs/klt.md's geometric
+/// cells' sums of the medians and 90th percentiles 2.3241 / 4.4152 → 2.3244 / 4.4142 px
+/// (`fixtures/klt/worse_cells.py`, the same cell behind), pyramids + 500 points 2.94 →
+/// 2.78 ms (`klt_time` minima). 0.2 and 0.3 were no faster and a little less accurate
+/// (2.3308 / 4.4240 and 2.3336 / 4.4235 px); one bilinear iteration and no more lost
+/// points (2.3402 / 4.4504 px, a second cell behind in the share tracked).
+const SEED_EPSILON: f32 = 0.1;
 
 /// Widest window, pixels, of the translation model's levels between the top level and
 /// level 0: the widest odd side whose rows fill two 8-lane vectors (21 needs three).
@@ -79,7 +89,9 @@ pub struct KltConfig {
     pub max_iterations: u32,
     /// Stop level 0 when the update is below this, pixels (default 0.01); the levels above
     /// stop at the larger of this and 0.05 px of their own, since they only seed the
-    /// level below.
+    /// level below. The translation model's level 0 iterates on bilinear windows to the
+    /// larger of this and 0.1 px, then one Gauss–Newton step on cardinal-spline windows,
+    /// more accurate than further bilinear ones, gives the position.
     pub epsilon: f32,
     /// Smallest eigenvalue of the window's mean gradient structure tensor (the mean over
     /// the window's pixels inside the image), (grey level / pixel)², below which the
@@ -791,11 +803,14 @@ fn track_point(
             tensor = weigh(&sc.weights, [&sc.gx, &sc.gy], [&mut sc.wgx, &mut sc.wgy], m);
         }
         let mut prev_step = [0.0f32; 2];
-        // A coarse level only seeds the next one: it stops at COARSE_EPSILON.
-        let eps = if level == 0 {
+        // A coarse level only seeds the next one: it stops at COARSE_EPSILON; the
+        // translation model's level 0 seeds its spline step: SEED_EPSILON.
+        let eps = if level > 0 {
+            config.epsilon.max(COARSE_EPSILON)
+        } else if generic {
             config.epsilon
         } else {
-            config.epsilon.max(COARSE_EPSILON)
+            config.epsilon.max(SEED_EPSILON)
         };
         for it in 0..config.max_iterations {
             let q = [c[0] + s.d[0], c[1] + s.d[1]];
