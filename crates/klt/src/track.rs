@@ -688,12 +688,17 @@ fn track_point(
     // pixel nearest the point: a translation is the same for every pixel of the patch,
     // so the template is read in place, not interpolated), differentiates it by the
     // five-point derivative (`Derivative`), iterates with bilinear moved windows and ends
-    // with a cardinal-spline step (below). The coarser levels centre their windows on
-    // the point itself and differentiate by Scharr; those between the top level and
-    // level 0 use windows of at most INTERMEDIATE_WINDOW. (On-grid coarse windows and
-    // central differences there were 3–10 % faster with docs/klt.md's cells unchanged,
-    // but lost or mistracked more points of sparse texture in the first search: see
-    // `first_search_on_sparse_texture` in tests/retry.rs.) The affine and photometric
+    // with a cardinal-spline step (below). The coarser levels differentiate by Scharr;
+    // those between the top level and level 0 use windows of at most
+    // INTERMEDIATE_WINDOW and read them in place too, centred on their own pixel nearest
+    // the point, while the top level, which finds the motion, centres its window on the
+    // point itself. (On-grid windows on every level lost or mistracked more points of
+    // sparse texture in the first search, 165 / 76 of 3640 against 110 / 46 off-grid,
+    // beyond the bounds of `first_search_on_sparse_texture` in tests/retry.rs; on the
+    // intermediate levels only, 106 / 44, with docs/klt.md's geometric sums 2.3244 /
+    // 4.4142 → 2.3255 / 4.4116 px and 100 and 500 points' tracking 6 % faster, `klt_time
+    // --split`. Central differences on the coarse levels, measured with on-grid windows
+    // on all of them, lost more points as well.) The affine and photometric
     // models centre every window on the point, differentiate by Scharr and sample level
     // 0 bicubically (Catmull–Rom) throughout: the spline there raised the replay's vision
     // registration error from 0.061 to 0.068 px (mean).
@@ -726,7 +731,10 @@ fn track_point(
         c = [p[0] / scale + PAD_F, p[1] / scale + PAD_F];
         // Top-left of the template patch (with its ring).
         let origin = |c: f32| c - half - 1.0;
-        let in_place = if generic || level > 0 {
+        // The translation model reads its template in place, centred on the level's
+        // pixel nearest the point, on every level but the top one (see above).
+        let on_grid = !generic && (level == 0 || level < top);
+        let in_place = if !on_grid {
             None
         } else {
             c = [libm::roundf(c[0]), libm::roundf(c[1])];

@@ -114,20 +114,20 @@ fn points_whose_first_search_went_astray_are_found_from_the_consensus() {
 
 #[test]
 fn too_few_tracked_points_leave_the_first_pass_as_it_is() {
-    // Four points the first search misses (20 px below the top edge once moved, the
-    // coarse levels leave the image) and three it finds: seven points, below
+    // Three points the first search misses (20 px below the top edge once moved, the
+    // coarse levels leave the image) and three it finds: six points, below
     // CONSENSUS_MIN, so no consensus and the same results with and without the retry.
     let shift = (25.5, -15.8);
     let (a, b) = (blobs(1, (0.0, 0.0)), blobs(1, shift));
     let (pts, _) = grid(shift);
-    let few: Vec<[f32; 2]> = [137, 152, 167, 182, 100, 101, 102].map(|i| pts[i]).to_vec();
+    let few: Vec<[f32; 2]> = [152, 167, 182, 100, 101, 102].map(|i| pts[i]).to_vec();
     assert!(few.len() < relais_klt::CONSENSUS_MIN);
     let mut off = KltConfig::default();
     off.consensus_retry = false;
     let first = run(&a, &b, &few, &off);
     assert_eq!(
         found(&first, &few, shift),
-        [false, false, false, false, true, true, true]
+        [false, false, false, true, true, true]
     );
     assert_eq!(run(&a, &b, &few, &KltConfig::default()), first);
 }
