@@ -19,12 +19,22 @@ const MAX_STRIDE: usize = MAX_WINDOW.next_multiple_of(LANES);
 const PATCH: usize = GRID_ROWS * GRID_COLS;
 const WIN: usize = MAX_WINDOW * MAX_STRIDE;
 const PAD_F: f32 = crate::pyramid::PAD as f32;
-/// Update size, pixels of the level, below which a level above 0 stops: its estimate is
-/// doubled and refined on the level below, so more digits there are wasted work. (0.2
-/// for the translation model was 5–9 % faster with docs/klt.md's cells unchanged, but on
+/// Update size, pixels of the level, below which the top level (and, with the affine or
+/// photometric model, every level above 0) stops: its estimate is doubled and refined on
+/// the level below, so more digits there are wasted work. (0.2 on every level above 0 of
+/// the translation model was 5–9 % faster with docs/klt.md's cells unchanged, but on
 /// sparse texture the first search then lost or mistracked several times more points:
-/// see `first_search_on_sparse_texture` in tests/retry.rs.)
+/// see `first_search_on_sparse_texture` in tests/retry.rs. On the levels below the top
+/// one it costs nothing there: [`INTERMEDIATE_EPSILON`].)
 const COARSE_EPSILON: f32 = 0.05;
+/// Update size, pixels of the level, below which the translation model's levels between
+/// the top level and level 0 stop (the top level, which finds the motion, keeps
+/// [`COARSE_EPSILON`]). Against 0.05: docs/klt.md's geometric sums 2.3255 / 4.4116 →
+/// 2.3264 / 4.4130 px, the same cell behind; the first search on sparse texture 106 / 44
+/// → 104 / 44 points lost / tracked off; tracking 100 and 500 points 4 % faster
+/// (`klt_time --split`). 0.1 gained 1.5 %; 0.3 and 0.5 no more than 0.2, with sums
+/// 2.3275 / 4.4127 and 2.3274 / 4.4179 px and 47 and 51 points tracked off.
+const INTERMEDIATE_EPSILON: f32 = 0.2;
 /// Update size, pixels, below which the translation model's bilinear iterations on level
 /// 0 stop: the cardinal-spline step after them measures the position (see `track_point`),
 /// and the bilinear windows' own bias is about 0.02 px, so iterating them further buys
@@ -88,10 +98,11 @@ pub struct KltConfig {
     /// Gauss–Newton iterations per level at most (default 30).
     pub max_iterations: u32,
     /// Stop level 0 when the update is below this, pixels (default 0.01); the levels above
-    /// stop at the larger of this and 0.05 px of their own, since they only seed the
-    /// level below. The translation model's level 0 iterates on bilinear windows to the
-    /// larger of this and 0.1 px, then one Gauss–Newton step on cardinal-spline windows,
-    /// more accurate than further bilinear ones, gives the position.
+    /// stop at the larger of this and 0.05 px of their own (0.2 px for the translation
+    /// model's levels between the top one and level 0), since they only seed the level
+    /// below. The translation model's level 0 iterates on bilinear windows to the larger
+    /// of this and 0.1 px, then one Gauss–Newton step on cardinal-spline windows, more
+    /// accurate than further bilinear ones, gives the position.
     pub epsilon: f32,
     /// Smallest eigenvalue of the window's mean gradient structure tensor (the mean over
     /// the window's pixels inside the image), (grey level / pixel)², below which the
@@ -811,14 +822,19 @@ fn track_point(
             tensor = weigh(&sc.weights, [&sc.gx, &sc.gy], [&mut sc.wgx, &mut sc.wgy], m);
         }
         let mut prev_step = [0.0f32; 2];
-        // A coarse level only seeds the next one: it stops at COARSE_EPSILON; the
-        // translation model's level 0 seeds its spline step: SEED_EPSILON.
-        let eps = if level > 0 {
-            config.epsilon.max(COARSE_EPSILON)
-        } else if generic {
-            config.epsilon
+        // A coarse level only seeds the next one: the top level stops at COARSE_EPSILON,
+        // the translation model's levels between it and level 0 at
+        // INTERMEDIATE_EPSILON; that model's level 0 seeds its spline step: SEED_EPSILON.
+        let eps = if level == 0 {
+            if generic {
+                config.epsilon
+            } else {
+                config.epsilon.max(SEED_EPSILON)
+            }
+        } else if !generic && level < top {
+            config.epsilon.max(INTERMEDIATE_EPSILON)
         } else {
-            config.epsilon.max(SEED_EPSILON)
+            config.epsilon.max(COARSE_EPSILON)
         };
         for it in 0..config.max_iterations {
             let q = [c[0] + s.d[0], c[1] + s.d[1]];
