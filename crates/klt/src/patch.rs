@@ -263,15 +263,22 @@ struct Strips<'t, 'v> {
     vr: core::ops::Range<usize>,
 }
 
-/// The mask of strip `x`'s four columns: 1 in the valid columns, 0 elsewhere.
-fn strip_mask(vc: &core::ops::Range<usize>, x: usize) -> f32x4 {
-    f32x4::new(core::array::from_fn(|i| {
-        if vc.contains(&(x + i)) {
-            1.0
-        } else {
-            0.0
-        }
-    }))
+/// The mask of strip `x`'s four columns, 1 in the valid columns and 0 elsewhere; `None`
+/// when all four are valid (the strip's derivatives need no masking).
+fn strip_mask(vc: &core::ops::Range<usize>, x: usize) -> Option<f32x4> {
+    let valid: [bool; 4] = core::array::from_fn(|i| vc.contains(&(x + i)));
+    let mask = f32x4::new(valid.map(|v| if v { 1.0 } else { 0.0 }));
+    (!valid.iter().all(|&v| v)).then_some(mask)
+}
+
+/// `v` times the strip's mask (`v` itself for a strip without one: multiplying by 1 would
+/// give the same bits at the cost of an instruction).
+#[inline(always)]
+fn masked(mask: Option<f32x4>, v: f32x4) -> f32x4 {
+    match mask {
+        Some(m) => m * v,
+        None => v,
+    }
 }
 
 /// [`gradient_tensor`]'s valid rows, strip by strip, with the five-point derivative
@@ -298,8 +305,8 @@ fn five_point_strips(job: &Strips<'_, '_>, gx: &mut [f32], gy: &mut [f32]) -> [f
         let (mut c, mut d) = (r.map(|v| v.1), [r[2].0, r[3].0]);
         for j in vr.clone() {
             let (d4, c4) = row(j + 4, x);
-            let dx = m * d[0];
-            let dy = m * far.mul_add(c4 - c[0], near * (c[3] - c[1]));
+            let dx = masked(m, d[0]);
+            let dy = masked(m, far.mul_add(c4 - c[0], near * (c[3] - c[1])));
             let at = j * cols + x..j * cols + x + 4;
             if let (Some(ox), Some(oy)) = (gx.get_mut(at.clone()), gy.get_mut(at)) {
                 ox.copy_from_slice(&dx.to_array());
@@ -335,8 +342,8 @@ fn scharr_strips(job: &Strips<'_, '_>, gx: &mut [f32], gy: &mut [f32]) -> [f32; 
         let (mut above, mut here) = (ds(vr.start, x), ds(vr.start + 1, x));
         for j in vr.clone() {
             let below = ds(j + 2, x);
-            let dx = m * a.mul_add(above.0 + below.0, b * here.0);
-            let dy = m * (below.1 - above.1);
+            let dx = masked(m, a.mul_add(above.0 + below.0, b * here.0));
+            let dy = masked(m, below.1 - above.1);
             let at = j * cols + x..j * cols + x + 4;
             if let (Some(ox), Some(oy)) = (gx.get_mut(at.clone()), gy.get_mut(at)) {
                 ox.copy_from_slice(&dx.to_array());
