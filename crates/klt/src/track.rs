@@ -157,6 +157,10 @@ const RETRY_TOP: usize = 1;
 const BAND: usize = 32;
 /// Points the first pass orders at a time (a stack array of their indices).
 const ORDER_CHUNK: usize = 512;
+const _: () = assert!(
+    ORDER_CHUNK <= 1 << 9,
+    "the sort key holds a chunk index in 9 bits"
+);
 
 impl Default for KltConfig {
     fn default() -> Self {
@@ -318,21 +322,26 @@ pub fn track(
     // (klt_time minima, pyramids included; 100 points: no difference). Each point's
     // first search is independent of the others, so the order changes no result.
     let (width, height) = prev.size();
-    let key = |i: usize| {
-        let p = points[i];
-        let clamp = |v: f32, n: usize| (v.max(0.0) as usize).min(n);
-        (clamp(p[1], height) / BAND, clamp(p[0], width))
+    // Sorted as one u64 each: band, column, then the point's index in its chunk (9
+    // bits), so the sort compares integers instead of computing two keys per comparison
+    // (at 500 points the keyed sort took 1.3 % of the tracking's time).
+    let key = |k: usize| {
+        let p = points[k];
+        let clamp = |v: f32, n: usize| (v.max(0.0) as usize).min(n) as u64;
+        let band = (clamp(p[1], height) / BAND as u64).min((1 << 23) - 1);
+        let column = clamp(p[0], width).min((1 << 31) - 1);
+        band << 40 | column << 9 | (k % ORDER_CHUNK) as u64
     };
-    let mut order = [0u16; ORDER_CHUNK];
+    let mut order = [0u64; ORDER_CHUNK];
     for start in (0..points.len()).step_by(ORDER_CHUNK) {
         let len = ORDER_CHUNK.min(points.len() - start);
         let order = &mut order[..len];
         for (k, o) in order.iter_mut().enumerate() {
-            *o = k as u16;
+            *o = key(start + k);
         }
-        order.sort_unstable_by_key(|&k| key(start + usize::from(k)));
-        for &k in order.iter() {
-            let i = start + usize::from(k);
+        order.sort_unstable();
+        for &o in order.iter() {
+            let i = start + (o % ORDER_CHUNK as u64) as usize;
             out[i] = track_checked(prev, next, points[i], guess(i), top, config, &mut scratch);
         }
     }
@@ -358,6 +367,11 @@ pub fn track(
         };
         let g = guess(i);
         let again = [g[0] + shift[0], g[1] + shift[1]];
+        // A point lost out of the image that its neighbours' motion carries out of it too
+        // has left the view: a search cannot find it inside.
+        if first.status == Status::OutOfImage && !within(again[0], again[1], w, h, 0.0) {
+            continue;
+        }
         // From the two finest levels first (the neighbours' motion is close to the
         // point's, and a coarse level near the image edge can leave the image on the
         // way), then through the whole pyramid. Points found earlier in this loop count
