@@ -155,11 +155,15 @@ pub(crate) fn residual_after_step(
     valid: &[core::ops::Range<usize>; 2],
     step: [f32; 2],
 ) -> f32 {
-    let mut on = [0.0f32; GRID_COLS];
-    for (i, m) in on.iter_mut().enumerate().take(cols) {
-        *m = if valid[0].contains(&i) { 1.0 } else { 0.0 };
+    // Per 8-lane vector of a row: `None` when all its columns are valid, else the mask
+    // of those that are (1 in, 0 out).
+    let mut masks = [None; GRID_COLS.div_ceil(LANES)];
+    for (i, m) in masks.iter_mut().enumerate().take(cols / LANES) {
+        let lane: [bool; LANES] = core::array::from_fn(|k| valid[0].contains(&(LANES * i + k)));
+        if !lane.iter().all(|&v| v) {
+            *m = Some(f32x8::new(lane.map(|v| if v { 1.0 } else { 0.0 })));
+        }
     }
-    let on = on.get(..cols).unwrap_or(&[]);
     let (dx, dy) = (f32x8::splat(step[0]), f32x8::splat(step[1]));
     let half = f32x8::splat(0.5);
     let mut sum = f32x8::ZERO;
@@ -169,11 +173,14 @@ pub(crate) fn residual_after_step(
         else {
             continue;
         };
-        for (((e, x), y), m) in lanes(e).zip(lanes(x)).zip(lanes(y)).zip(lanes(on)) {
+        for (((e, x), y), m) in lanes(e).zip(lanes(x)).zip(lanes(y)).zip(&masks) {
             let r = (e - x.mul_add(dx, y * dy)).abs();
             // Columns outside `valid` left out by selection, not by a product (their
             // values need not be finite).
-            sum += m.simd_gt(half).bitselect(r, f32x8::ZERO);
+            sum += match m {
+                Some(m) => m.simd_gt(half).bitselect(r, f32x8::ZERO),
+                None => r,
+            };
         }
     }
     sum.reduce_add()
