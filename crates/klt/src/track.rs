@@ -24,8 +24,8 @@ const PAD_F: f32 = crate::pyramid::PAD as f32;
 /// the level below, so more digits there are wasted work. (0.2 on every level above 0 of
 /// the translation model was 5–9 % faster with docs/klt.md's cells unchanged, but on
 /// sparse texture the first search then lost or mistracked several times more points:
-/// see `first_search_on_sparse_texture` in tests/retry.rs. On the levels below the top
-/// one it costs nothing there: [`INTERMEDIATE_EPSILON`].)
+/// see `first_search_on_sparse_texture` in tests/retry.rs. On the levels between the top
+/// one and level 0 alone it does not: [`INTERMEDIATE_EPSILON`].)
 const COARSE_EPSILON: f32 = 0.05;
 /// Update size, pixels of the level, below which the translation model's levels between
 /// the top level and level 0 stop (the top level, which finds the motion, keeps
@@ -42,8 +42,9 @@ const INTERMEDIATE_EPSILON: f32 = 0.2;
 /// cells' sums of the medians and 90th percentiles 2.3241 / 4.4152 → 2.3244 / 4.4142 px
 /// (`fixtures/klt/worse_cells.py`, the same cell behind), pyramids + 500 points 2.94 →
 /// 2.78 ms (`klt_time` minima). 0.2 and 0.3 were no faster and a little less accurate
-/// (2.3308 / 4.4240 and 2.3336 / 4.4235 px); one bilinear iteration and no more lost
-/// points (2.3402 / 4.4504 px, a second cell behind in the share tracked).
+/// (2.3308 / 4.4240 and 2.3336 / 4.4235 px); stopping after one bilinear iteration was
+/// less accurate (2.3402 / 4.4504 px) and tracked fewer points (a second cell behind, in
+/// the share tracked).
 const SEED_EPSILON: f32 = 0.1;
 
 /// Widest window, pixels, of the translation model's levels between the top level and
@@ -132,7 +133,9 @@ pub struct KltConfig {
     /// when it passes the same tests as any other, has a residual within three times the
     /// median and, for a tracked point, a smaller one than before. A forward–backward
     /// mismatch is not searched again: the check's verdict stands (searching those again
-    /// let occluded model points back into the replay's poses). Needs [`CONSENSUS_MIN`]
+    /// let occluded model points back into the replay's poses), nor is a point lost out
+    /// of the image that its neighbours' motion carries out of it too (it left the
+    /// view). Needs [`CONSENSUS_MIN`]
     /// tracked points, and a neighbours' median of at least 1 pixel (else the search
     /// would start where the first did). Costs at most two more searches per doubtful
     /// point, and a scan of the points for its neighbours.
