@@ -8,13 +8,14 @@
 )]
 
 mod error;
+mod level0;
 mod patch;
 mod pyramid;
 mod solve;
 mod track;
 
 pub use error::KltError;
-pub use pyramid::{Pixel, Pyramid, PyramidBuffer, MAX_LEVELS};
+pub use pyramid::{Pixel, Pyramid, PyramidBuffer, Source, MAX_LEVELS};
 pub use track::{track, KltConfig, Motion, Status, Track, CONSENSUS_MIN, MAX_WINDOW};
 
 /// Pyramid levels the command line and the examples use unless told otherwise: level 0

@@ -1,5 +1,6 @@
 //! Gaussian image pyramids (Burt & Adelson's 5-tap [1 4 6 4 1]/16 kernel, ×2 decimation,
-//! edge pixels repeated beyond the border) built into one caller-owned f32 buffer.
+//! edge pixels repeated beyond the border): level 0 is the input image itself, borrowed,
+//! and the levels above are built into one caller-owned f32 buffer.
 
 use crate::KltError;
 use relais_features::ImageView;
@@ -8,10 +9,12 @@ use wide::{f32x4, i16x8};
 /// Most pyramid levels a [`Pyramid`] holds.
 pub const MAX_LEVELS: usize = 8;
 
-/// Border stored around every level (the edge repeated), so windows that reach past
-/// the image edge are read like interior ones: half the largest window (its rows padded
-/// to whole lanes on the right) plus the ring of the template and the reach of the
-/// bicubic taps.
+/// Border stored around every level above 0 (the edge repeated), so windows that reach
+/// past the image edge are read like interior ones: half the largest window (its rows
+/// padded to whole lanes on the right) plus the ring of the template and the reach of
+/// the bicubic taps. Level 0 has no stored border: the tracker copies the windows it
+/// reads from it ([`Source::copy_rect`]) in the same coordinates, pixel (x, y) at
+/// (x + PAD, y + PAD).
 pub(crate) const PAD: usize = crate::track::MAX_WINDOW.next_multiple_of(crate::patch::LANES)
     - crate::track::MAX_WINDOW / 2
     + 4;
@@ -33,22 +36,109 @@ impl Level {
     }
 }
 
-/// An image and its successively halved copies, level 0 the full resolution. Level ℓ
-/// pixel (x, y) has its centre at level-0 pixel (2^ℓ x, 2^ℓ y); grey levels keep the
-/// input's scale (0–255 for u8 input). Each level carries a border that repeats its edge
-/// pixels, so windows reaching past the edge are read like interior ones.
+/// Level 0 of a [`Pyramid`]: the image it was built from, borrowed as it was given.
+#[derive(Debug, Clone, Copy)]
+#[non_exhaustive]
+pub enum Source<'a> {
+    /// 8-bit grey levels.
+    U8(ImageView<'a, u8>),
+    /// 16-bit grey levels.
+    U16(ImageView<'a, u16>),
+    /// f32 grey levels (rendered or high dynamic range input).
+    F32(ImageView<'a, f32>),
+}
+
+impl Source<'_> {
+    /// (width, height), pixels.
+    pub fn size(&self) -> (usize, usize) {
+        match self {
+            Source::U8(v) => (v.width(), v.height()),
+            Source::U16(v) => (v.width(), v.height()),
+            Source::F32(v) => (v.width(), v.height()),
+        }
+    }
+
+    /// Copies the `w × h` rectangle whose top-left pixel is (x, y), which may reach past
+    /// the image on any side, into `out` (row stride `w`) as f32, the edge pixels
+    /// repeated beyond the image as the levels above repeat theirs in their borders.
+    /// Returns false, writing nothing, when `out` is shorter than `w × h`.
+    pub(crate) fn copy_rect(
+        &self,
+        x: isize,
+        y: isize,
+        w: usize,
+        h: usize,
+        out: &mut [f32],
+    ) -> bool {
+        match self {
+            Source::U8(v) => copy_rect(v, x, y, w, h, out),
+            Source::U16(v) => copy_rect(v, x, y, w, h, out),
+            Source::F32(v) => copy_rect(v, x, y, w, h, out),
+        }
+    }
+}
+
+/// [`Source::copy_rect`] for one pixel type.
+fn copy_rect<T: Copy + Into<f32>>(
+    img: &ImageView<'_, T>,
+    x: isize,
+    y: isize,
+    w: usize,
+    h: usize,
+    out: &mut [f32],
+) -> bool {
+    let Some(out) = w.checked_mul(h).and_then(|n| out.get_mut(..n)) else {
+        return false;
+    };
+    let (iw, ih) = (img.width() as isize, img.height() as isize);
+    let wi = w as isize;
+    // Columns left of the image, inside it and right of it.
+    let left = x.saturating_neg().clamp(0, wi);
+    let right = x.saturating_add(wi).saturating_sub(iw).clamp(0, wi - left);
+    let inside = (wi - left - right) as usize;
+    let (left, from) = (left as usize, x.max(0) as usize);
+    for (r, dst) in out.chunks_exact_mut(w.max(1)).enumerate() {
+        let sy = y.saturating_add(r as isize).clamp(0, ih - 1) as usize;
+        let Some(src) = img.row(sy) else {
+            continue;
+        };
+        let (Some(&first), Some(&last)) = (src.first(), src.last()) else {
+            continue;
+        };
+        let (head, rest) = dst.split_at_mut(left);
+        let (mid, tail) = rest.split_at_mut(inside);
+        head.fill(first.into());
+        if let Some(s) = src.get(from..from + inside) {
+            for (d, s) in mid.iter_mut().zip(s) {
+                *d = (*s).into();
+            }
+        }
+        tail.fill(last.into());
+    }
+    true
+}
+
+/// An image and its successively halved copies, level 0 the full resolution (the input
+/// image itself, borrowed: [`Pyramid::source`]). Level ℓ pixel (x, y) has its centre at
+/// level-0 pixel (2^ℓ x, 2^ℓ y); grey levels keep the input's scale (0–255 for u8
+/// input). Each level above 0 carries a border that repeats its edge pixels, so windows
+/// reaching past the edge are read like interior ones.
 ///
 /// Build the next frame's pyramid into a second buffer and swap: tracking needs the
 /// previous and the current one, and neither is rebuilt ([`PyramidBuffer`] keeps a built
-/// pyramid readable where a borrowed one cannot be held, in a struct).
+/// pyramid, with a copy of its image, readable where a borrowed one cannot be held, in a
+/// struct).
 #[derive(Debug, Clone, Copy)]
 pub struct Pyramid<'a> {
+    source: Source<'a>,
     data: &'a [f32],
+    /// The levels' layouts in `data`; level 0's holds its size only.
     levels: [Level; MAX_LEVELS],
     count: usize,
 }
 
-/// Level sizes of a `width × height` image: each level ⌈half⌉ the one below.
+/// Level sizes of a `width × height` image, each level ⌈half⌉ the one below, and the
+/// offsets of the levels above 0 in the buffer; returns them and the buffer's length.
 fn layout(
     width: usize,
     height: usize,
@@ -65,8 +155,13 @@ fn layout(
         return Err(too_large);
     }
     let mut out = [Level::default(); MAX_LEVELS];
-    let (mut w, mut h, mut offset) = (width, height, 0usize);
-    for level in out.iter_mut().take(levels) {
+    out[0] = Level {
+        offset: 0,
+        width,
+        height,
+    };
+    let (mut w, mut h, mut offset) = (width.div_ceil(2), height.div_ceil(2), 0usize);
+    for level in out.iter_mut().take(levels).skip(1) {
         *level = Level {
             offset,
             width: w,
@@ -79,9 +174,10 @@ fn layout(
         w = w.div_ceil(2);
         h = h.div_ceil(2);
     }
-    // Two padded rows of level 0 for the decimation (the vertical pass, then its even and
-    // odd columns).
-    let total = offset.checked_add(2 * (width + 2 * PAD)).ok_or(too_large)?;
+    // The decimations' two rows (the vertical pass, then its even and odd columns),
+    // when there is a level above 0.
+    let rows = if levels > 1 { 2 * (width + 2 * PAD) } else { 0 };
+    let total = offset.checked_add(rows).ok_or(too_large)?;
     Ok((out, total))
 }
 
@@ -105,8 +201,9 @@ fn fill_border(data: &mut [f32], w: usize, h: usize) {
 }
 
 impl<'a> Pyramid<'a> {
-    /// The f32 elements a pyramid of `levels` levels over a `width × height` image needs
-    /// (about 4/3 of the image with its borders, plus one row).
+    /// The f32 elements a pyramid of `levels` levels over a `width × height` image needs:
+    /// the levels above 0 with their borders (about a third of the image), plus two rows
+    /// (none for a single level, which is the image itself).
     ///
     /// # Errors
     /// [`KltError::InvalidLevels`], or an [`KltError::Image`] error for an empty or
@@ -115,8 +212,9 @@ impl<'a> Pyramid<'a> {
         layout(width, height, levels).map(|(_, n)| n)
     }
 
-    /// Builds the pyramid of `image` (u8 grey levels, or f32 for rendered or high dynamic
-    /// range input) into `buffer`.
+    /// Builds the pyramid of `image` (u8 or u16 grey levels, or f32 for rendered or high
+    /// dynamic range input) into `buffer`. Level 0 is `image` itself, not copied: the
+    /// pyramid borrows it.
     ///
     /// ```
     /// use relais_features::ImageView;
@@ -132,60 +230,47 @@ impl<'a> Pyramid<'a> {
     /// # Errors
     /// [`KltError::InvalidLevels`], [`KltError::BufferTooSmall`].
     pub fn build<T: Pixel>(
-        image: &ImageView<'_, T>,
+        image: &ImageView<'a, T>,
         levels: usize,
         buffer: &'a mut [f32],
     ) -> Result<Pyramid<'a>, KltError> {
-        let (w, h) = (image.width(), image.height());
-        let (lv, total) = layout(w, h, levels)?;
+        let (lv, total) = layout(image.width(), image.height(), levels)?;
         if buffer.len() < total {
             return Err(KltError::BufferTooSmall {
                 needed: total,
                 got: buffer.len(),
             });
         }
-        let top = lv[levels - 1];
-        let (levels_data, tmp) = buffer.split_at_mut(top.offset + top.len());
-        // Levels 0 and 1 in one pass where the pixel type has one (u8).
-        let (base, above) = levels_data.split_at_mut(lv[0].len());
-        let first_two = levels > 1 && {
-            let at = lv[1].offset - lv[0].len();
-            let level1 = &mut above[at..at + lv[1].len()];
-            T::first_levels(image, base, level1, lv[1].width, lv[1].height)
-        };
-        if !first_two {
-            let stride = lv[0].stride();
-            for y in 0..h {
-                let start = (y + PAD) * stride + PAD;
-                if let Some(src) = image.row(y) {
-                    for (d, s) in base[start..start + w].iter_mut().zip(src) {
-                        *d = (*s).into();
-                    }
-                }
+        if levels > 1 {
+            let top = lv[levels - 1];
+            let (levels_data, tmp) = buffer.split_at_mut(top.offset + top.len());
+            let l1 = lv[1];
+            let level1 = &mut levels_data[..l1.len()];
+            T::decimate(image, level1, l1.width, l1.height, tmp);
+            fill_border(level1, l1.width, l1.height);
+            for l in 2..levels {
+                let (src, dst) = (lv[l - 1], lv[l]);
+                let (below, above) = levels_data.split_at_mut(dst.offset);
+                let src_data = &below[src.offset..src.offset + src.len()];
+                let dst_data = &mut above[..dst.len()];
+                let ss = src.stride();
+                let row = |y: usize| {
+                    let at = (y + PAD) * ss + PAD;
+                    src_data.get(at..at + src.width)
+                };
+                pyr_down(
+                    row,
+                    (src.width, src.height),
+                    dst_data,
+                    dst.width,
+                    dst.height,
+                    tmp,
+                );
+                fill_border(dst_data, dst.width, dst.height);
             }
-        }
-        fill_border(base, w, h);
-        for l in 1..levels {
-            let (src, dst) = (lv[l - 1], lv[l]);
-            if l == 1 && first_two {
-                let (_, above) = levels_data.split_at_mut(dst.offset);
-                fill_border(&mut above[..dst.len()], dst.width, dst.height);
-                continue;
-            }
-            let (below, above) = levels_data.split_at_mut(dst.offset);
-            let src_data = &below[src.offset..src.offset + src.len()];
-            let dst_data = &mut above[..dst.len()];
-            pyr_down(
-                src_data,
-                src.width,
-                dst_data,
-                dst.width,
-                dst.height,
-                &mut tmp[..2 * src.stride()],
-            );
-            fill_border(dst_data, dst.width, dst.height);
         }
         Ok(Pyramid {
+            source: T::source(*image),
             data: buffer,
             levels: lv,
             count: levels,
@@ -197,9 +282,15 @@ impl<'a> Pyramid<'a> {
         self.count
     }
 
-    /// Level `l` as an image view (grey levels as f32), or `None` above the top.
+    /// Level 0: the image the pyramid was built from.
+    pub fn source(&self) -> Source<'a> {
+        self.source
+    }
+
+    /// Level `l` ≥ 1 as an image view (grey levels as f32); `None` for level 0, which is
+    /// [`Pyramid::source`], and above the top.
     pub fn level(&self, l: usize) -> Option<ImageView<'a, f32>> {
-        let lv = *self.levels[..self.count].get(l)?;
+        let lv = *self.levels[..self.count].get(l).filter(|_| l > 0)?;
         let start = lv.offset + PAD * lv.stride() + PAD;
         ImageView::new(
             self.data.get(start..lv.offset + lv.len())?,
@@ -210,9 +301,10 @@ impl<'a> Pyramid<'a> {
         .ok()
     }
 
-    /// Level `l` with its border: pixel (x, y) of the level is (x + PAD, y + PAD) here.
+    /// Level `l` ≥ 1 with its border: pixel (x, y) of the level is (x + PAD, y + PAD)
+    /// here.
     pub(crate) fn padded(&self, l: usize) -> Option<ImageView<'a, f32>> {
-        let lv = *self.levels[..self.count].get(l)?;
+        let lv = *self.levels[..self.count].get(l).filter(|_| l > 0)?;
         ImageView::new(
             self.data.get(lv.offset..lv.offset + lv.len())?,
             lv.stride(),
@@ -234,19 +326,20 @@ impl<'a> Pyramid<'a> {
     }
 }
 
-/// A pyramid buffer that keeps what was last built in it, so a struct can hold the
-/// previous frame's pyramid and read it again at the next frame without rebuilding it
-/// (a [`Pyramid`] borrows its buffer, which a struct cannot hold next to the buffer).
-/// `B` is the storage: a `Vec<f32>`, a `&mut [f32]` or a `[f32; N]`.
+/// A pyramid buffer that keeps what was last built in it, with a copy of its image as
+/// level 0, so a struct can hold the previous frame's pyramid and read it again at the
+/// next frame without rebuilding it (a [`Pyramid`] borrows its buffer and its image,
+/// which a struct cannot hold next to them). `B` is the storage, of
+/// [`PyramidBuffer::buffer_len`] elements: a `Vec<f32>`, a `&mut [f32]` or a `[f32; N]`.
 ///
 /// ```
 /// use relais_features::ImageView;
-/// use relais_klt::{track, KltConfig, Pyramid, PyramidBuffer, Track};
+/// use relais_klt::{track, KltConfig, PyramidBuffer, Track};
 /// let (w, h) = (64, 48);
 /// let frames: Vec<Vec<u8>> = (0..3)
 ///     .map(|k| (0..w * h).map(|i| ((i % w + k + i / w) * 5 % 256) as u8).collect())
 ///     .collect();
-/// let len = Pyramid::buffer_len(w, h, 3)?;
+/// let len = PyramidBuffer::<Vec<f32>>::buffer_len(w, h, 3)?;
 /// let (mut prev, mut next) = (PyramidBuffer::new(vec![0.0; len]), PyramidBuffer::new(vec![0.0; len]));
 /// prev.build(&ImageView::new(&frames[0], w, h, w)?, 3)?;
 /// let mut out = [Track::default(); 1];
@@ -262,12 +355,26 @@ impl<'a> Pyramid<'a> {
 #[derive(Debug, Clone)]
 pub struct PyramidBuffer<B> {
     buffer: B,
-    /// The layout of the last build, `None` before the first one.
+    /// The layout and level count of the last build, `None` before the first one.
     built: Option<([Level; MAX_LEVELS], usize)>,
 }
 
 impl<B: AsRef<[f32]> + AsMut<[f32]>> PyramidBuffer<B> {
-    /// An empty buffer ([`Pyramid::buffer_len`] elements for the images it will hold).
+    /// The f32 elements a buffer for pyramids of `levels` levels over `width × height`
+    /// images needs: the image's copy as f32 and [`Pyramid::buffer_len`].
+    ///
+    /// # Errors
+    /// As [`Pyramid::buffer_len`].
+    pub fn buffer_len(width: usize, height: usize, levels: usize) -> Result<usize, KltError> {
+        let too_large = KltError::Image(relais_features::ImageError::TooLarge);
+        let image = width.checked_mul(height).ok_or(too_large)?;
+        Pyramid::buffer_len(width, height, levels)?
+            .checked_add(image)
+            .ok_or(too_large)
+    }
+
+    /// An empty buffer ([`PyramidBuffer::buffer_len`] elements for the images it will
+    /// hold).
     pub fn new(buffer: B) -> Self {
         PyramidBuffer {
             buffer,
@@ -275,18 +382,38 @@ impl<B: AsRef<[f32]> + AsMut<[f32]>> PyramidBuffer<B> {
         }
     }
 
-    /// Builds the pyramid of `image` into the buffer ([`Pyramid::build`]) and keeps it
-    /// for [`PyramidBuffer::pyramid`]; a failed build leaves the buffer empty.
+    /// Copies `image` into the buffer as f32 (exactly, for u8 and u16 grey levels) and
+    /// builds its pyramid there ([`Pyramid::build`]), kept for
+    /// [`PyramidBuffer::pyramid`]; a failed build leaves the buffer empty.
     ///
     /// # Errors
-    /// As [`Pyramid::build`].
+    /// As [`Pyramid::build`], with [`KltError::BufferTooSmall`] against
+    /// [`PyramidBuffer::buffer_len`].
     pub fn build<T: Pixel>(
         &mut self,
         image: &ImageView<'_, T>,
         levels: usize,
     ) -> Result<Pyramid<'_>, KltError> {
         self.built = None;
-        let p = Pyramid::build(image, levels, self.buffer.as_mut())?;
+        let (w, h) = (image.width(), image.height());
+        let needed = Self::buffer_len(w, h, levels)?;
+        let buffer = self.buffer.as_mut();
+        if buffer.len() < needed {
+            return Err(KltError::BufferTooSmall {
+                needed,
+                got: buffer.len(),
+            });
+        }
+        let (copy, rest) = buffer.split_at_mut(w * h);
+        for (dst, y) in copy.chunks_exact_mut(w).zip(0..h) {
+            if let Some(src) = image.row(y) {
+                for (d, s) in dst.iter_mut().zip(src) {
+                    *d = (*s).into();
+                }
+            }
+        }
+        let view = ImageView::new(&*copy, w, h, w).map_err(KltError::Image)?;
+        let p = Pyramid::build(&view, levels, rest)?;
         self.built = Some((p.levels, p.count));
         Ok(p)
     }
@@ -294,8 +421,11 @@ impl<B: AsRef<[f32]> + AsMut<[f32]>> PyramidBuffer<B> {
     /// The pyramid last built, or `None` before a build (or after a failed one).
     pub fn pyramid(&self) -> Option<Pyramid<'_>> {
         let (levels, count) = self.built?;
+        let (w, h) = (levels[0].width, levels[0].height);
+        let (copy, data) = self.buffer.as_ref().split_at_checked(w * h)?;
         Some(Pyramid {
-            data: self.buffer.as_ref(),
+            source: Source::F32(ImageView::new(copy, w, h, w).ok()?),
+            data,
             levels,
             count,
         })
@@ -322,50 +452,52 @@ mod sealed {
 /// Pixel types a [`Pyramid`] is built from: u8 and u16 grey levels, or f32 (rendered or
 /// high dynamic range input).
 pub trait Pixel: Copy + Into<f32> + sealed::Sealed {
-    /// Writes the interiors of level 0 (the input as f32, into the padded level `base`)
-    /// and of level 1 (`dw × dh`, into the padded level `level1`) in one pass over the
-    /// input, when the type has a faster way than copying it and decimating the copy;
-    /// returns whether it did (never for sizes other than the build's).
+    /// The image as a pyramid's level 0.
     #[doc(hidden)]
-    fn first_levels(
+    fn source(image: ImageView<'_, Self>) -> Source<'_>;
+
+    /// Writes level 1 (`dw × dh`, ⌈half⌉ the image, into the interior of the padded
+    /// level `level1`) from the image; `tmp` holds the two rows of [`pyr_down`].
+    #[doc(hidden)]
+    fn decimate(
         image: &ImageView<'_, Self>,
-        base: &mut [f32],
         level1: &mut [f32],
         dw: usize,
         dh: usize,
-    ) -> bool {
-        let _ = (image, base, level1, dw, dh);
-        false
+        tmp: &mut [f32],
+    ) {
+        let size = (image.width(), image.height());
+        pyr_down(|y| image.row(y), size, level1, dw, dh, tmp);
     }
 }
 
 impl Pixel for u8 {
-    fn first_levels(
+    fn source(image: ImageView<'_, u8>) -> Source<'_> {
+        Source::U8(image)
+    }
+
+    fn decimate(
         image: &ImageView<'_, u8>,
-        base: &mut [f32],
         level1: &mut [f32],
         dw: usize,
         dh: usize,
-    ) -> bool {
-        // Only the levels `Pyramid::build` lays out: level 1 half the input rounded up,
-        // both padded.
-        let (sw, sh) = (image.width(), image.height());
-        let fits = sw > 0
-            && sh > 0
-            && dw == sw.div_ceil(2)
-            && dh == sh.div_ceil(2)
-            && level1.len() >= (dw + 2 * PAD) * (dh + 2 * PAD)
-            && base.len() >= (sw + 2 * PAD) * (sh + 2 * PAD);
-        if fits {
-            pyr_down_u8(image, base, level1, dw, dh);
-        }
-        fits
+        _tmp: &mut [f32],
+    ) {
+        pyr_down_u8(image, level1, dw, dh);
     }
 }
 
-impl Pixel for u16 {}
+impl Pixel for u16 {
+    fn source(image: ImageView<'_, u16>) -> Source<'_> {
+        Source::U16(image)
+    }
+}
 
-impl Pixel for f32 {}
+impl Pixel for f32 {
+    fn source(image: ImageView<'_, f32>) -> Source<'_> {
+        Source::F32(image)
+    }
+}
 
 /// Outputs per column chunk of [`pyr_down_u8`].
 const CHUNK: usize = 128;
@@ -376,14 +508,19 @@ const CHUNK: usize = 128;
 /// (v₂ₓ, v₂ₓ₊₁)·(1, 4) + (v₂ₓ₊₂, v₂ₓ₊₃)·(6, 4) + (v₂ₓ₊₄, v₂ₓ₊₅)·(1, 0)). The vertical
 /// sums stay below 2^12 (16 · 255) and the full ones below 2^16, so the result is the f32
 /// computation's exactly (the sum / 256). Columns are done in chunks of [`CHUNK`]
-/// outputs through a stack row, edge pixels repeated. Each chunk also writes its columns
-/// of the two new source rows, as f32, into the interior of level 0 (`base`): the copy is
-/// bound by its stores, and interleaved with the decimation's arithmetic two pyramids
-/// took 0.358 instead of 0.380 ms (`klt_time --split` minima, 768 × 576).
-fn pyr_down_u8(image: &ImageView<'_, u8>, base: &mut [f32], dst: &mut [f32], dw: usize, dh: usize) {
+/// outputs through a stack row, edge pixels repeated. Writes nothing unless `dst` is a
+/// padded level of ⌈half⌉ the image.
+fn pyr_down_u8(image: &ImageView<'_, u8>, dst: &mut [f32], dw: usize, dh: usize) {
     let (sw, sh) = (image.width(), image.height());
     let ds = dw + 2 * PAD;
-    let bs = sw + 2 * PAD;
+    let fits = sw > 0
+        && sh > 0
+        && dw == sw.div_ceil(2)
+        && dh == sh.div_ceil(2)
+        && dst.len() >= ds * (dh + 2 * PAD);
+    if !fits {
+        return;
+    }
     // The vertical sums of 2 · CHUNK + 4 source columns, and a vector's slack for the
     // last group of four outputs.
     let mut v = [0i16; 2 * CHUNK + 4 + 8];
@@ -425,19 +562,6 @@ fn pyr_down_u8(image: &ImageView<'_, u8>, base: &mut [f32], dst: &mut [f32], dw:
                 let w = |p: &u8| i16::from(*p);
                 *t = w(a) + w(e) + 4 * (w(b) + w(d)) + 6 * w(c);
             }
-            // Level 0's source rows 2y and 2y + 1 over this chunk's columns.
-            let (a, b) = (first, (first + 2 * cw).min(sw));
-            for (k, sy) in [(2usize, 2 * y), (3, 2 * y + 1)] {
-                if sy >= sh {
-                    continue;
-                }
-                let at = (sy + PAD) * bs + PAD;
-                if let Some(d) = base.get_mut(at + a..at + b) {
-                    for (d, s) in d.iter_mut().zip(&r[k][a..b]) {
-                        *d = f32::from(*s);
-                    }
-                }
-            }
             let (left, right) = (v[off], v[off + n - 1]);
             v[..off].fill(left);
             v[off + n..count].fill(right);
@@ -461,28 +585,49 @@ fn pyr_down_u8(image: &ImageView<'_, u8>, base: &mut [f32], dst: &mut [f32], dw:
     }
 }
 
-/// One decimation step from a padded level (interior `sw` wide) into the interior of a
-/// padded `dw × dh` level: 5×5 binomial smoothing sampled at the even pixels. The source
-/// border supplies the reflected taps, so no pixel needs a branch.
-fn pyr_down(src: &[f32], sw: usize, dst: &mut [f32], dw: usize, dh: usize, tmp: &mut [f32]) {
-    let ss = sw + 2 * PAD;
+/// One decimation step from an `sw × sh` source whose row y is `row(y)` (at least `sw`
+/// pixels) into the interior of a padded `dw × dh` level: 5×5 binomial smoothing sampled
+/// at the even pixels, the edge pixels repeated beyond the source. `tmp` holds two rows
+/// of `sw + 6` (the vertical pass with three repeated columns on either side, then its
+/// even and odd columns); writes nothing when it, `dst` or a row is too short.
+fn pyr_down<'s, T: Copy + Into<f32> + 's>(
+    row: impl Fn(usize) -> Option<&'s [T]>,
+    (sw, sh): (usize, usize),
+    dst: &mut [f32],
+    dw: usize,
+    dh: usize,
+    tmp: &mut [f32],
+) {
     let ds = dw + 2 * PAD;
-    let (vert, split) = tmp.split_at_mut(ss);
-    // Even and odd columns from PAD − 2 on: output x needs even x, x + 1, x + 2 and odd
-    // x, x + 1 of these, all contiguous, so the horizontal pass vectorises too.
-    let half = (ss - (PAD - 2)) / 2;
-    let (even, odd) = split.split_at_mut(half);
+    let vw = sw + 6;
+    let fits = sw > 0
+        && sh > 0
+        && dw == sw.div_ceil(2)
+        && dst.len() >= ds * (dh + 2 * PAD)
+        && tmp.len() >= 2 * vw;
+    if !fits {
+        return;
+    }
+    let (vert, split) = tmp.split_at_mut(vw);
+    // Vertical sums at source columns −3 .. sw + 3 in vert[0..]; output x needs columns
+    // 2x − 2 ..= 2x + 2: even[x..x + 3] and odd[x..x + 2], all contiguous, so the
+    // horizontal pass vectorises too.
+    let (even, odd) = split[..vw].split_at_mut(vw / 2);
     for y in 0..dh {
-        // Vertical pass over five padded source rows (vectorised), full padded width.
-        let r = [0usize, 1, 2, 3, 4].map(|k| {
-            let ry = PAD + 2 * y + k - 2;
-            &src[ry * ss..(ry + 1) * ss]
-        });
-        let rows = r[0].iter().zip(r[1]).zip(r[2]).zip(r[3]).zip(r[4]);
-        for (t, ((((a, b), c), d), e)) in vert.iter_mut().zip(rows) {
-            *t = a + e + 4.0 * (b + d) + 6.0 * c;
+        let r = [0usize, 1, 2, 3, 4].map(|k| row((2 * y + k).saturating_sub(2).min(sh - 1)));
+        let [Some(r0), Some(r1), Some(r2), Some(r3), Some(r4)] = r else {
+            return;
+        };
+        let rows = r0.iter().zip(r1).zip(r2).zip(r3).zip(r4).take(sw);
+        let inner = &mut vert[3..3 + sw];
+        for (t, ((((a, b), c), d), e)) in inner.iter_mut().zip(rows) {
+            let f = |p: &T| -> f32 { (*p).into() };
+            *t = f(a) + f(e) + 4.0 * (f(b) + f(d)) + 6.0 * f(c);
         }
-        for ((pair, e), o) in vert[PAD - 2..]
+        let (first, last) = (vert[3], vert[2 + sw]);
+        vert[..3].fill(first);
+        vert[3 + sw..].fill(last);
+        for ((pair, e), o) in vert[1..]
             .chunks_exact(2)
             .zip(even.iter_mut())
             .zip(odd.iter_mut())
@@ -490,7 +635,9 @@ fn pyr_down(src: &[f32], sw: usize, dst: &mut [f32], dw: usize, dh: usize, tmp: 
             *e = pair[0];
             *o = pair[1];
         }
-        let out = &mut dst[(y + PAD) * ds + PAD..(y + PAD) * ds + PAD + dw];
+        let Some(out) = dst.get_mut((y + PAD) * ds + PAD..(y + PAD) * ds + PAD + dw) else {
+            return;
+        };
         let (e0, e1, e2) = (&even[..dw], &even[1..dw + 1], &even[2..dw + 2]);
         let (o0, o1) = (&odd[..dw], &odd[1..dw + 1]);
         for (((((v, a), b), c), p), q) in out.iter_mut().zip(e0).zip(e1).zip(e2).zip(o0).zip(o1) {
@@ -501,7 +648,7 @@ fn pyr_down(src: &[f32], sw: usize, dst: &mut [f32], dw: usize, dh: usize, tmp: 
 
 #[cfg(test)]
 mod tests {
-    use super::{Pyramid, PAD};
+    use super::{Pyramid, Source, PAD};
     use relais_features::ImageView;
 
     #[test]
@@ -526,9 +673,13 @@ mod tests {
             let img_f: Vec<f32> = img.iter().map(|&v| f32::from(v)).collect();
             let n = Pyramid::buffer_len(w, h, 4).unwrap();
             let (mut b8, mut bf) = (vec![0.0; n], vec![0.0; n]);
-            let p8 = Pyramid::build(&ImageView::new(&img, w, h, w).unwrap(), 4, &mut b8).unwrap();
-            let pf = Pyramid::build(&ImageView::new(&img_f, w, h, w).unwrap(), 4, &mut bf).unwrap();
-            for l in 0..4 {
+            let (v8, vf) = (
+                ImageView::new(&img, w, h, w).unwrap(),
+                ImageView::new(&img_f, w, h, w).unwrap(),
+            );
+            let p8 = Pyramid::build(&v8, 4, &mut b8).unwrap();
+            let pf = Pyramid::build(&vf, 4, &mut bf).unwrap();
+            for l in 1..4 {
                 let (a, b) = (p8.level(l).unwrap(), pf.level(l).unwrap());
                 for y in 0..a.height() {
                     assert_eq!(a.row(y), b.row(y), "{w}x{h} level {l} row {y}");
@@ -538,17 +689,95 @@ mod tests {
     }
 
     #[test]
-    fn the_integer_decimation_refuses_sizes_the_build_would_not_ask_for() {
-        use super::Pixel;
-        let img = [7u8; 6 * 4];
-        let view = ImageView::new(&img, 6, 4, 6).unwrap();
-        let mut dst = vec![0.0f32; (3 + 2 * PAD) * (2 + 2 * PAD)];
-        let mut base = vec![0.0f32; (6 + 2 * PAD) * (4 + 2 * PAD)];
-        assert!(u8::first_levels(&view, &mut base, &mut dst, 3, 2));
-        assert!(!u8::first_levels(&view, &mut base, &mut dst, 9, 2));
-        assert!(!u8::first_levels(&view, &mut base, &mut dst, 3, 7));
-        assert!(!u8::first_levels(&view, &mut base, &mut dst[..10], 3, 2));
-        assert!(!u8::first_levels(&view, &mut base[..10], &mut dst, 3, 2));
+    fn level_one_is_the_binomial_kernel_at_the_even_pixels_with_the_edge_repeated() {
+        // Against the 5 × 5 kernel applied pixel by pixel in f64, on u8, u16 and f32
+        // input of odd and even sizes.
+        for (w, h) in [(9usize, 7usize), (12, 10), (1, 5), (6, 1)] {
+            let img: Vec<u16> = (0..w * h).map(|i| (i * 613 % 4099) as u16).collect();
+            let at = |x: isize, y: isize| {
+                let (x, y) = (x.clamp(0, w as isize - 1), y.clamp(0, h as isize - 1));
+                f64::from(img[y as usize * w + x as usize])
+            };
+            let k = [1.0, 4.0, 6.0, 4.0, 1.0];
+            let want = |x: usize, y: usize| {
+                let mut s = 0.0;
+                for (dy, ky) in k.iter().enumerate() {
+                    for (dx, kx) in k.iter().enumerate() {
+                        s += ky
+                            * kx
+                            * at(
+                                2 * x as isize + dx as isize - 2,
+                                2 * y as isize + dy as isize - 2,
+                            );
+                    }
+                }
+                s / 256.0
+            };
+            let n = Pyramid::buffer_len(w, h, 2).unwrap();
+            let mut buf = vec![0.0; n];
+            let p = Pyramid::build(&ImageView::new(&img, w, h, w).unwrap(), 2, &mut buf).unwrap();
+            let l1 = p.level(1).unwrap();
+            assert_eq!((l1.width(), l1.height()), (w.div_ceil(2), h.div_ceil(2)));
+            for y in 0..l1.height() {
+                for x in 0..l1.width() {
+                    let got = f64::from(l1.get(x, y).unwrap());
+                    assert!((got - want(x, y)).abs() < 1e-3, "{w}x{h} ({x}, {y}): {got}");
+                }
+            }
+        }
+    }
+
+    #[test]
+    fn level_zero_is_the_image_itself_and_has_no_copy_in_the_buffer() {
+        let (w, h) = (40usize, 30usize);
+        let img: Vec<u8> = (0..w * h).map(|i| (i * 11 % 256) as u8).collect();
+        let view = ImageView::new(&img, w, h, w).unwrap();
+        let n = Pyramid::buffer_len(w, h, 3).unwrap();
+        // Levels 1–3 of a VGA image with their borders and two rows: under half the
+        // image's pixels (a stored level 0 with its border alone would be 1.16 times them).
+        let vga = Pyramid::buffer_len(640, 480, 4).unwrap();
+        assert!(vga < 640 * 480 / 2, "{vga} elements for 640 x 480");
+        assert_eq!(Pyramid::buffer_len(w, h, 1).unwrap(), 0);
+        let mut buf = vec![0.0; n];
+        let p = Pyramid::build(&view, 3, &mut buf).unwrap();
+        assert!(p.level(0).is_none());
+        let Source::U8(source) = p.source() else {
+            panic!("u8 input is a u8 source");
+        };
+        assert_eq!(source.row(7), view.row(7));
+        let single = Pyramid::build(&view, 1, &mut []).unwrap();
+        assert_eq!((single.levels(), single.size()), (1, (w, h)));
+    }
+
+    #[test]
+    fn copied_rectangles_repeat_the_edge_beyond_the_image() {
+        let (w, h) = (7usize, 5usize);
+        let img: Vec<u8> = (0..w * h).map(|i| (i * 7 % 251) as u8).collect();
+        let view = ImageView::new(&img, w, h, w).unwrap();
+        let source = Source::U8(view);
+        // Inside, across each edge, over the whole image and beyond it, and wholly
+        // outside on either side.
+        let rects = [
+            (1, 1, 3, 2),
+            (-3, -2, 5, 4),
+            (4, 3, 6, 5),
+            (-2, -2, 12, 10),
+            (-9, 1, 3, 2),
+            (9, -8, 3, 2),
+        ];
+        for (x, y, rw, rh) in rects {
+            let mut out = vec![f32::NAN; rw * rh];
+            assert!(source.copy_rect(x, y, rw, rh, &mut out));
+            for r in 0..rh {
+                for c in 0..rw {
+                    let want = f32::from(view.get_clamped(x + c as isize, y + r as isize));
+                    assert_eq!(out[r * rw + c], want, "rect {x},{y} {rw}x{rh} ({c}, {r})");
+                }
+            }
+        }
+        let mut short = [0.0f32; 5];
+        assert!(!source.copy_rect(0, 0, 3, 2, &mut short));
+        assert_eq!(short, [0.0; 5]);
     }
 
     #[test]
@@ -560,12 +789,21 @@ mod tests {
         let n = Pyramid::buffer_len(w, h, 3).unwrap();
         let mut direct = vec![0.0; n];
         let want = Pyramid::build(&view, 3, &mut direct).unwrap();
-        let mut kept = PyramidBuffer::new(vec![0.0f32; n]);
+        let kept_len = PyramidBuffer::<Vec<f32>>::buffer_len(w, h, 3).unwrap();
+        assert_eq!(kept_len, n + w * h);
+        let mut kept = PyramidBuffer::new(vec![0.0f32; kept_len]);
         assert!(kept.pyramid().is_none());
         kept.build(&view, 3).unwrap();
         let got = kept.pyramid().unwrap();
         assert_eq!((got.levels(), got.size()), (3, (w, h)));
-        for l in 0..3 {
+        let Source::F32(copy) = got.source() else {
+            panic!("the buffer keeps an f32 copy");
+        };
+        for y in 0..h {
+            let row: Vec<f32> = view.row(y).unwrap().iter().map(|&v| f32::from(v)).collect();
+            assert_eq!(copy.row(y).unwrap(), &row[..], "level 0 row {y}");
+        }
+        for l in 1..3 {
             let (a, b) = (got.level(l).unwrap(), want.level(l).unwrap());
             for y in 0..a.height() {
                 assert_eq!(a.row(y), b.row(y), "level {l} row {y}");
@@ -577,18 +815,18 @@ mod tests {
         kept.build(&view, 2).unwrap();
         kept.clear();
         assert!(kept.pyramid().is_none());
-        let mut short = PyramidBuffer::new(vec![0.0f32; 10]);
+        let mut short = PyramidBuffer::new(vec![0.0f32; n]);
         assert!(short.build(&view, 3).is_err());
-        assert_eq!(short.into_inner().len(), 10);
+        assert_eq!(short.into_inner().len(), n);
     }
 
     #[test]
     fn the_border_repeats_the_edge_pixels() {
         let (w, h) = (7usize, 5usize);
         let img: Vec<u8> = (0..w * h).map(|i| (i * 7 % 251) as u8).collect();
-        let mut buf = vec![0.0; Pyramid::buffer_len(w, h, 2).unwrap()];
-        let p = Pyramid::build(&ImageView::new(&img, w, h, w).unwrap(), 2, &mut buf).unwrap();
-        for l in 0..2 {
+        let mut buf = vec![0.0; Pyramid::buffer_len(w, h, 3).unwrap()];
+        let p = Pyramid::build(&ImageView::new(&img, w, h, w).unwrap(), 3, &mut buf).unwrap();
+        for l in 1..3 {
             let inner = p.level(l).unwrap();
             let padded = p.padded(l).unwrap();
             let (lw, lh) = (inner.width() as isize, inner.height() as isize);

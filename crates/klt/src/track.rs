@@ -2,6 +2,7 @@
 //! Gauss–Newton on the sum of squared differences between the template window in the
 //! previous image and the moved window in the next one.
 
+use crate::level0::{Level0Patch, MARGIN};
 use crate::patch::{
     bilinear_clamped, bilinear_residual, cubic_clamped, gradient_tensor, lanes, resample,
     residual_after_step, sample_grid, Derivative, Interpolation, CUBIC_SCRATCH, GRID_COLS,
@@ -17,6 +18,13 @@ pub const MAX_WINDOW: usize = 31;
 /// Row stride of the window buffers for the widest window.
 const MAX_STRIDE: usize = MAX_WINDOW.next_multiple_of(LANES);
 const PATCH: usize = GRID_ROWS * GRID_COLS;
+/// Pixels of the copies of level 0: the template's patch with its ring (stride + 2 wide)
+/// and the bicubic taps around it (+ 3); the final spline step's taps around the moved
+/// window (stride + 5) with [`MARGIN`] to spare on every side. The affine model's
+/// deformed windows fit while they grow their window by no more than about half
+/// (a 21 × 21 one), beyond which its steps stop (see [`window_reach`]).
+const PREV0: usize = (MAX_STRIDE + 5) * (MAX_WINDOW + 5);
+const NEXT0: usize = (MAX_STRIDE + 5 + 2 * MARGIN) * (MAX_WINDOW + 5 + 2 * MARGIN);
 const WIN: usize = MAX_WINDOW * MAX_STRIDE;
 const PAD_F: f32 = crate::pyramid::PAD as f32;
 /// Update size, pixels of the level, below which the top level (and, with the affine or
@@ -518,6 +526,10 @@ struct Scratch {
     weights: [f32; WIN],
     wgx: [f32; WIN],
     wgy: [f32; WIN],
+    /// Level-0 pixels of the previous image (the template) and of the next one (the moved
+    /// windows), copied from the images, which have no stored level 0 with a border.
+    prev0: Level0Patch<PREV0>,
+    next0: Level0Patch<NEXT0>,
 }
 
 impl Scratch {
@@ -532,6 +544,8 @@ impl Scratch {
             weights: [0.0; WIN],
             wgx: [0.0; WIN],
             wgy: [0.0; WIN],
+            prev0: Level0Patch::new(),
+            next0: Level0Patch::new(),
         };
         let n = n.clamp(1, MAX_WINDOW);
         let ws = n.next_multiple_of(LANES);
@@ -701,6 +715,9 @@ fn track_point(
         return lost(Status::OutOfImage, p);
     }
     let top = top.min(prev.levels() - 1);
+    // The copies of level 0 are the last point's, or of other images.
+    sc.prev0.clear();
+    sc.next0.clear();
     let scale_top = (1u32 << top) as f32;
     let mut s = State {
         d: [(guess[0] - p[0]) / scale_top, (guess[1] - p[1]) / scale_top],
@@ -750,10 +767,6 @@ fn track_point(
         let m = n * ws;
         let half = (n / 2) as f32;
         let patch = (ws + 2, n + 2);
-        // Padded levels: level pixel (x, y) is at (x + PAD, y + PAD) in these views.
-        let (Some(li), Some(lj)) = (prev.padded(level), next.padded(level)) else {
-            return lost(Status::OutOfImage, p);
-        };
         let (lw, lh) = next.level_size(level);
         let scale = (1u32 << level) as f32;
         c = [p[0] / scale + PAD_F, p[1] / scale + PAD_F];
@@ -762,11 +775,29 @@ fn track_point(
         // The translation model reads its template in place, centred on the level's
         // pixel nearest the point, on every level but the top one (see above).
         let on_grid = !generic && (level == 0 || level < top);
+        if on_grid {
+            c = [libm::roundf(c[0]), libm::roundf(c[1])];
+        }
+        // Padded levels: level pixel (x, y) is at (x + PAD, y + PAD) − `oi` in `li`, the
+        // previous image's level; on level 0, a copy of the template's pixels with the
+        // ring its derivative reads and the bicubic taps (`oi` its top-left).
+        let (li, oi) = if level > 0 {
+            match prev.padded(level) {
+                Some(view) => (view, [0.0; 2]),
+                None => return lost(Status::OutOfImage, p),
+            }
+        } else {
+            let corner = [origin(c[0]), origin(c[1])].map(|v| libm::floorf(v) as isize - 1);
+            let size = [patch.0 + 3, patch.1 + 3];
+            match sc.prev0.cover(&prev.source(), corner, size, 0) {
+                Some(copy) => copy,
+                None => return lost(Status::OutOfImage, p),
+            }
+        };
         let in_place = if !on_grid {
             None
         } else {
-            c = [libm::roundf(c[0]), libm::roundf(c[1])];
-            let (x0, y0) = (origin(c[0]), origin(c[1]));
+            let (x0, y0) = (origin(c[0]) - oi[0], origin(c[1]) - oi[1]);
             (x0 >= 0.0 && y0 >= 0.0)
                 .then(|| li.sub_view(x0 as usize, y0 as usize, patch.0, patch.1).ok())
                 .flatten()
@@ -774,7 +805,7 @@ fn track_point(
         let tv = match in_place {
             Some(view) => view,
             None => {
-                let (x0, y0) = (origin(c[0]), origin(c[1]));
+                let (x0, y0) = (origin(c[0]) - oi[0], origin(c[1]) - oi[1]);
                 let t = &mut sc.t[..patch.0 * patch.1];
                 let how = window_interpolation(generic && level == 0);
                 resample(how, &li, x0, y0, patch.0, patch.1, t, &mut sc.cubic);
@@ -796,7 +827,10 @@ fn track_point(
         // The translation model's level 0 reads its five-point derivative from the
         // pyramid in place, with a ring of two (the template keeps a ring of one).
         let more = Derivative::FivePoint.ring() - 1;
-        let (x0, y0) = (origin(c[0]) - more as f32, origin(c[1]) - more as f32);
+        let (x0, y0) = (
+            origin(c[0]) - more as f32 - oi[0],
+            origin(c[1]) - more as f32 - oi[1],
+        );
         let (ww, wh) = (patch.0 + 2 * more, patch.1 + 2 * more);
         let wide = (!generic && level == 0 && x0 >= 0.0 && y0 >= 0.0)
             .then(|| li.sub_view(x0 as usize, y0 as usize, ww, wh).ok())
@@ -853,6 +887,8 @@ fn track_point(
         } else {
             config.epsilon.max(COARSE_EPSILON)
         };
+        // The next image's level; on level 0, copies of the moved windows (below).
+        let padded_next = next.padded(level);
         for it in 0..config.max_iterations {
             let q = [c[0] + s.d[0], c[1] + s.d[1]];
             let (qx, qy) = (q[0] - PAD_F, q[1] - PAD_F);
@@ -865,20 +901,43 @@ fn track_point(
             if !within(qx, qy, lw, lh, half) {
                 return lost(Status::OutOfImage, [qx * scale, qy * scale]);
             }
+            // Padded level pixel (x, y) is at (x + PAD, y + PAD) − `oj` in `lj`: on level
+            // 0, a copy of the pixels the moved window reads, with MARGIN to spare for
+            // the next iterations.
+            let reach = if generic {
+                window_reach(q, &s, n)
+            } else {
+                Some((corner_pixel([q[0] - half, q[1] - half], 0), [ws + 1, n + 1]))
+            };
+            let next_view = match (padded_next, reach) {
+                (Some(view), _) => Some((view, [0.0; 2])),
+                (None, Some((corner, size))) => {
+                    sc.next0.cover(&next.source(), corner, size, MARGIN)
+                }
+                (None, None) => None,
+            };
+            let Some((lj, oj)) = next_view else {
+                if generic {
+                    break;
+                }
+                return lost(Status::OutOfImage, [qx * scale, qy * scale]);
+            };
             let step = if generic {
-                sample_window(level, &lj, q, &s, n, &mut sc.j, &mut sc.cubic);
+                let at = [q[0] - oj[0], q[1] - oj[1]];
+                sample_window(level, &lj, at, &s, n, &mut sc.j, &mut sc.cubic);
                 match generic_step(&mut s, config, n, &tv, &sc.gx, &sc.gy, &sc.j) {
                     Some(step) => step,
                     None => break,
                 }
             } else {
-                let (x0, y0) = (q[0] - half, q[1] - half);
+                let (x0, y0) = (q[0] - half - oj[0], q[1] - half - oj[1]);
                 // On level 0 only pixels inside the image in both windows have a say:
                 // where the moved window hangs over the edge, its repeated border pulls
                 // the estimate along the edge. (On the coarse levels the same cut cost
                 // reach at 30 px: camera 98.9 → 96.6 % tracked.)
                 let both = if level == 0 {
-                    in_both(&valid, [x0 - PAD_F, y0 - PAD_F], (lw, lh), 0.0, n)
+                    let corner = [q[0] - half - PAD_F, q[1] - half - PAD_F];
+                    in_both(&valid, corner, (lw, lh), 0.0, n)
                 } else {
                     valid.clone()
                 };
@@ -932,11 +991,21 @@ fn track_point(
     let Some(tv) = template else {
         return lost(Status::OutOfImage, p);
     };
-    // The level-0 window's centre in the next image (padded pixels).
+    // The level-0 window's centre in the next image (padded pixels), and a copy of the
+    // pixels its final window reads (`oj` its top-left): the bicubic taps of the
+    // deformed window, or the spline's around the translated one.
     let q = [c[0] + s.d[0], c[1] + s.d[1]];
-    let Some(lj) = next.padded(0) else {
-        return lost(Status::OutOfImage, p);
+    let reach = if generic {
+        window_reach(q, &s, n)
+    } else {
+        Some((corner_pixel([q[0] - half, q[1] - half], 2), [ws + 5, n + 5]))
     };
+    let copy = reach.and_then(|(corner, size)| sc.next0.cover(&next.source(), corner, size, 0));
+    let Some((lj, oj)) = copy else {
+        // Only a deformation too large for the copy (the translation's always fits).
+        return lost(Status::LargeResidual, at);
+    };
+    let q = [q[0] - oj[0], q[1] - oj[1]];
     // The residual is a mean over the window's pixels inside the image (never empty here:
     // level 0 passed the eigenvalue test).
     let valid_area = (valid[0].len() * valid[1].len()).max(1) as f32;
@@ -975,7 +1044,7 @@ fn track_point(
         subtract_from_template(&tv, n, ws, &mut sc.j);
         // As in the iterations, pixels outside the image in either window are left out
         // (the spline's taps reach further: the moved window's edge pixel too).
-        let corner = [q[0] - half - PAD_F, q[1] - half - PAD_F];
+        let corner = [q[0] + oj[0] - half - PAD_F, q[1] + oj[1] - half - PAD_F];
         let both = in_both(&valid, corner, (w, h), 1.0, n);
         // Level 0's valid columns and rows (the loop ends there, or returned lost).
         let (wx, wy) = if weighs(generic, &valid, n) {
@@ -1009,6 +1078,41 @@ fn track_point(
         status,
         error: Some(error),
     }
+}
+
+/// The padded pixel `reach` columns and rows before the one holding the real position
+/// `corner` (a window's top-left): where a kernel reaching `reach` pixels back starts.
+fn corner_pixel(corner: [f32; 2], reach: isize) -> [isize; 2] {
+    corner.map(|v| libm::floorf(v) as isize - reach)
+}
+
+/// The level-0 pixels [`sample_window`] reads at centre `q` (padded pixels) under the
+/// state's deformation, bicubic taps included: the top-left pixel and the size of their
+/// bounding rectangle, `None` for a deformation that spreads the window over more than
+/// four times its side (no copy holds it).
+fn window_reach(q: [f32; 2], s: &State, n: usize) -> Option<([isize; 2], [usize; 2])> {
+    let half = (n / 2) as f32;
+    // The last column sampled is the padded row's (the translated window's resampling
+    // fills whole rows).
+    let last = (n.next_multiple_of(LANES) - 1) as f32 - half;
+    let (mut lo, mut hi) = ([f32::INFINITY; 2], [f32::NEG_INFINITY; 2]);
+    for (u, v) in [(-half, -half), (last, -half), (-half, last), (last, last)] {
+        let x = q[0] + (1.0 + s.a[0]) * u + s.a[1] * v;
+        let y = q[1] + s.a[2] * u + (1.0 + s.a[3]) * v;
+        for (k, t) in [x, y].into_iter().enumerate() {
+            lo[k] = lo[k].min(t);
+            hi[k] = hi[k].max(t);
+        }
+    }
+    let limit = 4.0 * n as f32;
+    let fits = (0..2).all(|k| lo[k].is_finite() && hi[k].is_finite() && hi[k] - lo[k] < limit);
+    if !fits {
+        return None;
+    }
+    let first = corner_pixel(lo, 1);
+    let size: [usize; 2] =
+        core::array::from_fn(|k| (libm::floorf(hi[k]) as isize + 3 - first[k]) as usize);
+    Some((first, size))
 }
 
 /// Catmull–Rom for the affine and photometric models' level 0, bilinear elsewhere.

@@ -5,7 +5,7 @@ use proptest::prelude::*;
 use relais_features::{
     best_corners, harris_response, CornerMeasure, HarrisConfig, ImageView, Zone,
 };
-use relais_klt::{track, KltConfig, KltError, Motion, Pyramid, Status, Track};
+use relais_klt::{track, KltConfig, KltError, Motion, Pyramid, Source, Status, Track};
 use relais_test_support::{texture, warp};
 
 const W: usize = 160;
@@ -522,7 +522,10 @@ fn pyramid_levels_are_smoothed_halvings() {
     let ramp: Vec<u8> = (0..W * H).map(|i| (i % W) as u8).collect();
     let mut buf = vec![0.0; Pyramid::buffer_len(W, H, 4).unwrap()];
     let p = Pyramid::build(&ImageView::new(&ramp, W, H, W).unwrap(), 4, &mut buf).unwrap();
-    for l in 0..4 {
+    // Level 0 is the image itself.
+    assert!(p.level(0).is_none());
+    assert!(matches!(p.source(), Source::U8(v) if v.row(3) == Some(&ramp[3 * W..4 * W])));
+    for l in 1..4 {
         let level = p.level(l).unwrap();
         assert_eq!(level.width(), W.div_ceil(1 << l));
         let row = level.row(level.height() / 2).unwrap();

@@ -12,7 +12,7 @@ use relais_features::{
     corners_in_zone, estimate_homography, match_descriptors, refine_corner, HarrisConfig,
     ImageView, IntegralImage, MatchConfig, RefineConfig, Zone,
 };
-use relais_klt::{track, KltConfig, Pyramid, PyramidBuffer, Status, Track};
+use relais_klt::{track, KltConfig, PyramidBuffer, Status, Track};
 use relais_pose_oi::{solve_robust, Pose, RobustConfig};
 use relais_ransac::SplitMix64;
 use relais_supply_fsm::VisionResult;
@@ -84,7 +84,7 @@ impl Vision {
     pub fn new(camera: Camera, model: Vec<ModelPoint>, settings: Settings) -> Vision {
         let (w, h) = (camera.width() as usize, camera.height() as usize);
         let levels = relais_klt::DEFAULT_LEVELS;
-        let pyr = Pyramid::buffer_len(w, h, levels).unwrap_or(0);
+        let pyr = PyramidBuffer::<Vec<f32>>::buffer_len(w, h, levels).unwrap_or(0);
         let surf = SurfConfig::default().buffer_len(w, h);
         Vision {
             camera,

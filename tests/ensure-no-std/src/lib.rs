@@ -83,13 +83,14 @@ pub extern "C" fn relais_surf_count(
     relais_features::surf::detect::<32>(&ii, &config, buffer).map_or(0, |k| k.len())
 }
 
-/// x of one point tracked between two 32 × 32 images, pyramids in caller buffers.
+/// x of one point tracked between two 32 × 32 images, pyramids in caller buffers (level 1
+/// with its border and two rows: 3512 elements; level 0 is the image).
 #[no_mangle]
 pub extern "C" fn relais_klt_x(
     a: &[u8; 1024],
     b: &[u8; 1024],
-    buf_a: &mut [f32; 8192],
-    buf_b: &mut [f32; 8192],
+    buf_a: &mut [f32; 4096],
+    buf_b: &mut [f32; 4096],
 ) -> f32 {
     let (Ok(va), Ok(vb)) = (
         relais_features::ImageView::new(a, 32, 32, 32),
