@@ -6,9 +6,11 @@
 use crate::pyramid::{Source, PAD};
 use relais_features::ImageView;
 
-/// Pixels copied beyond a moved window on every side, so the next iterations and the
-/// final step, which move it by a fraction of a pixel, read the same copy.
-pub(crate) const MARGIN: usize = 3;
+/// Pixels copied beyond a moved window's bilinear reach on every side: the final
+/// cardinal-spline step's taps reach that much further, so it and the later iterations
+/// read the first iteration's copy unless the window moved across a pixel boundary.
+/// (Against 3, tracking 500 points 1.5 % faster, `klt_time --split`.)
+pub(crate) const MARGIN: usize = 2;
 
 /// A rectangle of level 0 of at most `N` pixels copied as f32 ([`Source::copy_rect`]),
 /// its top-left pixel at padded coordinates (x, y): level-0 pixel (u, v) is at

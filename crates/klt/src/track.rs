@@ -514,7 +514,7 @@ struct State {
 /// the padding, so the per-pixel loops run on whole vectors.
 struct Scratch {
     /// A sampled template with its one-pixel ring (stride + 2 wide), when it is not read
-    /// from the pyramid in place.
+    /// in place (from the level, or level 0's copy).
     t: [f32; PATCH],
     gx: [f32; WIN],
     gy: [f32; WIN],
@@ -787,8 +787,14 @@ fn track_point(
                 None => return lost(Status::OutOfImage, p),
             }
         } else {
+            // On the grid: the five-point derivative's ring around the patch; off it, the
+            // bicubic taps (−1..=2).
             let corner = [origin(c[0]), origin(c[1])].map(|v| libm::floorf(v) as isize - 1);
-            let size = [patch.0 + 3, patch.1 + 3];
+            let size = if on_grid {
+                [patch.0 + 2, patch.1 + 2]
+            } else {
+                [patch.0 + 3, patch.1 + 3]
+            };
             match sc.prev0.cover(&prev.source(), corner, size, 0) {
                 Some(copy) => copy,
                 None => return lost(Status::OutOfImage, p),
@@ -824,8 +830,8 @@ fn track_point(
             span(c[0] - PAD_F - half, lw, edge, n),
             span(c[1] - PAD_F - half, lh, edge, n),
         ];
-        // The translation model's level 0 reads its five-point derivative from the
-        // pyramid in place, with a ring of two (the template keeps a ring of one).
+        // The translation model's level 0 reads its five-point derivative in place from
+        // the copy, with a ring of two (the template keeps a ring of one).
         let more = Derivative::FivePoint.ring() - 1;
         let (x0, y0) = (
             origin(c[0]) - more as f32 - oi[0],
