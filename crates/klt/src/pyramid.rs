@@ -92,6 +92,18 @@ fn copy_rect<T: Copy + Into<f32>>(
     };
     let (iw, ih) = (img.width() as isize, img.height() as isize);
     let wi = w as isize;
+    if x >= 0 && y >= 0 && x.saturating_add(wi) <= iw && y.saturating_add(h as isize) <= ih {
+        // Inside the image: each row a plain conversion (most windows).
+        let (x, y) = (x as usize, y as usize);
+        for (r, dst) in out.chunks_exact_mut(w.max(1)).enumerate() {
+            if let Some(src) = img.row(y + r).and_then(|s| s.get(x..x + w)) {
+                for (d, s) in dst.iter_mut().zip(src) {
+                    *d = (*s).into();
+                }
+            }
+        }
+        return true;
+    }
     // Columns left of the image, inside it and right of it.
     let left = x.saturating_neg().clamp(0, wi);
     let right = x.saturating_add(wi).saturating_sub(iw).clamp(0, wi - left);
