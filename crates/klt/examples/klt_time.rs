@@ -4,12 +4,14 @@
 //! pyramid is built once, before the runs, and each run builds B's and tracks: the cost
 //! of a frame in a sequence, whose previous pyramid is kept (as the localizer keeps it).
 //! `--split` prints the minima of the parts instead: one pyramid of A with 1 to 4 levels
-//! (each level's cost is the difference to the one before), the two pyramids, tracking
-//! right after they are built, and tracking again on the same pyramids (in cache).
+//! (each level's cost is the difference to the one before; level 0 is the image itself),
+//! the same pyramid built in a `PyramidBuffer` (which copies the image as f32, as the
+//! localizer's do), the two pyramids, tracking right after they are built, and tracking
+//! again on the same pyramids (in cache).
 #![allow(clippy::unwrap_used, clippy::expect_used)]
 
 use relais_features::io::{read_image, GrayImage};
-use relais_klt::{track, KltConfig, Pyramid, Track, DEFAULT_LEVELS};
+use relais_klt::{track, KltConfig, Pyramid, PyramidBuffer, Track, DEFAULT_LEVELS};
 use std::path::Path;
 use std::time::Instant;
 
@@ -86,6 +88,11 @@ fn split(a: &GrayImage, b: &GrayImage, points: &[[f32; 2]], repeats: usize, conf
             Pyramid::build(&a.view().unwrap(), levels, &mut buf).unwrap();
         }));
     }
+    let kept_len = PyramidBuffer::<Vec<f32>>::buffer_len(w, h, DEFAULT_LEVELS).unwrap();
+    let mut kept = PyramidBuffer::new(vec![0.0; kept_len]);
+    let buffered = best(&mut || {
+        kept.build(&a.view().unwrap(), DEFAULT_LEVELS).unwrap();
+    });
     let len = Pyramid::buffer_len(w, h, DEFAULT_LEVELS).unwrap();
     let (mut buf_a, mut buf_b) = (vec![0.0; len], vec![0.0; len]);
     let mut out = vec![Track::default(); points.len()];
@@ -105,7 +112,7 @@ fn split(a: &GrayImage, b: &GrayImage, points: &[[f32; 2]], repeats: usize, conf
     }
     let levels: Vec<String> = by_levels.iter().map(|t| format!("{t:.4}")).collect();
     println!(
-        "{{\"points\": {}, \"pyramid_by_levels_ms\": [{}], \"two_pyramids_ms\": {pyramids:.4}, \"track_ms\": {fresh:.4}, \"track_again_ms\": {again:.4}}}",
+        "{{\"points\": {}, \"pyramid_by_levels_ms\": [{}], \"pyramid_buffer_ms\": {buffered:.4}, \"two_pyramids_ms\": {pyramids:.4}, \"track_ms\": {fresh:.4}, \"track_again_ms\": {again:.4}}}",
         points.len(),
         levels.join(", ")
     );

@@ -212,6 +212,51 @@ fn fill_border(data: &mut [f32], w: usize, h: usize) {
     }
 }
 
+/// Builds the levels above 0 of `image`'s pyramid into `buffer` ([`Pyramid::build`]);
+/// returns their layout.
+fn build_levels<T: Pixel>(
+    image: &ImageView<'_, T>,
+    levels: usize,
+    buffer: &mut [f32],
+) -> Result<[Level; MAX_LEVELS], KltError> {
+    let (lv, total) = layout(image.width(), image.height(), levels)?;
+    if buffer.len() < total {
+        return Err(KltError::BufferTooSmall {
+            needed: total,
+            got: buffer.len(),
+        });
+    }
+    if levels > 1 {
+        let top = lv[levels - 1];
+        let (levels_data, tmp) = buffer.split_at_mut(top.offset + top.len());
+        let l1 = lv[1];
+        let level1 = &mut levels_data[..l1.len()];
+        T::decimate(image, level1, l1.width, l1.height, tmp);
+        fill_border(level1, l1.width, l1.height);
+        for l in 2..levels {
+            let (src, dst) = (lv[l - 1], lv[l]);
+            let (below, above) = levels_data.split_at_mut(dst.offset);
+            let src_data = &below[src.offset..src.offset + src.len()];
+            let dst_data = &mut above[..dst.len()];
+            let ss = src.stride();
+            let row = |y: usize| {
+                let at = (y + PAD) * ss + PAD;
+                src_data.get(at..at + src.width)
+            };
+            pyr_down(
+                row,
+                (src.width, src.height),
+                dst_data,
+                dst.width,
+                dst.height,
+                tmp,
+            );
+            fill_border(dst_data, dst.width, dst.height);
+        }
+    }
+    Ok(lv)
+}
+
 impl<'a> Pyramid<'a> {
     /// The f32 elements a pyramid of `levels` levels over a `width × height` image needs:
     /// the levels above 0 with their borders (about a third of the image), plus two rows
@@ -246,41 +291,7 @@ impl<'a> Pyramid<'a> {
         levels: usize,
         buffer: &'a mut [f32],
     ) -> Result<Pyramid<'a>, KltError> {
-        let (lv, total) = layout(image.width(), image.height(), levels)?;
-        if buffer.len() < total {
-            return Err(KltError::BufferTooSmall {
-                needed: total,
-                got: buffer.len(),
-            });
-        }
-        if levels > 1 {
-            let top = lv[levels - 1];
-            let (levels_data, tmp) = buffer.split_at_mut(top.offset + top.len());
-            let l1 = lv[1];
-            let level1 = &mut levels_data[..l1.len()];
-            T::decimate(image, level1, l1.width, l1.height, tmp);
-            fill_border(level1, l1.width, l1.height);
-            for l in 2..levels {
-                let (src, dst) = (lv[l - 1], lv[l]);
-                let (below, above) = levels_data.split_at_mut(dst.offset);
-                let src_data = &below[src.offset..src.offset + src.len()];
-                let dst_data = &mut above[..dst.len()];
-                let ss = src.stride();
-                let row = |y: usize| {
-                    let at = (y + PAD) * ss + PAD;
-                    src_data.get(at..at + src.width)
-                };
-                pyr_down(
-                    row,
-                    (src.width, src.height),
-                    dst_data,
-                    dst.width,
-                    dst.height,
-                    tmp,
-                );
-                fill_border(dst_data, dst.width, dst.height);
-            }
-        }
+        let lv = build_levels(image, levels, buffer)?;
         Ok(Pyramid {
             source: T::source(*image),
             data: buffer,
@@ -424,10 +435,15 @@ impl<B: AsRef<[f32]> + AsMut<[f32]>> PyramidBuffer<B> {
                 }
             }
         }
-        let view = ImageView::new(&*copy, w, h, w).map_err(KltError::Image)?;
-        let p = Pyramid::build(&view, levels, rest)?;
-        self.built = Some((p.levels, p.count));
-        Ok(p)
+        // The levels from the image itself: u8 input keeps its integer decimation.
+        let lv = build_levels(image, levels, rest)?;
+        self.built = Some((lv, levels));
+        Ok(Pyramid {
+            source: Source::F32(ImageView::new(&*copy, w, h, w).map_err(KltError::Image)?),
+            data: rest,
+            levels: lv,
+            count: levels,
+        })
     }
 
     /// The pyramid last built, or `None` before a build (or after a failed one).
