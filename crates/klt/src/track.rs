@@ -92,7 +92,9 @@ pub enum Motion {
     /// The window translates (the classic tracker; fastest).
     Translation,
     /// The window deforms affinely, x′ = p + d + (I + A)(x − p): follows rotation,
-    /// scale and shear of the patch (Shi & Tomasi 1994).
+    /// scale and shear of the patch (Shi & Tomasi 1994). A window grown to about one and a
+    /// half times its side on level 0 (21 × 21; less for wider ones) is no longer
+    /// followed: its iterations stop and the point is [`Status::LargeResidual`].
     Affine,
 }
 
@@ -1095,7 +1097,8 @@ fn corner_pixel(corner: [f32; 2], reach: isize) -> [isize; 2] {
 /// The level-0 pixels [`sample_window`] reads at centre `q` (padded pixels) under the
 /// state's deformation, bicubic taps included: the top-left pixel and the size of their
 /// bounding rectangle, `None` for a deformation that spreads the window over more than
-/// four times its side (no copy holds it).
+/// four times its side (far beyond what a copy holds: [`Level0Patch::cover`] refuses
+/// what does not fit).
 fn window_reach(q: [f32; 2], s: &State, n: usize) -> Option<([isize; 2], [usize; 2])> {
     let half = (n / 2) as f32;
     // The last column sampled is the padded row's (the translated window's resampling
