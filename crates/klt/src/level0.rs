@@ -63,7 +63,13 @@ impl<const N: usize> Level0Patch<N> {
         if !covered {
             self.clear();
             // The widest margin up to `margin` that fits.
-            let fits = |m: usize| (w + 2 * m).checked_mul(h + 2 * m).is_some_and(|a| a <= N);
+            let grown = |v: usize, m: usize| v.checked_add(2 * m);
+            let fits = |m: usize| {
+                let area = grown(w, m)
+                    .zip(grown(h, m))
+                    .and_then(|(a, b)| a.checked_mul(b));
+                area.is_some_and(|a| a <= N)
+            };
             let m = (0..=margin).rev().find(|&m| fits(m))?;
             // No margin below padded 0 unless the rectangle starts there: a window's
             // coordinates in the copy, (x, y) − its top-left, are then exact.
@@ -72,13 +78,8 @@ impl<const N: usize> Level0Patch<N> {
             let (cw, ch) = (w + m + bx as usize, h + m + by as usize);
             let (px, py) = (x - bx, y - by);
             let pad = PAD as isize;
-            if !source.copy_rect(
-                px.checked_sub(pad)?,
-                py.checked_sub(pad)?,
-                cw,
-                ch,
-                &mut self.buf,
-            ) {
+            let at = [px.checked_sub(pad)?, py.checked_sub(pad)?];
+            if !source.copy_rect(at, [cw, ch], &mut self.buf) {
                 return None;
             }
             (self.x, self.y, self.w, self.h) = (px, py, cw, ch);

@@ -58,22 +58,15 @@ impl Source<'_> {
         }
     }
 
-    /// Copies the `w × h` rectangle whose top-left pixel is (x, y), which may reach past
-    /// the image on any side, into `out` (row stride `w`) as f32, the edge pixels
-    /// repeated beyond the image as the levels above repeat theirs in their borders.
-    /// Returns false, writing nothing, when `out` is shorter than `w × h`.
-    pub(crate) fn copy_rect(
-        &self,
-        x: isize,
-        y: isize,
-        w: usize,
-        h: usize,
-        out: &mut [f32],
-    ) -> bool {
+    /// Copies the `w × h` rectangle (`size`) whose top-left pixel is `corner` = (x, y),
+    /// which may reach past the image on any side, into `out` (row stride `w`) as f32, the
+    /// edge pixels repeated beyond the image as the levels above repeat theirs in their
+    /// borders. Returns false, writing nothing, when `out` is shorter than `w × h`.
+    pub(crate) fn copy_rect(&self, corner: [isize; 2], size: [usize; 2], out: &mut [f32]) -> bool {
         match self {
-            Source::U8(v) => copy_rect(v, x, y, w, h, out),
-            Source::U16(v) => copy_rect(v, x, y, w, h, out),
-            Source::F32(v) => copy_rect(v, x, y, w, h, out),
+            Source::U8(v) => copy_rect(v, corner, size, out),
+            Source::U16(v) => copy_rect(v, corner, size, out),
+            Source::F32(v) => copy_rect(v, corner, size, out),
         }
     }
 }
@@ -81,10 +74,8 @@ impl Source<'_> {
 /// [`Source::copy_rect`] for one pixel type.
 fn copy_rect<T: Copy + Into<f32>>(
     img: &ImageView<'_, T>,
-    x: isize,
-    y: isize,
-    w: usize,
-    h: usize,
+    [x, y]: [isize; 2],
+    [w, h]: [usize; 2],
     out: &mut [f32],
 ) -> bool {
     let Some(out) = w.checked_mul(h).and_then(|n| out.get_mut(..n)) else {
@@ -718,8 +709,9 @@ mod tests {
 
     #[test]
     fn level_one_is_the_binomial_kernel_at_the_even_pixels_with_the_edge_repeated() {
-        // Against the 5 × 5 kernel applied pixel by pixel in f64, on u8, u16 and f32
-        // input of odd and even sizes.
+        // Against the 5 × 5 kernel applied pixel by pixel in f64, on u16 input of odd and
+        // even sizes: exactly (every sum of these integers is exact in f32, and the
+        // division is by a power of two).
         for (w, h) in [(9usize, 7usize), (12, 10), (1, 5), (6, 1)] {
             let img: Vec<u16> = (0..w * h).map(|i| (i * 613 % 4099) as u16).collect();
             let at = |x: isize, y: isize| {
@@ -749,7 +741,7 @@ mod tests {
             for y in 0..l1.height() {
                 for x in 0..l1.width() {
                     let got = f64::from(l1.get(x, y).unwrap());
-                    assert!((got - want(x, y)).abs() < 1e-3, "{w}x{h} ({x}, {y}): {got}");
+                    assert_eq!(got, want(x, y), "{w}x{h} ({x}, {y})");
                 }
             }
         }
@@ -769,6 +761,9 @@ mod tests {
         let mut buf = vec![0.0; n];
         let p = Pyramid::build(&view, 3, &mut buf).unwrap();
         assert!(p.level(0).is_none());
+        assert_eq!(p.source().size(), (w, h));
+        // The ensure-no-std link check's 32 × 32, two-level pyramids fit its buffers.
+        assert!(Pyramid::buffer_len(32, 32, 2).unwrap() <= 4096);
         let Source::U8(source) = p.source() else {
             panic!("u8 input is a u8 source");
         };
@@ -795,7 +790,7 @@ mod tests {
         ];
         for (x, y, rw, rh) in rects {
             let mut out = vec![f32::NAN; rw * rh];
-            assert!(source.copy_rect(x, y, rw, rh, &mut out));
+            assert!(source.copy_rect([x, y], [rw, rh], &mut out));
             for r in 0..rh {
                 for c in 0..rw {
                     let want = f32::from(view.get_clamped(x + c as isize, y + r as isize));
@@ -804,7 +799,7 @@ mod tests {
             }
         }
         let mut short = [0.0f32; 5];
-        assert!(!source.copy_rect(0, 0, 3, 2, &mut short));
+        assert!(!source.copy_rect([0, 0], [3, 2], &mut short));
         assert_eq!(short, [0.0; 5]);
     }
 
