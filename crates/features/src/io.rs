@@ -1,6 +1,9 @@
 //! 8-bit grey image files (std feature): binary and ASCII PGM (P5, P2; maxval ≤ 255) read
 //! and written here, PNG (grey, grey+alpha, RGB, RGBA, palette; 8 or 16 bits, converted
-//! to 8-bit luma Y = 0.299 R + 0.587 G + 0.114 B) through the `png` crate.
+//! to 8-bit luma Y = 0.299 R + 0.587 G + 0.114 B) through the `png` crate, and JPEG
+//! (baseline and progressive, grey or colour, decoded to luma) through `zune-jpeg`.
+//! [`read_image`] converts 16-bit PNG down; [`read_image_8bit`], for recordings whose
+//! frames must be the camera's 8-bit output, refuses it.
 
 use crate::{ImageError, ImageView};
 use std::fmt;
@@ -34,7 +37,7 @@ impl GrayImage {
 pub enum IoError {
     /// The file could not be opened, read or written.
     Io(std::io::Error),
-    /// Not a PGM / PNG file this reader understands, or a malformed header.
+    /// Not a PGM / PNG / JPEG file this reader understands, or a malformed header.
     BadHeader,
     /// A valid file of an unsupported kind (maxval above 255, PNG bit depths below 8…).
     Unsupported,
@@ -44,17 +47,23 @@ pub enum IoError {
     BadSize,
     /// The PNG decoder or encoder failed.
     Png(String),
+    /// The JPEG decoder failed.
+    Jpeg(String),
+    /// A 16-bit image where 8 bits are required ([`read_image_8bit`]).
+    SixteenBit,
 }
 
 impl fmt::Display for IoError {
     fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
         match self {
             IoError::Io(e) => write!(f, "I/O error: {e}"),
-            IoError::BadHeader => write!(f, "not a PGM or PNG file, or a malformed header"),
+            IoError::BadHeader => write!(f, "not a PGM, PNG or JPEG file, or a malformed header"),
             IoError::Unsupported => write!(f, "unsupported image format variant"),
             IoError::Truncated => write!(f, "pixel data ends early"),
             IoError::BadSize => write!(f, "image size is zero or too large"),
             IoError::Png(e) => write!(f, "PNG: {e}"),
+            IoError::Jpeg(e) => write!(f, "JPEG: {e}"),
+            IoError::SixteenBit => write!(f, "16-bit image: 8-bit frames are required"),
         }
     }
 }
@@ -243,17 +252,86 @@ pub fn encode_png(image: &ImageView<'_, u8>) -> Result<Vec<u8>, IoError> {
     Ok(out)
 }
 
-/// Reads a PGM or PNG file (by its magic bytes).
+/// Decodes a JPEG (baseline or progressive; grey, YCbCr, CMYK) to 8-bit luma.
+///
+/// # Errors
+/// [`IoError::Jpeg`] from the decoder, [`IoError::BadSize`].
+pub fn decode_jpeg(bytes: &[u8]) -> Result<GrayImage, IoError> {
+    use zune_core::bytestream::ZCursor;
+    use zune_core::colorspace::ColorSpace;
+    use zune_core::options::DecoderOptions;
+    let options = DecoderOptions::default()
+        .jpeg_set_out_colorspace(ColorSpace::Luma)
+        .set_max_width(1 << 16)
+        .set_max_height(1 << 16);
+    let mut decoder = zune_jpeg::JpegDecoder::new_with_options(ZCursor::new(bytes), options);
+    decoder
+        .decode_headers()
+        .map_err(|e| IoError::Jpeg(format!("{e:?}")))?;
+    let info = decoder.info().ok_or(IoError::BadHeader)?;
+    let (width, height) = (usize::from(info.width), usize::from(info.height));
+    let n = size(width, height)?;
+    let pixels = decoder
+        .decode()
+        .map_err(|e| IoError::Jpeg(format!("{e:?}")))?;
+    if pixels.len() != n {
+        return Err(IoError::Jpeg(format!(
+            "{} samples decoded for {width} × {height}",
+            pixels.len()
+        )));
+    }
+    Ok(GrayImage {
+        pixels,
+        width,
+        height,
+    })
+}
+
+/// Whether `bytes` start like a JPEG file (SOI marker then another marker).
+fn is_jpeg(bytes: &[u8]) -> bool {
+    bytes.len() >= 3 && bytes[0] == 0xFF && bytes[1] == 0xD8 && bytes[2] == 0xFF
+}
+
+/// Bit depth of a PNG's IHDR chunk (byte 24), `None` for a file too short to hold it.
+fn png_bit_depth(bytes: &[u8]) -> Option<u8> {
+    bytes.get(24).copied()
+}
+
+/// Decodes a PGM, PNG or JPEG from bytes, recognised by their magic bytes.
+///
+/// # Errors
+/// [`IoError`].
+pub fn decode_image(bytes: &[u8]) -> Result<GrayImage, IoError> {
+    if bytes.starts_with(b"\x89PNG") {
+        decode_png(bytes)
+    } else if is_jpeg(bytes) {
+        decode_jpeg(bytes)
+    } else if bytes.starts_with(b"P5") || bytes.starts_with(b"P2") {
+        decode_pgm(bytes)
+    } else {
+        Err(IoError::BadHeader)
+    }
+}
+
+/// Reads a PGM, PNG or JPEG file (by its magic bytes).
 ///
 /// # Errors
 /// [`IoError`].
 pub fn read_image(path: &Path) -> Result<GrayImage, IoError> {
+    decode_image(&std::fs::read(path)?)
+}
+
+/// Reads an 8-bit PNG, JPEG or PGM file as [`read_image`] does, but refuses a 16-bit PNG
+/// ([`IoError::SixteenBit`]) instead of converting it.
+///
+/// # Errors
+/// [`IoError`].
+pub fn read_image_8bit(path: &Path) -> Result<GrayImage, IoError> {
     let bytes = std::fs::read(path)?;
-    if bytes.starts_with(b"\x89PNG") {
-        decode_png(&bytes)
-    } else {
-        decode_pgm(&bytes)
+    if bytes.starts_with(b"\x89PNG") && png_bit_depth(&bytes) == Some(16) {
+        return Err(IoError::SixteenBit);
     }
+    decode_image(&bytes)
 }
 
 /// Writes a PGM (extension `.pgm`) or PNG (anything else) file.

@@ -1,7 +1,11 @@
-//! PGM and PNG round trips and malformed files (std feature).
+//! PGM and PNG round trips, JPEG against OpenCV's decoder, and malformed files (std
+//! feature).
 #![cfg(feature = "std")]
 
-use relais_features::io::{decode_pgm, decode_png, encode_pgm, encode_png, IoError};
+use relais_features::io::{
+    decode_image, decode_jpeg, decode_pgm, decode_png, encode_pgm, encode_png, read_image,
+    read_image_8bit, IoError,
+};
 use relais_features::ImageView;
 use relais_test_support::texture;
 
@@ -51,4 +55,57 @@ fn malformed_files_are_errors() {
         decode_png(b"\x89PNG\r\n\x1a\nnot really"),
         Err(IoError::Png(_))
     ));
+}
+
+fn jpeg_fixture(name: &str) -> std::path::PathBuf {
+    std::path::Path::new(env!("CARGO_MANIFEST_DIR"))
+        .join("../../fixtures/features/jpeg")
+        .join(name)
+}
+
+#[test]
+fn jpeg_luma_matches_libjpeg_within_two_grey_levels() {
+    // OpenCV's libjpeg and zune-jpeg use different IDCTs and colour conversions: the
+    // decoded luma agrees to a couple of grey levels, and on average to a fraction of one.
+    for name in ["grey", "colour", "progressive"] {
+        let ours = read_image(&jpeg_fixture(&format!("{name}.jpg"))).unwrap();
+        let theirs = read_image(&jpeg_fixture(&format!("{name}.pgm"))).unwrap();
+        assert_eq!((ours.width, ours.height), (61, 43), "{name}");
+        assert_eq!((theirs.width, theirs.height), (61, 43), "{name}");
+        let diffs: Vec<i32> = ours
+            .pixels
+            .iter()
+            .zip(&theirs.pixels)
+            .map(|(a, b)| (i32::from(*a) - i32::from(*b)).abs())
+            .collect();
+        let max = diffs.iter().copied().max().unwrap();
+        let mean = diffs.iter().sum::<i32>() as f64 / diffs.len() as f64;
+        assert!(max <= 2 && mean < 0.5, "{name}: max {max}, mean {mean}");
+    }
+}
+
+#[test]
+fn sixteen_bit_png_is_refused_by_the_8_bit_reader_only() {
+    let path = jpeg_fixture("sixteen.png");
+    assert!(matches!(read_image_8bit(&path), Err(IoError::SixteenBit)));
+    let converted = read_image(&path).unwrap();
+    assert_eq!((converted.width, converted.height), (61, 43));
+    // The 8-bit reader takes 8-bit files of every kind.
+    assert!(read_image_8bit(&jpeg_fixture("grey.jpg")).is_ok());
+    assert!(read_image_8bit(&jpeg_fixture("grey.pgm")).is_ok());
+}
+
+#[test]
+fn truncated_or_foreign_bytes_are_errors_not_panics() {
+    let jpeg = std::fs::read(jpeg_fixture("colour.jpg")).unwrap();
+    for cut in [3, 20, 200, jpeg.len() / 2, jpeg.len() - 2] {
+        // A cut stream may decode with grey blocks or fail; it never panics.
+        let _ = decode_jpeg(&jpeg[..cut]);
+    }
+    assert!(decode_jpeg(b"\xFF\xD8\xFF").is_err());
+    assert!(matches!(
+        decode_image(b"GIF89a...."),
+        Err(IoError::BadHeader)
+    ));
+    assert!(matches!(decode_image(b""), Err(IoError::BadHeader)));
 }

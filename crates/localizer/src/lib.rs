@@ -9,8 +9,12 @@
 
 mod config;
 mod ekf;
+pub mod locate;
+pub mod model_build;
 mod pipeline;
 mod sensors;
+pub mod surf_features;
+pub mod triangulate;
 mod vision;
 
 pub use config::{Calibration, ModelPoint, Settings};

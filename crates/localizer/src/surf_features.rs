@@ -1,0 +1,121 @@
+//! SURF keypoints with their descriptors over a whole image: what model building and
+//! single-image localisation describe a view by.
+
+use relais_features::surf::{describe, detect, Descriptor, SurfConfig, DESCRIPTOR_LEN};
+use relais_features::{ImageError, ImageView, IntegralImage};
+
+/// Most keypoints one view is described by (the strongest are kept).
+pub const MAX_VIEW_FEATURES: usize = 4096;
+
+/// A SURF keypoint of a view with its descriptor.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Feature {
+    /// Pixel, px (sub-pixel).
+    pub px: [f32; 2],
+    /// SURF scale (σ of the approximated Gaussian), px.
+    pub scale: f32,
+    /// Dominant orientation, radians (0 when upright).
+    pub angle: f32,
+    /// Sign of the Laplacian: dark blob on bright (`true`) or the reverse; features of
+    /// different signs never match.
+    pub dark_blob: bool,
+    /// The 64-D descriptor.
+    pub descriptor: Descriptor,
+}
+
+/// Settings of [`view_features`].
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct FeatureConfig {
+    /// The detector (default: Hessian threshold 300, upright, 4 octaves of 4 sizes).
+    /// Upright descriptors assume the camera's roll stays within about ±15° of the model
+    /// views' (hand-held and tripod views of buildings); they are more distinctive and
+    /// faster than oriented ones, and beyond that roll the result is "no pose", not a
+    /// wrong one. Set `surf.upright = false` for rolled cameras.
+    pub surf: SurfConfig,
+    /// Strongest keypoints kept (default 1500, at most [`MAX_VIEW_FEATURES`]).
+    pub max_features: usize,
+}
+
+impl Default for FeatureConfig {
+    fn default() -> Self {
+        FeatureConfig {
+            surf: SurfConfig::default()
+                .with_threshold(300.0)
+                .with_upright(true),
+            max_features: 1500,
+        }
+    }
+}
+
+/// The strongest SURF keypoints of `image` with their descriptors.
+///
+/// # Errors
+/// [`ImageError`] for an image too small for the detector or an invalid configuration.
+pub fn view_features(
+    image: &ImageView<'_, u8>,
+    config: &FeatureConfig,
+) -> Result<Vec<Feature>, ImageError> {
+    let (w, h) = (image.width(), image.height());
+    let mut table = vec![0u32; IntegralImage::buffer_len(w, h)];
+    let ii = IntegralImage::compute(image, &mut table)?;
+    let mut buffer = vec![0.0f32; config.surf.buffer_len(w, h)];
+    let keypoints = detect::<MAX_VIEW_FEATURES>(&ii, &config.surf, &mut buffer)?;
+    Ok(keypoints
+        .iter()
+        .take(config.max_features.min(MAX_VIEW_FEATURES))
+        .map(|k| Feature {
+            px: [k.x, k.y],
+            scale: k.scale,
+            angle: k.angle,
+            dark_blob: k.dark_blob,
+            descriptor: describe(&ii, k),
+        })
+        .collect())
+}
+
+/// Squared Euclidean distance between descriptors, summed in eight independent lanes
+/// (vectorised; the order of the additions differs from [`Descriptor::distance2`] in the
+/// last bits).
+#[inline]
+pub fn distance2(a: &Descriptor, b: &Descriptor) -> f32 {
+    let mut acc = [0.0f32; 8];
+    for k in 0..DESCRIPTOR_LEN / 8 {
+        for (l, s) in acc.iter_mut().enumerate() {
+            let d = a.0[k * 8 + l] - b.0[k * 8 + l];
+            *s += d * d;
+        }
+    }
+    acc.iter().sum()
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn the_lane_distance_is_the_distance() {
+        let mut a = Descriptor([0.0; DESCRIPTOR_LEN]);
+        let mut b = Descriptor([0.0; DESCRIPTOR_LEN]);
+        for i in 0..DESCRIPTOR_LEN {
+            a.0[i] = (i as f32 * 0.37).sin() * 0.2;
+            b.0[i] = (i as f32 * 0.11).cos() * 0.2;
+        }
+        let exact = a.distance2(&b);
+        assert!((distance2(&a, &b) - exact).abs() <= 1e-6 * exact);
+        assert_eq!(distance2(&a, &a), 0.0);
+    }
+
+    #[test]
+    fn a_uniform_image_has_no_features_and_a_tiny_one_is_refused() {
+        let pixels = vec![128u8; 200 * 150];
+        let image = ImageView::new(&pixels, 200, 150, 200).unwrap();
+        assert!(view_features(&image, &FeatureConfig::default())
+            .unwrap()
+            .is_empty());
+        let tiny = ImageView::new(&pixels[..4], 2, 2, 2).unwrap();
+        // Either refused or empty, never a panic.
+        if let Ok(f) = view_features(&tiny, &FeatureConfig::default()) {
+            assert!(f.is_empty());
+        }
+    }
+}
