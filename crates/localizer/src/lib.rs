@@ -11,6 +11,7 @@ mod config;
 mod ekf;
 pub mod locate;
 pub mod model_build;
+pub mod model_file;
 mod pipeline;
 mod sensors;
 pub mod surf_features;

@@ -263,6 +263,106 @@ fn refine_positions(
     out
 }
 
+/// A planar face of the model: a polygon, W m (three vertices at least, in one plane).
+pub type Face = [Vector3<f64>];
+
+/// Largest angle between a face's normal and the ray that meets it, degrees: beyond it
+/// the feature lies on a surface seen so obliquely that its depth is unreliable.
+const MAX_INCIDENCE_DEG: f64 = 75.0;
+
+/// Model points from one posed view and the model's planar faces (thesis §2.6): each
+/// feature's ray meets the nearest face in front of the camera; the point is kept where
+/// that face is seen at less than 75° of incidence. Assumes the faces are the surfaces the
+/// features lie on (a wall's windows and ornaments within a few centimetres of its plane).
+///
+/// # Errors
+/// [`BuildError`] for an image of the wrong size, no face, or invalid settings.
+pub fn build_from_faces(
+    camera: &Camera,
+    view: &PosedView<'_>,
+    faces: &[Vec<Vector3<f64>>],
+    config: &BuildConfig,
+) -> Result<Vec<BuiltPoint>, BuildError> {
+    if faces.is_empty() {
+        return Err(BuildError::TooFewViews);
+    }
+    if view.image.width() != camera.width() as usize
+        || view.image.height() != camera.height() as usize
+    {
+        return Err(BuildError::ImageSize { view: 0 });
+    }
+    let features = view_features(&view.image, &config.features)
+        .map_err(|_| BuildError::Features { view: 0 })?;
+    let centre = view.pose.camera_centre();
+    let r_wc = view.pose.r_cw.inverse();
+    Ok(features
+        .iter()
+        .filter_map(|f| {
+            let n = camera
+                .undistort(&Vector2::new(f64::from(f.px[0]), f64::from(f.px[1])))
+                .ok()?;
+            let dir = (r_wc * Vector3::new(n.x, n.y, 1.0)).normalize();
+            let p_w = nearest_face_hit(&centre, &dir, faces)?;
+            Some(BuiltPoint {
+                p_w,
+                observations: vec![Observation {
+                    view: 0,
+                    feature: *f,
+                }],
+            })
+        })
+        .collect())
+}
+
+/// The nearest point where the ray from `origin` along `dir` (unit) meets a face, if that
+/// face is met at less than [`MAX_INCIDENCE_DEG`].
+fn nearest_face_hit(
+    origin: &Vector3<f64>,
+    dir: &Vector3<f64>,
+    faces: &[Vec<Vector3<f64>>],
+) -> Option<Vector3<f64>> {
+    let mut best: Option<(f64, Vector3<f64>, f64)> = None;
+    for face in faces {
+        if face.len() < 3 {
+            continue;
+        }
+        // Newell's normal: robust for any planar polygon.
+        let mut normal = Vector3::zeros();
+        for (i, a) in face.iter().enumerate() {
+            let b = face[(i + 1) % face.len()];
+            normal += a.cross(&b);
+        }
+        let Some(normal) = normal.try_normalize(1e-12) else {
+            continue;
+        };
+        let denom = normal.dot(dir);
+        if denom.abs() < 1e-9 {
+            continue;
+        }
+        let t = normal.dot(&(face[0] - origin)) / denom;
+        if !(t > 0.0) || best.is_some_and(|b| t >= b.0) {
+            continue;
+        }
+        let hit = origin + dir * t;
+        if inside_polygon(face, &normal, &hit) {
+            best = Some((t, hit, denom.abs()));
+        }
+    }
+    let (_, hit, cos) = best?;
+    (cos >= MAX_INCIDENCE_DEG.to_radians().cos()).then_some(hit)
+}
+
+/// Whether `p` (on the polygon's plane) lies inside it: the winding of `p` around the
+/// polygon's vertices projected along `normal`.
+fn inside_polygon(face: &[Vector3<f64>], normal: &Vector3<f64>, p: &Vector3<f64>) -> bool {
+    let mut angle = 0.0;
+    for (i, a) in face.iter().enumerate() {
+        let (u, v) = (a - p, face[(i + 1) % face.len()] - p);
+        angle += u.cross(&v).dot(normal).atan2(u.dot(&v));
+    }
+    angle.abs() > core::f64::consts::PI
+}
+
 /// The essential matrix E with x_bᵀ E x_a = 0 for normalised coordinates of views a, b.
 fn essential(a: &Pose, b: &Pose) -> Matrix3<f64> {
     let r_ab = b.r_cw * a.r_cw.inverse();
@@ -464,6 +564,40 @@ mod tests {
         let l = essential(&a, &b) * Vector3::new(xa.x, xa.y, 1.0);
         assert!(line_distance(&l, &xb) < 1e-12);
         assert!(line_distance(&l, &(xb + Vector2::new(0.0, 0.01))) > 1e-3);
+    }
+
+    #[test]
+    fn a_ray_meets_the_nearest_face_in_front_and_not_a_grazing_one() {
+        let square = |x: f64| {
+            vec![
+                Vector3::new(x, -1.0, -1.0),
+                Vector3::new(x, 1.0, -1.0),
+                Vector3::new(x, 1.0, 1.0),
+                Vector3::new(x, -1.0, 1.0),
+            ]
+        };
+        let faces = vec![square(5.0), square(3.0), square(-2.0)];
+        let origin = Vector3::zeros();
+        let hit = nearest_face_hit(&origin, &Vector3::x(), &faces).unwrap();
+        assert!((hit - Vector3::new(3.0, 0.0, 0.0)).norm() < 1e-12);
+        // Outside every polygon.
+        assert!(nearest_face_hit(
+            &origin,
+            &Vector3::new(1.0, 0.9, 0.0).normalize(),
+            &faces[1..2]
+        )
+        .is_none());
+        // 80° of incidence: refused.
+        let grazing = Vector3::new(80f64.to_radians().cos(), 0.0, 80f64.to_radians().sin());
+        let far = vec![vec![
+            Vector3::new(1.0, -1.0, -100.0),
+            Vector3::new(1.0, 1.0, -100.0),
+            Vector3::new(1.0, 1.0, 100.0),
+            Vector3::new(1.0, -1.0, 100.0),
+        ]];
+        assert!(nearest_face_hit(&origin, &grazing, &far).is_none());
+        let steep = Vector3::new(60f64.to_radians().cos(), 0.0, 60f64.to_radians().sin());
+        assert!(nearest_face_hit(&origin, &steep, &far).is_some());
     }
 
     #[test]

@@ -3,8 +3,10 @@
 //! process. The binary (`src/main.rs`) adds the argument parsing and the files.
 
 pub mod calib;
+pub mod files;
 pub mod gp;
 mod lines;
+pub mod model;
 pub mod mti;
 pub mod nmea;
 pub mod replay;

@@ -2,6 +2,7 @@
 
 mod features;
 mod geo;
+mod model_cmd;
 mod pose;
 mod replay_cmd;
 mod sim;
@@ -26,6 +27,12 @@ enum Command {
     /// Keypoints (Harris, SURF) and robust image-to-image homographies.
     #[command(subcommand)]
     Features(features::FeaturesCommand),
+    /// Models of real buildings from posed views (triangulated, or on the wireframe's faces).
+    #[command(subcommand)]
+    Model(model_cmd::ModelCommand),
+    /// The pose of an image from scratch against a model (or near a prior pose); never a
+    /// pose without conclusive support: "no pose: <why>" instead.
+    Locate(model_cmd::LocateArgs),
     /// Camera pose from 2D/3D matches (Orthogonal Iteration, P3P + MSAC with outliers).
     #[command(subcommand)]
     Pose(pose::PoseCommand),
@@ -57,6 +64,8 @@ fn main() -> ExitCode {
     match cli.command {
         Command::Geo(args) => geo::run(&args),
         Command::Pose(command) => pose::run(&command),
+        Command::Model(command) => model_cmd::run_model(&command),
+        Command::Locate(args) => model_cmd::run_locate(&args),
         Command::Features(command) => features::run(&command),
         Command::Track(args) => track::run(&args),
         Command::Gp(command) => gp::run(&command),
