@@ -26,7 +26,7 @@ use relais_pose_oi::{solve_robust, Pose, RobustConfig, RobustSolution};
 use relais_ransac::SplitMix64;
 use std::fmt;
 
-use crate::surf_features::{distance2, view_features, Feature, FeatureConfig};
+use crate::surf_features::{distance2, distance2_below, view_features, Feature, FeatureConfig};
 
 /// A reference feature of a model point (from one view it was seen in).
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -62,7 +62,9 @@ pub struct Prior {
 /// Settings of [`Locator`].
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct LocateConfig {
-    /// Features of the image.
+    /// Features of the image (default: [`FeatureConfig::default`] with at most 1200, the
+    /// strongest; more cost time in description and matching and gained no view on the
+    /// Strecha scenes, docs/benchmarks.md).
     pub features: FeatureConfig,
     /// Lowe's ratio between the nearest and the second-nearest model point (default 0.8).
     pub ratio: f32,
@@ -101,7 +103,10 @@ pub struct LocateConfig {
 impl Default for LocateConfig {
     fn default() -> Self {
         LocateConfig {
-            features: FeatureConfig::default(),
+            features: FeatureConfig {
+                max_features: 1200,
+                ..FeatureConfig::default()
+            },
             ratio: 0.8,
             ransac_px: 4.0,
             confidence: 0.999,
@@ -128,8 +133,11 @@ pub struct Located {
     pub inliers: Vec<(usize, Vector2<f64>)>,
     /// Descriptor matches the first pass found.
     pub matches: usize,
-    /// Inliers of the best different pose among the remaining matches.
+    /// Inliers of the best different pose among the descriptor matches the pose does not
+    /// explain (compare with the first pass's inliers, not [`Located::inliers`]).
     pub runner_up: usize,
+    /// Inliers of the first pass, among the descriptor matches alone.
+    pub first_inliers: usize,
     /// Square root of the inliers' bounding-box share of the image.
     pub spread: f64,
     /// Reprojection RMS over the inliers, pixels.
@@ -285,8 +293,16 @@ impl fmt::Display for LocateError {
 
 impl std::error::Error for LocateError {}
 
-/// Inliers as (model point, pixel).
-type Inliers = Vec<(usize, Vector2<f64>)>;
+/// Inliers as (model point, pixel, SURF scale of the image feature).
+type Inliers = Vec<(usize, Vector2<f64>, f32)>;
+
+/// σ of a feature's position per unit of SURF scale, pixels ([`Locator::refine_weighted`];
+/// only the ratios between features matter to the estimate, and Huber's bound below).
+const SIGMA_PER_SCALE: f64 = 0.5;
+/// Huber's bound on a normalised residual.
+const HUBER: f64 = 2.0;
+/// Gauss–Newton steps of the weighted refinement.
+const REFINE_ITERATIONS: usize = 5;
 
 /// Guided passes at most.
 const GUIDED_ROUNDS: usize = 3;
@@ -305,6 +321,9 @@ pub struct Locator {
     camera: Camera,
     model: LocateModel,
     config: LocateConfig,
+    /// The model's features split by the sign of their Laplacian (bright blobs, dark
+    /// blobs), as (point, descriptor): features of different signs never match.
+    by_sign: [Vec<(usize, Descriptor)>; 2],
 }
 
 impl Locator {
@@ -351,10 +370,15 @@ impl Locator {
         if !valid {
             return Err(LocateError::InvalidConfig);
         }
+        let mut by_sign: [Vec<(usize, Descriptor)>; 2] = [Vec::new(), Vec::new()];
+        for f in &model.features {
+            by_sign[usize::from(f.dark_blob)].push((f.point, f.descriptor));
+        }
         Ok(Locator {
             camera,
             model,
             config,
+            by_sign,
         })
     }
 
@@ -439,12 +463,12 @@ impl Locator {
                 evidence: evidence.len(),
             }));
         }
+        let solution = self.refine_weighted(solution, &inliers);
         self.judge(
             &features,
             &candidates,
-            solution,
+            (&first, solution),
             inliers,
-            first.ransac_iterations,
             prior,
             &mut rng,
         )
@@ -459,25 +483,26 @@ impl Locator {
         let mut best_for_point: Vec<Option<Candidate>> = vec![None; self.model.points.len()];
         for (q, f) in features.iter().enumerate() {
             let (mut best, mut best_d, mut second) = (usize::MAX, f32::INFINITY, f32::INFINITY);
-            for m in &self.model.features {
-                if m.dark_blob != f.dark_blob {
-                    continue;
-                }
+            for (point, descriptor) in &self.by_sign[usize::from(f.dark_blob)] {
+                let point = *point;
                 if let Some((proj, radius)) = &allowed {
-                    let Some(p) = proj[m.point] else { continue };
+                    let Some(p) = proj[point] else { continue };
                     let d = (p - Vector2::new(f64::from(f.px[0]), f64::from(f.px[1]))).norm();
                     if d > *radius {
                         continue;
                     }
                 }
-                let d = distance2(&f.descriptor, &m.descriptor);
+                // Only distances below the second-nearest matter.
+                let Some(d) = distance2_below(&f.descriptor, descriptor, second) else {
+                    continue;
+                };
                 if d < best_d {
-                    if m.point != best {
+                    if point != best {
                         second = best_d;
                     }
                     best_d = d;
-                    best = m.point;
-                } else if d < second && m.point != best {
+                    best = point;
+                } else if d < second && point != best {
                     second = d;
                 }
             }
@@ -529,14 +554,14 @@ impl Locator {
         candidates: &[Candidate],
         rng: &mut SplitMix64,
     ) -> Option<(RobustSolution, Vec<bool>)> {
-        self.ransac_at(features, candidates, self.config.ransac_px, rng)
+        self.ransac_capped(features, candidates, self.config.max_iterations, rng)
     }
 
-    fn ransac_at(
+    fn ransac_capped(
         &self,
         features: &[Feature],
         candidates: &[Candidate],
-        threshold_px: f64,
+        max_iterations: usize,
         rng: &mut SplitMix64,
     ) -> Option<(RobustSolution, Vec<bool>)> {
         if candidates.len() < 4 {
@@ -553,8 +578,8 @@ impl Locator {
         let mut scratch = vec![Vector2::zeros(); points.len()];
         let mut mask = vec![false; points.len()];
         let mut config = RobustConfig::default()
-            .with_threshold_px(threshold_px)
-            .with_max_iterations(self.config.max_iterations);
+            .with_threshold_px(self.config.ransac_px)
+            .with_max_iterations(max_iterations.max(1));
         config.confidence = self.config.confidence;
         let solution = solve_robust(
             &self.camera,
@@ -622,7 +647,7 @@ impl Locator {
             }
         }
         let candidates = one_feature_one_point(best_for_point.into_iter().flatten().collect());
-        let (solution, mask) = self.ransac_at(features, &candidates, self.config.ransac_px, rng)?;
+        let (solution, mask) = self.ransac(features, &candidates, rng)?;
         let inliers = inlier_pairs(features, &candidates, &mask);
         Some((solution, inliers))
     }
@@ -633,9 +658,8 @@ impl Locator {
         &self,
         features: &[Feature],
         candidates: &[Candidate],
-        solution: RobustSolution,
-        inliers: Vec<(usize, Vector2<f64>)>,
-        iterations: usize,
+        (first, solution): (&RobustSolution, RobustSolution),
+        inliers: Inliers,
         prior: Option<&Prior>,
         rng: &mut SplitMix64,
     ) -> Result<Located, LocateError> {
@@ -656,10 +680,12 @@ impl Locator {
                 visible,
             }));
         }
-        let runner_up = self.runner_up(features, candidates, &pose, rng);
-        if runner_up as f64 > self.config.max_runner_up * inliers.len() as f64 {
+        // Like with like: the runner-up's support among the descriptor matches against the
+        // first pass's.
+        let runner_up = self.runner_up(features, candidates, &pose, first.inlier_count, rng);
+        if runner_up as f64 > self.config.max_runner_up * first.inlier_count as f64 {
             return Err(no_pose(NoPose::Ambiguous {
-                inliers: inliers.len(),
+                inliers: first.inlier_count,
                 runner_up,
             }));
         }
@@ -686,13 +712,79 @@ impl Locator {
         }
         Ok(Located {
             pose,
-            inliers,
+            inliers: inliers.iter().map(|(i, p, _)| (*i, *p)).collect(),
             matches: candidates.len(),
             runner_up,
             spread,
             rms_px,
-            iterations,
+            iterations: first.ransac_iterations,
+            first_inliers: first.inlier_count,
         })
+    }
+
+    /// The pose refined by Gauss–Newton on the inliers' pixel errors, each weighted by the
+    /// precision of its feature (σ ∝ the SURF scale: the detector samples octave o every
+    /// 2^o pixels and a blob's centre moves with the view more the larger it is), with
+    /// Huber's weights against the last outliers. The RMS reported stays unweighted.
+    fn refine_weighted(&self, solution: RobustSolution, inliers: &Inliers) -> RobustSolution {
+        use nalgebra::{Matrix6, Rotation3, Vector6};
+        let sigma = |scale: f32| f64::from(scale).max(1.0) * SIGMA_PER_SCALE;
+        let mut pose = solution.pose;
+        for _ in 0..REFINE_ITERATIONS {
+            let (mut h, mut g) = (Matrix6::<f64>::zeros(), Vector6::<f64>::zeros());
+            for (i, px, scale) in inliers {
+                let c = pose.transform(&self.model.points[*i]);
+                let Ok((q, j)) = self.camera.project_with_jacobian(&c) else {
+                    continue;
+                };
+                let s = sigma(*scale);
+                let r = (q - px) / s;
+                let huber = if r.norm() <= HUBER {
+                    1.0
+                } else {
+                    HUBER / r.norm()
+                };
+                // Left perturbation: c' = exp(ω) c + δt.
+                let mut jac = nalgebra::SMatrix::<f64, 2, 6>::zeros();
+                jac.fixed_view_mut::<2, 3>(0, 0)
+                    .copy_from(&(-(j * c.cross_matrix()) / s));
+                jac.fixed_view_mut::<2, 3>(0, 3).copy_from(&(j / s));
+                h += jac.transpose() * jac * huber;
+                g += jac.transpose() * r * huber;
+            }
+            let Some(step) = h.try_inverse().map(|hi| -(hi * g)) else {
+                break;
+            };
+            if !step.iter().all(|v| v.is_finite()) {
+                break;
+            }
+            let w = Rotation3::new(Vector3::new(step[0], step[1], step[2]));
+            pose = Pose::new(
+                w * pose.r_cw,
+                w * pose.t_cw + Vector3::new(step[3], step[4], step[5]),
+            );
+            if step.norm() < 1e-10 {
+                break;
+            }
+        }
+        let sse: f64 = inliers
+            .iter()
+            .filter_map(|(i, px, _)| {
+                let q = self
+                    .camera
+                    .project(&pose.transform(&self.model.points[*i]))
+                    .ok()?;
+                Some((q - px).norm_squared())
+            })
+            .sum();
+        let rms = (sse / inliers.len().max(1) as f64).sqrt();
+        if !(rms.is_finite() && rms <= 1.5 * solution.reprojection.rms_px) {
+            return solution;
+        }
+        let mut refined = solution;
+        refined.pose = pose;
+        refined.reprojection.rms_px = rms;
+        refined
     }
 
     /// Model points in front of the camera at `pose` that project inside the image.
@@ -740,6 +832,7 @@ impl Locator {
         features: &[Feature],
         candidates: &[Candidate],
         pose: &Pose,
+        inliers: usize,
         rng: &mut SplitMix64,
     ) -> usize {
         let threshold = 2.0 * self.config.ransac_px;
@@ -748,7 +841,25 @@ impl Locator {
             .copied()
             .filter(|c| self.explained(features, core::slice::from_ref(c), pose, threshold) == 0)
             .collect();
-        let Some((other, _)) = self.ransac(features, &rest, rng) else {
+        // A competitor worth refusing for has more than `needed` inliers: the samples that
+        // find such a consensus with the configured confidence, and no more.
+        let needed = (self.config.max_runner_up * inliers as f64).floor() as usize + 1;
+        if rest.len() < needed.max(4) {
+            return 0;
+        }
+        let w = needed as f64 / rest.len() as f64;
+        let samples = ((1.0 - self.config.confidence).ln() / (1.0 - w * w * w).ln()).ceil();
+        let samples = if samples.is_finite() {
+            samples as usize
+        } else {
+            self.config.max_iterations
+        };
+        let Some((other, _)) = self.ransac_capped(
+            features,
+            &rest,
+            samples.min(self.config.max_iterations),
+            rng,
+        ) else {
             return 0;
         };
         let depth = self
@@ -769,52 +880,6 @@ impl Locator {
     }
 }
 
-/// The pose's standard deviations from the inliers (Gauss–Newton covariance
-/// σ² (JᵀJ)⁻¹ with σ the residual RMS and J the pixel Jacobian with respect to a rotation
-/// of the camera about itself and a move of its centre): (orientation σ, degrees; position
-/// σ, metres), along the worst-determined direction of each.
-pub fn pose_sigmas(
-    camera: &Camera,
-    pose: &Pose,
-    inliers: &[(Vector3<f64>, Vector2<f64>)],
-) -> Option<(f64, f64)> {
-    use nalgebra::{Matrix6, Rotation3, Vector6};
-    if inliers.len() < 4 {
-        return None;
-    }
-    let centre = pose.camera_centre();
-    let project = |dr: &Vector3<f64>, dc: &Vector3<f64>, x: &Vector3<f64>| {
-        let r = Rotation3::new(*dr) * pose.r_cw;
-        let c = centre + dc;
-        camera.project(&(r * (x - c))).ok()
-    };
-    let h = 1e-6;
-    let mut jtj = Matrix6::<f64>::zeros();
-    let mut sse = 0.0;
-    for (x, px) in inliers {
-        let q0 = project(&Vector3::zeros(), &Vector3::zeros(), x)?;
-        sse += (q0 - px).norm_squared();
-        let mut j = nalgebra::SMatrix::<f64, 2, 6>::zeros();
-        for k in 0..6 {
-            let mut d = Vector6::zeros();
-            d[k] = h;
-            let q = project(
-                &d.fixed_rows::<3>(0).into(),
-                &d.fixed_rows::<3>(3).into(),
-                x,
-            )?;
-            j.set_column(k, &((q - q0) / h));
-        }
-        jtj += j.transpose() * j;
-    }
-    let dof = (2 * inliers.len()).saturating_sub(6).max(1) as f64;
-    let cov = jtj.try_inverse()? * (sse / dof);
-    let worst = |m: nalgebra::Matrix3<f64>| m.symmetric_eigenvalues().max().max(0.0).sqrt();
-    let rot = worst(cov.fixed_view::<3, 3>(0, 0).into()).to_degrees();
-    let pos = worst(cov.fixed_view::<3, 3>(3, 3).into());
-    Some((rot, pos))
-}
-
 /// Keeps, for each image feature, its best model point only.
 fn one_feature_one_point(mut c: Vec<Candidate>) -> Vec<Candidate> {
     c.sort_by(|a, b| {
@@ -830,22 +895,21 @@ fn pixel(f: &Feature) -> Vector2<f64> {
     Vector2::new(f64::from(f.px[0]), f64::from(f.px[1]))
 }
 
-fn inlier_pairs(
-    features: &[Feature],
-    candidates: &[Candidate],
-    mask: &[bool],
-) -> Vec<(usize, Vector2<f64>)> {
+fn inlier_pairs(features: &[Feature], candidates: &[Candidate], mask: &[bool]) -> Inliers {
     candidates
         .iter()
         .zip(mask)
         .filter(|(_, m)| **m)
-        .map(|(c, _)| (c.point, pixel(&features[c.feature])))
+        .map(|(c, _)| {
+            let f = &features[c.feature];
+            (c.point, pixel(f), f.scale)
+        })
         .collect()
 }
 
 /// Square root of the share of the image the inliers' bounding box covers (between their
 /// 5th and 95th percentiles on each axis, so that one stray inlier does not make a spread).
-fn spread(inliers: &[(usize, Vector2<f64>)], width: u32, height: u32) -> f64 {
+fn spread(inliers: &[(usize, Vector2<f64>, f32)], width: u32, height: u32) -> f64 {
     if inliers.len() < 2 {
         return 0.0;
     }

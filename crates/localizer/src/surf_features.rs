@@ -3,6 +3,7 @@
 
 use relais_features::surf::{describe, detect, Descriptor, SurfConfig, DESCRIPTOR_LEN};
 use relais_features::{ImageError, ImageView, IntegralImage};
+use wide::f32x8;
 
 /// Most keypoints one view is described by (the strongest are kept).
 pub const MAX_VIEW_FEATURES: usize = 4096;
@@ -73,19 +74,46 @@ pub fn view_features(
         .collect())
 }
 
-/// Squared Euclidean distance between descriptors, summed in eight independent lanes
-/// (vectorised; the order of the additions differs from [`Descriptor::distance2`] in the
-/// last bits).
+/// The descriptor's components `8 k .. 8 k + 8` as a vector.
+#[inline(always)]
+fn lanes(d: &Descriptor, k: usize) -> f32x8 {
+    let mut a = [0.0f32; 8];
+    a.copy_from_slice(&d.0[8 * k..8 * k + 8]);
+    f32x8::new(a)
+}
+
+/// Squared Euclidean distance between descriptors, summed in eight lanes (the order of
+/// the additions differs from [`Descriptor::distance2`] in the last bits).
 #[inline]
 pub fn distance2(a: &Descriptor, b: &Descriptor) -> f32 {
-    let mut acc = [0.0f32; 8];
+    let mut acc = f32x8::ZERO;
     for k in 0..DESCRIPTOR_LEN / 8 {
-        for (l, s) in acc.iter_mut().enumerate() {
-            let d = a.0[k * 8 + l] - b.0[k * 8 + l];
-            *s += d * d;
-        }
+        let d = lanes(a, k) - lanes(b, k);
+        acc += d * d;
     }
-    acc.iter().sum()
+    acc.reduce_add()
+}
+
+/// [`distance2`] when it is below `bound`, `None` otherwise; the sum over the first half
+/// of the components is checked first, and the rest skipped when it already reaches the
+/// bound (the usual outcome when searching a model for a nearest neighbour).
+#[inline]
+pub fn distance2_below(a: &Descriptor, b: &Descriptor, bound: f32) -> Option<f32> {
+    let half = DESCRIPTOR_LEN / 16;
+    let mut acc = f32x8::ZERO;
+    for k in 0..half {
+        let d = lanes(a, k) - lanes(b, k);
+        acc += d * d;
+    }
+    if !(acc.reduce_add() < bound) {
+        return None;
+    }
+    for k in half..DESCRIPTOR_LEN / 8 {
+        let d = lanes(a, k) - lanes(b, k);
+        acc += d * d;
+    }
+    let d = acc.reduce_add();
+    (d < bound).then_some(d)
 }
 
 #[cfg(test)]
@@ -103,6 +131,11 @@ mod tests {
         let exact = a.distance2(&b);
         assert!((distance2(&a, &b) - exact).abs() <= 1e-6 * exact);
         assert_eq!(distance2(&a, &a), 0.0);
+        let d = distance2(&a, &b);
+        assert_eq!(distance2_below(&a, &b, f32::INFINITY), Some(d));
+        assert_eq!(distance2_below(&a, &b, d * 1.001), Some(d));
+        assert_eq!(distance2_below(&a, &b, d), None);
+        assert_eq!(distance2_below(&a, &b, 0.0), None);
     }
 
     #[test]

@@ -34,10 +34,12 @@ pub fn build_config(kind: FeatureKind) -> BuildConfig {
 
 /// The localisation settings for a model's feature kind.
 pub fn locate_config(kind: FeatureKind) -> LocateConfig {
-    LocateConfig {
-        features: build_config(kind).features,
-        ..LocateConfig::default()
-    }
+    let mut config = LocateConfig::default();
+    config.features.surf = config
+        .features
+        .surf
+        .with_upright(kind == FeatureKind::SurfUpright);
+    config
 }
 
 fn posed_views(
@@ -162,6 +164,7 @@ pub fn located_json(l: &Located) -> Value {
     m.insert("rms_px".into(), json!(l.rms_px));
     m.insert("iterations".into(), json!(l.iterations));
     m.insert("matches".into(), json!(l.matches));
+    m.insert("first_inliers".into(), json!(l.first_inliers));
     m.insert("runner_up".into(), json!(l.runner_up));
     m.insert("spread".into(), json!(l.spread));
     m.insert(

@@ -57,7 +57,7 @@ pub(crate) struct BuildArgs {
 #[derive(Debug, Args)]
 #[command(
     after_help = "Prints one JSON object per image: R, t (X_c = R X_w + t), R_CW (= R), C (camera \
-centre), inliers (count), rms_px, iterations, matches, runner_up, spread, inlier_points \
+centre), inliers (count), rms_px, iterations, matches, first_inliers (of the matches), runner_up (inliers of a different pose among the rest), spread, inlier_points \
 ([model index, u, v]) and time_ms; or, when the support is not conclusive, \
 {\"image\": .., \"no_pose\": \"<why>\"} with the reason on stderr too.
 Exit codes: 0 every image located, 1 some image has no pose, 2 bad input."
