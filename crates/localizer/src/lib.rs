@@ -9,6 +9,7 @@
 
 mod config;
 mod ekf;
+pub mod image_homography;
 pub mod locate;
 pub mod model_build;
 pub mod model_file;

@@ -35,6 +35,10 @@ pub struct FeatureConfig {
     pub surf: SurfConfig,
     /// Strongest keypoints kept (default 1500, at most [`MAX_VIEW_FEATURES`]).
     pub max_features: usize,
+    /// Fewer keypoints than this at the threshold: detect again at a quarter of it, once
+    /// (default 300). The Hessian threshold is absolute, so a dark or low-contrast image
+    /// (dusk, a gain drop, haze) would otherwise keep too few features to match.
+    pub min_features: usize,
 }
 
 impl Default for FeatureConfig {
@@ -44,6 +48,7 @@ impl Default for FeatureConfig {
                 .with_threshold(300.0)
                 .with_upright(true),
             max_features: 1500,
+            min_features: 300,
         }
     }
 }
@@ -60,7 +65,11 @@ pub fn view_features(
     let mut table = vec![0u32; IntegralImage::buffer_len(w, h)];
     let ii = IntegralImage::compute(image, &mut table)?;
     let mut buffer = vec![0.0f32; config.surf.buffer_len(w, h)];
-    let keypoints = detect::<MAX_VIEW_FEATURES>(&ii, &config.surf, &mut buffer)?;
+    let mut keypoints = detect::<MAX_VIEW_FEATURES>(&ii, &config.surf, &mut buffer)?;
+    if keypoints.len() < config.min_features {
+        let lower = config.surf.with_threshold(config.surf.threshold / 4.0);
+        keypoints = detect::<MAX_VIEW_FEATURES>(&ii, &lower, &mut buffer)?;
+    }
     Ok(keypoints
         .iter()
         .take(config.max_features.min(MAX_VIEW_FEATURES))

@@ -1,14 +1,12 @@
 //! `relais features detect | match`: keypoints and homographies on PGM / PNG images.
 
 use clap::{Args, Subcommand, ValueEnum};
-use nalgebra::Vector2;
 use relais_features::io::{read_image, GrayImage};
 use relais_features::surf::{self, describe, Descriptor, Keypoint, SurfConfig};
 use relais_features::{
-    best_corners, corners_in_zone, estimate_homography, harris_response, match_descriptors,
-    HarrisConfig, ImageView, IntegralImage, MatchConfig, Zone,
+    best_corners, corners_in_zone, harris_response, HarrisConfig, ImageView, IntegralImage, Zone,
 };
-use relais_ransac::SplitMix64;
+use relais_localizer::image_homography::{match_images, HomographyConfig, HomographyMatchError};
 use serde_json::json;
 use std::path::PathBuf;
 use std::process::ExitCode;
@@ -21,8 +19,12 @@ const MAX_KEYPOINTS: usize = 8192;
 pub(crate) enum FeaturesCommand {
     /// Detect keypoints: one JSON object per line (x, y, scale, angle, response[, descriptor]).
     Detect(DetectArgs),
-    /// SURF + ratio test + RANSAC homography from image A to image B, as one JSON object
-    /// {"H": [[..],[..],[..]] (rows; maps pixels of A to B), "inliers": N, "matches": [[i, j], ...]}.
+    /// SURF + mutual ratio test + MSAC homography from image A to image B, refined by
+    /// Lucas–Kanade on the warped image, as one JSON object {"H": [[..],[..],[..]] (rows;
+    /// maps pixels of A to B), "inliers": N, "refined": N, "runner_up": N, "matches":
+    /// [[i, j], ...]} (indices in the strongest-first SURF keypoints of A and B); or "no
+    /// homography: <why>" and exit 1 when the support is not conclusive (unrelated images,
+    /// a repeated pattern, too few or clustered inliers).
     Match(MatchArgs),
 }
 
@@ -77,11 +79,14 @@ pub(crate) struct MatchArgs {
     #[arg(long, default_value_t = 3.0)]
     ransac_px: f64,
     /// SURF Hessian threshold.
-    #[arg(long, default_value_t = 400.0)]
+    #[arg(long, default_value_t = 300.0)]
     threshold: f32,
     /// SURF filter sizes per octave, 4 to 6.
     #[arg(long, default_value_t = 4)]
     layers: usize,
+    /// Keep the MSAC estimate (no Lucas–Kanade refinement on the warped image).
+    #[arg(long)]
+    no_refine: bool,
 }
 
 fn load(path: &std::path::Path) -> Result<GrayImage, String> {
@@ -195,53 +200,36 @@ fn detect(args: &DetectArgs) -> Result<(), String> {
     relais::print_lines(&lines).map_err(relais::cannot_write)
 }
 
-fn matches(args: &MatchArgs) -> Result<Option<serde_json::Value>, String> {
+fn matches(args: &MatchArgs) -> Result<Result<serde_json::Value, String>, String> {
     let (a, b) = (load(&args.a)?, load(&args.b)?);
-    let surf = SurfConfig::default()
+    let mut config = HomographyConfig {
+        ratio: args.ratio,
+        ransac_px: args.ransac_px,
+        refine: !args.no_refine,
+        ..HomographyConfig::default()
+    };
+    config.features.surf = config
+        .features
+        .surf
         .with_threshold(args.threshold)
         .with_layers(args.layers);
-    let (ka, da) = surf_keypoints(&a.view().map_err(|e| e.to_string())?, &surf, None)?;
-    let (kb, db) = surf_keypoints(&b.view().map_err(|e| e.to_string())?, &surf, None)?;
-    let config = MatchConfig::default().with_ratio(args.ratio);
-    let found = match_descriptors::<MAX_KEYPOINTS>(&da, &db, &config, |i, j| {
-        ka[i].dark_blob == kb[j].dark_blob
-    })
-    .map_err(|e| e.to_string())?;
-    if found.len() < 4 {
-        return Ok(None);
-    }
-    let pa: Vec<Vector2<f64>> = found
-        .iter()
-        .map(|m| Vector2::new(f64::from(ka[m.query].x), f64::from(ka[m.query].y)))
-        .collect();
-    let pb: Vec<Vector2<f64>> = found
-        .iter()
-        .map(|m| Vector2::new(f64::from(kb[m.train].x), f64::from(kb[m.train].y)))
-        .collect();
-    let mut mask = vec![false; pa.len()];
-    let Some(est) = estimate_homography(
-        &pa,
-        &pb,
-        args.ransac_px,
-        2000,
-        &mut SplitMix64::new(0),
-        &mut mask,
-    )
-    .map_err(|e| e.to_string())?
-    else {
-        return Ok(None);
+    let (va, vb) = (
+        a.view().map_err(|e| format!("{}: {e}", args.a.display()))?,
+        b.view().map_err(|e| format!("{}: {e}", args.b.display()))?,
+    );
+    let found = match match_images(&va, &vb, &config) {
+        Ok(m) => m,
+        Err(HomographyMatchError::NoHomography(why)) => return Ok(Err(why.to_string())),
+        Err(e) => return Err(e.to_string()),
     };
-    let h = est.h.0 / est.h.0[(2, 2)];
-    let inlier_matches: Vec<[usize; 2]> = found
-        .iter()
-        .zip(&mask)
-        .filter(|(_, m)| **m)
-        .map(|(m, _)| [m.query, m.train])
-        .collect();
-    Ok(Some(json!({
+    let h = found.h;
+    Ok(Ok(json!({
         "H": (0..3).map(|i| [h[(i, 0)], h[(i, 1)], h[(i, 2)]]).collect::<Vec<_>>(),
-        "inliers": est.inlier_count,
-        "matches": inlier_matches,
+        "inliers": found.inliers.len(),
+        "refined": found.refined,
+        "corner_sigma_px": if found.corner_sigma_px.is_finite() { json!(found.corner_sigma_px) } else { json!(null) },
+        "runner_up": found.runner_up,
+        "matches": found.inliers.iter().map(|(i, j)| [*i, *j]).collect::<Vec<_>>(),
     })))
 }
 
@@ -256,11 +244,9 @@ pub(crate) fn run(command: &FeaturesCommand) -> ExitCode {
             }
         },
         FeaturesCommand::Match(args) => match matches(args) {
-            Ok(Some(v)) => relais::print_result("relais features match", v),
-            Ok(None) => {
-                eprintln!(
-                    "relais features match: no homography found (too few consistent matches)"
-                );
+            Ok(Ok(v)) => relais::print_result("relais features match", v),
+            Ok(Err(why)) => {
+                eprintln!("relais features match: no homography: {why}");
                 ExitCode::FAILURE
             }
             Err(message) => {

@@ -86,3 +86,33 @@ fn match_recovers_a_known_homography() {
     assert!(stderr.contains("missing.pgm"));
     std::fs::remove_dir_all(&dir).ok();
 }
+
+#[test]
+fn unrelated_images_give_no_homography() {
+    let dir = std::env::temp_dir().join(format!("relais-unrelated-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).expect("temp dir");
+    let (w, h) = (320, 240);
+    let (pa, pb) = (dir.join("a.png"), dir.join("b.png"));
+    write_image(
+        &pa,
+        &ImageView::new(&texture(w, h, 5), w, h, w).expect("view"),
+    )
+    .expect("a");
+    write_image(
+        &pb,
+        &ImageView::new(&texture(w, h, 77), w, h, w).expect("view"),
+    )
+    .expect("b");
+    let (code, stdout, stderr) = relais(&[
+        "features",
+        "match",
+        pa.to_str().expect("path"),
+        pb.to_str().expect("path"),
+        "--threshold",
+        "40",
+    ]);
+    assert_eq!(code, Some(1), "{stdout}");
+    assert!(stdout.is_empty());
+    assert!(stderr.contains("no homography: "), "{stderr}");
+    let _ = std::fs::remove_dir_all(&dir);
+}
