@@ -220,8 +220,8 @@ mod tests {
             ray(&b, &x_w, Vector2::zeros()),
         ];
         assert!(check.accepts(&camera, &rays, &x_w));
-        // 3 px off in one view.
-        let off = [rays[0], ray(&b, &x_w, Vector2::new(3.0 / 985.0, 0.0))];
+        // 3 px off in one view, across the epipolar line (along it, the depth absorbs it).
+        let off = [rays[0], ray(&b, &x_w, Vector2::new(0.0, 3.0 / 992.0))];
         let x_off = triangulate(&off).unwrap();
         assert!(!TriangulationCheck {
             max_reprojection_px: 1.0,
