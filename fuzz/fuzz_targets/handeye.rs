@@ -31,7 +31,9 @@ fuzz_target!(|data: &[u8]| {
     let c: Vec<Rigid> = (5..10).map(rigid).collect();
     for method in [
         HandEyeMethod::Park,
-        HandEyeMethod::Tsai { pair_range_deg: (0.0, 180.0) },
+        HandEyeMethod::Tsai {
+            pair_range_deg: (0.0, 180.0),
+        },
         HandEyeMethod::Horaud,
         HandEyeMethod::Andreff,
         HandEyeMethod::Daniilidis,
@@ -54,12 +56,26 @@ fuzz_target!(|data: &[u8]| {
     for f in [imu_camera_thesis, imu_camera_gravity] {
         if let Ok(cal) = f(&pairs) {
             assert!(is_rotation(cal.r_ci.matrix()) && is_rotation(cal.r_gw.matrix()));
-            assert!(all_finite(&[cal.theta_gw_deg, cal.residual_deg, cal.theta_spread_deg]));
+            assert!(all_finite(&[
+                cal.theta_gw_deg,
+                cal.residual_deg,
+                cal.theta_spread_deg
+            ]));
         }
     }
-    let gps: Vec<Vector3<f64>> = (0..10).map(|k| Vector3::new(v[3 * k], v[3 * k + 1], v[3 * k + 2])).collect();
-    let cam: Vec<Vector3<f64>> = (10..20).map(|k| Vector3::new(v[3 * k], v[3 * k + 1], v[3 * k + 2])).collect();
-    for reg in [register_thesis(&gps, &cam), register_umeyama(&gps, &cam, true)].into_iter().flatten() {
+    let gps: Vec<Vector3<f64>> = (0..10)
+        .map(|k| Vector3::new(v[3 * k], v[3 * k + 1], v[3 * k + 2]))
+        .collect();
+    let cam: Vec<Vector3<f64>> = (10..20)
+        .map(|k| Vector3::new(v[3 * k], v[3 * k + 1], v[3 * k + 2]))
+        .collect();
+    for reg in [
+        register_thesis(&gps, &cam),
+        register_umeyama(&gps, &cam, true),
+    ]
+    .into_iter()
+    .flatten()
+    {
         assert!(is_rotation(&reg.r), "{reg:?}");
         assert!(all_finite(reg.t.as_slice()) && reg.scale.is_finite());
     }

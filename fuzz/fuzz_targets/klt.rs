@@ -57,12 +57,20 @@ fuzz_target!(|data: &[u8]| {
     let hints: Vec<[f32; 2]> = pts.iter().map(|p| [p[0] + 1.5, p[1] - 0.5]).collect();
     let mut out = vec![Track::default(); pts.len()];
     let use_hints = head[7] & 1 == 1;
-    let result = track(&pa, &pb, &pts, use_hints.then_some(&hints[..]), &config, &mut out);
+    let result = track(
+        &pa,
+        &pb,
+        &pts,
+        use_hints.then_some(&hints[..]),
+        &config,
+        &mut out,
+    );
     if result.is_ok() {
         for t in &out {
             if t.status == Status::Tracked {
                 assert!(
-                    all_finite(&[f64::from(t.x), f64::from(t.y)]) && t.error.is_some_and(f32::is_finite),
+                    all_finite(&[f64::from(t.x), f64::from(t.y)])
+                        && t.error.is_some_and(f32::is_finite),
                     "{t:?}"
                 );
                 assert!(t.x >= 0.0 && t.y >= 0.0 && t.x <= (w - 1) as f32 && t.y <= (h - 1) as f32);

@@ -27,7 +27,11 @@ fuzz_target!(|data: &[u8]| {
         let mut buf = vec![0u8; payload.len() + 7];
         let n = encode(*bid, *mid, payload, &mut buf).expect("encode");
         assert_eq!(buf[1..n].iter().fold(0u8, |a, b| a.wrapping_add(*b)), 0);
-        let frame = Frame { bid: *bid, mid: *mid, data: payload };
+        let frame = Frame {
+            bid: *bid,
+            mid: *mid,
+            data: payload,
+        };
         if let Ok(msg) = Message::decode(&frame) {
             let mut again = vec![0u8; payload.len() + 7];
             let m = msg.encode(*bid, &mut again).expect("re-encode");
@@ -42,7 +46,10 @@ fuzz_target!(|data: &[u8]| {
             }
         }
         let _ = ImuSample::from_mtdata2(payload);
-        let _ = LegacyConfig { mode: u16::from(chunk) << 8 | 0x07, settings: u32::from(chunk) }
-            .decode(payload);
+        let _ = LegacyConfig {
+            mode: u16::from(chunk) << 8 | 0x07,
+            settings: u32::from(chunk),
+        }
+        .decode(payload);
     }
 });

@@ -27,7 +27,16 @@ fuzz_target!(|data: &[u8]| {
                 }
                 if let Ok(sentence) = Sentence::split(s) {
                     if let Ok(g) = parse_gst(&sentence) {
-                        let v = [g.time_s, g.rms, g.major, g.minor, g.orientation_deg, g.lat, g.lon, g.alt];
+                        let v = [
+                            g.time_s,
+                            g.rms,
+                            g.major,
+                            g.minor,
+                            g.orientation_deg,
+                            g.lat,
+                            g.lon,
+                            g.alt,
+                        ];
                         assert!(v.iter().flatten().all(|x| x.is_finite()));
                     }
                     if let Ok(h) = parse_hdt(&sentence) {

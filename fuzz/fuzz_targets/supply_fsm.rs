@@ -31,7 +31,10 @@ fuzz_target!(|data: &[u8]| {
         };
         let v: [f64; 7] = floats(rest);
         match op % 4 {
-            0 => s.imu(v[0], Rotation3::from_scaled_axis(Vector3::new(v[1], v[2], v[3]))),
+            0 => s.imu(
+                v[0],
+                Rotation3::from_scaled_axis(Vector3::new(v[1], v[2], v[3])),
+            ),
             1 => s.gps(GpsFix {
                 t: v[0],
                 xy: Vector2::new(v[1], v[2]),
@@ -54,7 +57,9 @@ fuzz_target!(|data: &[u8]| {
                 }
                 match out.pose {
                     Some(p) => {
-                        assert!(all_finite(p.r_cw.matrix().as_slice()) && all_finite(p.t_cw.as_slice()));
+                        assert!(
+                            all_finite(p.r_cw.matrix().as_slice()) && all_finite(p.t_cw.as_slice())
+                        );
                         seen = true;
                     }
                     None => assert!(!seen),

@@ -19,6 +19,8 @@ pub struct Wireframe {
     pub faces: Vec<Vec<[f64; 3]>>,
 }
 
+/// Largest CAO file read, bytes (a `load()` of a device or a huge file is refused).
+const MAX_FILE_BYTES: u64 = 64 << 20;
 /// Deepest chain of `load()` includes.
 const MAX_DEPTH: usize = 16;
 /// Largest count a section may announce (a corrupt count must not allocate gigabytes).
@@ -159,11 +161,43 @@ fn read_into(
     if chain.contains(&canonical) {
         return Err(fail(path, 0, "load() includes this file in itself"));
     }
+    let meta = std::fs::metadata(path).map_err(|e| fail(path, 0, format!("cannot read: {e}")))?;
+    if !meta.is_file() || meta.len() > MAX_FILE_BYTES {
+        return Err(fail(
+            path,
+            0,
+            format!("not a regular file of at most {MAX_FILE_BYTES} bytes"),
+        ));
+    }
     let text =
         std::fs::read_to_string(path).map_err(|e| fail(path, 0, format!("cannot read: {e}")))?;
+    chain.push(canonical);
+    let parsed = parse_text(&text, path, depth, chain, out);
+    chain.pop();
+    parsed
+}
+
+/// Parses CAO `text` as the file `path` (its `load()` paths are relative to it).
+///
+/// # Errors
+/// [`FileError`] naming the file and line.
+pub fn parse(text: &str, path: &Path) -> Result<Wireframe, FileError> {
+    let mut out = Wireframe::default();
+    let canonical = path.canonicalize().unwrap_or_else(|_| path.to_path_buf());
+    parse_text(text, path, 0, &mut vec![canonical], &mut out)?;
+    Ok(out)
+}
+
+fn parse_text(
+    text: &str,
+    path: &Path,
+    depth: usize,
+    chain: &mut Vec<PathBuf>,
+    out: &mut Wireframe,
+) -> Result<(), FileError> {
     let mut c = Cursor {
         path,
-        records: records(&text),
+        records: records(text),
         next: 0,
     };
     let (line, header) = c.record("the V1 header")?;
@@ -174,7 +208,6 @@ fn read_into(
             "not a CAO file: the first line must be `V1`",
         ));
     }
-    chain.push(canonical);
     while let Some((line, tokens)) = c.records.get(c.next).cloned() {
         let joined = tokens.join(" ");
         if !joined.starts_with("load(") {
@@ -190,7 +223,6 @@ fn read_into(
         let part = path.parent().unwrap_or(Path::new(".")).join(inner);
         read_into(&part, depth + 1, chain, out)?;
     }
-    chain.pop();
     read_sections(&mut c, out)
 }
 
@@ -384,6 +416,16 @@ mod tests {
         assert!(x.what.contains("ends"), "{x}");
         let x = e("g.cao", "V1\nload(\"g.cao\")\n0\n0\n0\n0\n");
         assert!(x.what.contains("itself"), "{x}");
+        let x = e("j.cao", "V1\nload(\"/dev/zero\")\n0\n0\n0\n0\n");
+        assert!(x.what.contains("regular file"), "{x}");
+        // The same part loaded twice is not a cycle.
+        write(&d, "leaf.cao", "V1\n1\n0 0 0\n0\n0\n0\n");
+        let twice = write(
+            &d,
+            "twice.cao",
+            "V1\nload(\"leaf.cao\")\nload(\"leaf.cao\")\n0\n0\n0\n0\n",
+        );
+        assert_eq!(read(&twice).unwrap().points.len(), 2);
         let x = e("h.cao", "V1\nload(\"missing.cao\")\n0\n0\n0\n0\n");
         assert!(
             x.path.ends_with("missing.cao") && x.what.contains("cannot read"),
