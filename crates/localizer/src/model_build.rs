@@ -302,7 +302,7 @@ pub fn build_from_faces(
                 .undistort(&Vector2::new(f64::from(f.px[0]), f64::from(f.px[1])))
                 .ok()?;
             let dir = (r_wc * Vector3::new(n.x, n.y, 1.0)).normalize();
-            let p_w = nearest_face_hit(&centre, &dir, faces)?;
+            let (p_w, _) = nearest_face_hit(&centre, &dir, faces)?;
             Some(BuiltPoint {
                 p_w,
                 observations: vec![Observation {
@@ -320,9 +320,9 @@ fn nearest_face_hit(
     origin: &Vector3<f64>,
     dir: &Vector3<f64>,
     faces: &[Vec<Vector3<f64>>],
-) -> Option<Vector3<f64>> {
-    let mut best: Option<(f64, Vector3<f64>, f64)> = None;
-    for face in faces {
+) -> Option<(Vector3<f64>, usize)> {
+    let mut best: Option<(f64, Vector3<f64>, f64, usize)> = None;
+    for (index, face) in faces.iter().enumerate() {
         if face.len() < 3 {
             continue;
         }
@@ -345,11 +345,32 @@ fn nearest_face_hit(
         }
         let hit = origin + dir * t;
         if inside_polygon(face, &normal, &hit) {
-            best = Some((t, hit, denom.abs()));
+            best = Some((t, hit, denom.abs(), index));
         }
     }
-    let (_, hit, cos) = best?;
-    (cos >= MAX_INCIDENCE_DEG.to_radians().cos()).then_some(hit)
+    let (_, hit, cos, index) = best?;
+    (cos >= MAX_INCIDENCE_DEG.to_radians().cos()).then_some((hit, index))
+}
+
+/// Where the rays of `pixels` in a view of `camera` at `pose` meet the nearest of `faces`
+/// (W m, and the face's index), as [`build_from_faces`] places its points; `None` for a
+/// pixel whose ray meets no face, or one seen at more than 75° of incidence.
+pub fn points_on_faces(
+    camera: &Camera,
+    pose: &Pose,
+    pixels: &[Vector2<f64>],
+    faces: &[Vec<Vector3<f64>>],
+) -> Vec<Option<(Vector3<f64>, usize)>> {
+    let centre = pose.camera_centre();
+    let r_wc = pose.r_cw.inverse();
+    pixels
+        .iter()
+        .map(|px| {
+            let n = camera.undistort(px).ok()?;
+            let dir = (r_wc * Vector3::new(n.x, n.y, 1.0)).normalize();
+            nearest_face_hit(&centre, &dir, faces)
+        })
+        .collect()
 }
 
 /// Whether `p` (on the polygon's plane) lies inside it: the winding of `p` around the
@@ -578,8 +599,9 @@ mod tests {
         };
         let faces = vec![square(5.0), square(3.0), square(-2.0)];
         let origin = Vector3::zeros();
-        let hit = nearest_face_hit(&origin, &Vector3::x(), &faces).unwrap();
+        let (hit, face) = nearest_face_hit(&origin, &Vector3::x(), &faces).unwrap();
         assert!((hit - Vector3::new(3.0, 0.0, 0.0)).norm() < 1e-12);
+        assert_eq!(face, 1);
         // Outside every polygon.
         assert!(nearest_face_hit(
             &origin,

@@ -43,6 +43,10 @@ struct ReferenceView {
 
 /// Pixels of the image border a point must keep away from, px.
 const MARGIN: f64 = 12.0;
+/// Nearest depth at which a model point is projected, m: a point closer to the camera
+/// centre than this is left out (no scene the system is used on comes nearer; a desk
+/// object at 30 cm is still in).
+const NEAR_M: f64 = 0.05;
 /// SURF keypoints kept per zone at re-initialisation.
 const ZONE_KEYPOINTS: usize = 24;
 
@@ -141,7 +145,7 @@ impl Vision {
 
     fn project(&self, pose: &Pose, i: usize) -> Option<Vector2<f64>> {
         let pc = pose.transform(&self.model[i].p_w);
-        if !(pc.z > 0.5) {
+        if !(pc.z > NEAR_M) {
             return None;
         }
         let px = self.camera.project(&pc).ok()?;

@@ -161,13 +161,17 @@ fn rotation(v: Option<&Value>, field: &str) -> Result<Rotation3<f64>, FieldError
             ),
         ));
     }
-    // The nearest rotation to the rounded matrix.
-    Ok(Rotation3::from_matrix_eps(
-        &m,
-        1e-12,
-        100,
-        Rotation3::identity(),
-    ))
+    Ok(nearest_rotation(&m))
+}
+
+/// `m` itself when it is a rotation to the last bits (a file written by relais), else the
+/// nearest rotation to it (digits rounded by hand).
+pub(crate) fn nearest_rotation(m: &Matrix3<f64>) -> Rotation3<f64> {
+    if (m.transpose() * m - Matrix3::identity()).norm() <= 1e-14 {
+        Rotation3::from_matrix_unchecked(*m)
+    } else {
+        Rotation3::from_matrix_eps(m, 1e-12, 100, Rotation3::identity())
+    }
 }
 
 /// Parses a pose object: `{"R_CW": [[..], [..], [..]], "C": [x, y, z]}` (camera centre in

@@ -9,6 +9,7 @@ mod lines;
 pub mod model;
 pub mod mti;
 pub mod nmea;
+pub mod recording;
 pub mod replay;
 
 pub use lines::{cannot_write, print_lines, print_result, report_write, write_line};

@@ -5,6 +5,7 @@ mod geo;
 mod model_cmd;
 mod pose;
 mod replay_cmd;
+mod run_cmd;
 mod sim;
 mod track;
 
@@ -57,6 +58,9 @@ enum Command {
     /// The main job: the supplementation system on a scenario (the embedded default
     /// without DIR); writes trajectories, events, timings and report.md to --out.
     Replay(replay_cmd::ReplayArgs),
+    /// The whole system on a recording (real frames, camera, model, first pose, optional
+    /// MTi and GPS captures, calibration and truth); writes what `replay` writes to --out.
+    Run(run_cmd::RunArgs),
 }
 
 fn main() -> ExitCode {
@@ -74,5 +78,6 @@ fn main() -> ExitCode {
         Command::Mti(command) => mti::run(&command),
         Command::Sim(command) => sim::run(&command),
         Command::Replay(args) => replay_cmd::run_cmd(&args),
+        Command::Run(args) => run_cmd::run_cmd(&args),
     }
 }

@@ -13,6 +13,22 @@ pub(crate) enum SimCommand {
     Generate(GenerateArgs),
     /// Render one frame of a scenario as PNG.
     Render(RenderArgs),
+    /// Write a scenario as a recording for `relais run`: frames rendered to PNG with
+    /// frames.csv, camera.json, model.json, init.json, imu.mtb, gps.nmea,
+    /// calibration.json and truth.tum.
+    Export(ExportArgs),
+}
+
+/// Arguments of `relais sim export`.
+#[derive(Debug, Args)]
+pub(crate) struct ExportArgs {
+    /// Scenario directory (`relais sim generate`), or `default` for the embedded one.
+    scenario: PathBuf,
+    /// Recording folder to write.
+    out: PathBuf,
+    /// Export only the first S seconds.
+    #[arg(long)]
+    duration: Option<f64>,
 }
 
 /// Arguments of `relais sim generate`.
@@ -62,6 +78,24 @@ fn run_inner(command: &SimCommand) -> Result<(), String> {
                 w.scenario.frame_count(),
                 w.scene.points.len(),
                 a.dir.display()
+            );
+            Ok(())
+        }
+        SimCommand::Export(a) => {
+            if let Some(d) = a.duration {
+                if !(d > 0.0 && d.is_finite()) {
+                    return Err("--duration must be a positive number of seconds".into());
+                }
+            }
+            let files = if a.scenario.as_os_str() == "default" {
+                relais::replay::default_scenario()?
+            } else {
+                ScenarioFiles::load(&a.scenario).map_err(|e| e.to_string())?
+            };
+            let n = relais::recording::export(&files, &a.out, a.duration)?;
+            eprintln!(
+                "relais sim export: {n} frames written to {}",
+                a.out.display()
             );
             Ok(())
         }

@@ -17,7 +17,7 @@ fn write(dir: &Path, name: &str, text: &str) -> Result<(), String> {
 }
 
 /// A TUM line: t, camera centre, R_WC as (qx, qy, qz, qw).
-fn tum(t: f64, p: &Pose) -> String {
+pub(crate) fn tum(t: f64, p: &Pose) -> String {
     let c = p.camera_centre();
     let q = UnitQuaternion::from_rotation_matrix(&p.r_cw.inverse());
     format!(
@@ -188,7 +188,14 @@ fn top_view(footprint: &[[[f64; 3]; 2]], series: &[Series<'_>]) -> String {
     s
 }
 
-fn draw_line(rgb: &mut [u8], w: usize, h: usize, a: (f64, f64), b: (f64, f64), colour: [u8; 3]) {
+pub(crate) fn draw_line(
+    rgb: &mut [u8],
+    w: usize,
+    h: usize,
+    a: (f64, f64),
+    b: (f64, f64),
+    colour: [u8; 3],
+) {
     let n = ((b.0 - a.0).abs().max((b.1 - a.1).abs()).ceil() as usize).clamp(1, 4000);
     for i in 0..=n {
         let s = i as f64 / n as f64;
@@ -284,6 +291,44 @@ fn summary_md(s: &Summary, r: &Replay) -> String {
     m
 }
 
+/// The header of timings.csv.
+pub(crate) const TIMINGS_HEADER: &str =
+    "t,state,sensors_ms,init_ms,track_ms,accept_ms,reinit_ms,fsm_ms,total_ms,vision_points\n";
+/// The header of events.csv.
+pub(crate) const EVENTS_HEADER: &str = "t,from,to,transition,reason\n";
+
+/// A timings.csv line.
+pub(crate) fn timings_row(t: f64, rec: &relais_localizer::FrameRecord) -> String {
+    let tm = &rec.timings;
+    format!(
+        "{t:.3},{},{:.3},{:.3},{:.3},{:.3},{:.3},{:.3},{:.3},{}\n",
+        rec.output.state.name(),
+        tm.sensors_ms,
+        tm.init_ms,
+        tm.track_ms,
+        tm.accept_ms,
+        tm.reinit_ms,
+        tm.fsm_ms,
+        tm.total_ms,
+        rec.vision_points
+    )
+}
+
+/// An events.csv line when the frame made a transition, else empty.
+pub(crate) fn event_row(rec: &relais_localizer::FrameRecord) -> String {
+    rec.output.transition.map_or_else(String::new, |tr| {
+        format!(
+            "{:.3},{},{},({}) {},{}\n",
+            tr.t,
+            tr.from.name(),
+            tr.to.name(),
+            tr.transition.number(),
+            tr.transition.name(),
+            tr.rejection.map_or("", |x| x.name())
+        )
+    })
+}
+
 /// Writes every output file of a replay into `out`.
 ///
 /// # Errors
@@ -297,10 +342,8 @@ pub fn write_outputs(r: &Replay, out: &Path) -> Result<(), String> {
         String::new(),
         String::new(),
     );
-    let mut timings = String::from(
-        "t,state,sensors_ms,init_ms,track_ms,accept_ms,reinit_ms,fsm_ms,total_ms,vision_points\n",
-    );
-    let mut events = String::from("t,from,to,transition,reason\n");
+    let mut timings = String::from(TIMINGS_HEADER);
+    let mut events = String::from(EVENTS_HEADER);
     for (k, (rec, m)) in r.records.iter().zip(&r.metrics).enumerate() {
         let t = s.frame_time(k);
         let o = &rec.output;
@@ -338,32 +381,8 @@ pub fn write_outputs(r: &Replay, out: &Path) -> Result<(), String> {
         if let Some(p) = rec.ekf_pose {
             ekf += &tum(t, &p);
         }
-        let tm = &rec.timings;
-        let _ = writeln!(
-            timings,
-            "{t:.3},{},{:.3},{:.3},{:.3},{:.3},{:.3},{:.3},{:.3},{}",
-            o.state.name(),
-            tm.sensors_ms,
-            tm.init_ms,
-            tm.track_ms,
-            tm.accept_ms,
-            tm.reinit_ms,
-            tm.fsm_ms,
-            tm.total_ms,
-            rec.vision_points
-        );
-        if let Some(tr) = o.transition {
-            let _ = writeln!(
-                events,
-                "{:.3},{},{},({}) {},{}",
-                tr.t,
-                tr.from.name(),
-                tr.to.name(),
-                tr.transition.number(),
-                tr.transition.name(),
-                tr.rejection.map_or("", |x| x.name())
-            );
-        }
+        timings += &timings_row(t, rec);
+        events += &event_row(rec);
     }
     write(out, "trajectory.csv", &traj)?;
     write(out, "truth.tum", &truth)?;

@@ -1,0 +1,175 @@
+//! `relais run` on recordings: a simulated scenario exported as one gives the replay's
+//! trajectory exactly; the real visp-cube video is followed to its last frame; bad folders
+//! are refused by name.
+
+use relais::recording;
+use relais::replay::{self, ReplayOptions};
+use relais_localizer::Settings;
+use relais_pose_oi::Pose;
+use relais_supply_fsm::{Source, SupervisorConfig};
+use std::path::{Path, PathBuf};
+
+fn scratch(name: &str) -> PathBuf {
+    let d = std::env::temp_dir().join(format!("relais-run-{name}-{}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&d);
+    std::fs::create_dir_all(&d).unwrap();
+    d
+}
+
+#[test]
+fn an_exported_scenario_runs_as_it_replays() {
+    let dir = scratch("export");
+    let files = replay::default_scenario().unwrap();
+    let seconds = 4.0;
+    let n = recording::export(&files, &dir, Some(seconds)).unwrap();
+    assert_eq!(n, 40);
+    let rec = recording::load(&dir).unwrap();
+    assert_eq!(rec.present, [true; 4]);
+    let run = recording::run(&rec, Settings::default(), SupervisorConfig::default()).unwrap();
+    let options = ReplayOptions {
+        duration_s: Some(seconds),
+        ..ReplayOptions::default()
+    };
+    let replayed = replay::run(files, &options).unwrap();
+    assert_eq!(run.records.len(), replayed.records.len());
+    for (k, (a, b)) in run.records.iter().zip(&replayed.records).enumerate() {
+        assert_eq!(a.output.source, b.output.source, "frame {k}");
+        assert_eq!(a.output.pose, b.output.pose, "frame {k}");
+        assert_eq!(a.output.transition, b.output.transition, "frame {k}");
+    }
+    assert!(
+        run.records
+            .iter()
+            .filter(|r| r.output.source == Source::Vision)
+            .count()
+            > 30
+    );
+    let out = dir.join("out");
+    recording::write_outputs(&rec, &run, &out).unwrap();
+    for f in [
+        "trajectory.csv",
+        "estimate.tum",
+        "events.csv",
+        "timings.csv",
+        "report.md",
+        "truth.tum",
+    ] {
+        assert!(out.join(f).exists(), "{f}");
+    }
+    let _ = std::fs::remove_dir_all(&dir);
+}
+
+fn angle_deg(a: &Pose, b: &Pose) -> f64 {
+    let m = (a.r_cw.inverse() * b.r_cw).into_inner();
+    let c = (0.5 * (m.trace() - 1.0)).clamp(-1.0, 1.0);
+    c.acos().to_degrees()
+}
+
+#[test]
+fn the_visp_cube_video_is_followed_to_its_last_frame() {
+    let src = Path::new(env!("CARGO_MANIFEST_DIR")).join("../../../shared/real/visp-cube");
+    if !src.is_dir() {
+        eprintln!(
+            "SKIPPED: {} is absent (the shared real data)",
+            src.display()
+        );
+        return;
+    }
+    let dir = scratch("cube");
+    for f in ["camera.json", "init.json", "model.cao"] {
+        std::fs::copy(src.join(f), dir.join(f)).unwrap();
+    }
+    let mut names: Vec<String> = std::fs::read_dir(src.join("frames"))
+        .unwrap()
+        .map(|e| e.unwrap().file_name().into_string().unwrap())
+        .collect();
+    names.sort();
+    // 30 frames a second; absolute paths, since frames/ is not copied.
+    let csv: String = std::iter::once("file,t\n".to_string())
+        .chain(names.iter().enumerate().map(|(k, n)| {
+            format!(
+                "{},{}\n",
+                src.join("frames").join(n).display(),
+                k as f64 / 30.0
+            )
+        }))
+        .collect();
+    std::fs::write(dir.join("frames.csv"), csv).unwrap();
+    let rec = recording::load(&dir).unwrap();
+    let run = recording::run(&rec, Settings::default(), SupervisorConfig::default()).unwrap();
+    assert_eq!(run.records.len(), 218);
+    let poses: Vec<Pose> = run
+        .records
+        .iter()
+        .enumerate()
+        .map(|(k, r)| {
+            assert_eq!(r.output.source, Source::Vision, "frame {k}: {:?}", r.output);
+            r.output.pose.unwrap()
+        })
+        .collect();
+    // No truth: the pose is continuous and the cube's centre stays in the image. The
+    // camera, hand-held at 30 fps, moves 5 mm a frame (median) and 26 mm at most; a lock on
+    // something else would jump.
+    for (k, w) in poses.windows(2).enumerate() {
+        let moved = (w[0].camera_centre() - w[1].camera_centre()).norm();
+        let turned = angle_deg(&w[0], &w[1]);
+        assert!(
+            moved < 0.05 && turned < 5.0,
+            "frame {}: {moved} m, {turned}°",
+            k + 1
+        );
+    }
+    let centre = nalgebra::Vector3::new(-0.042, 0.042, 0.042);
+    for (k, p) in poses.iter().enumerate() {
+        let px = rec.camera.project(&p.transform(&centre)).unwrap();
+        assert!(rec.camera.contains(&px), "frame {k}: cube centre at {px}");
+    }
+    let _ = std::fs::remove_dir_all(&dir);
+}
+
+#[test]
+fn bad_recordings_are_refused_by_name() {
+    let dir = scratch("bad");
+    let err = recording::load(&dir).unwrap_err();
+    assert!(err.contains("camera.json"), "{err}");
+    std::fs::write(
+        dir.join("camera.json"),
+        r#"{"K": [500, 500, 320, 240], "size": [640, 480]}"#,
+    )
+    .unwrap();
+    let err = recording::load(&dir).unwrap_err();
+    assert!(err.contains("no model.json or model.cao"), "{err}");
+    std::fs::write(dir.join("model.cao"), "V1\n0\n0\n0\n0\n").unwrap();
+    let err = recording::load(&dir).unwrap_err();
+    assert!(err.contains("frames.csv"), "{err}");
+    std::fs::write(dir.join("frames.csv"), "file,t\na.png,0.0\nb.png,x\n").unwrap();
+    let err = recording::load(&dir).unwrap_err();
+    assert!(err.contains("frames.csv: line 3"), "{err}");
+    std::fs::write(dir.join("frames.csv"), "file,t\na.png,0.5\nb.png,0.2\n").unwrap();
+    let err = recording::load(&dir).unwrap_err();
+    assert!(err.contains("times must increase"), "{err}");
+    std::fs::write(dir.join("frames.csv"), "file,t\na.png,0.0\n").unwrap();
+    let err = recording::load(&dir).unwrap_err();
+    assert!(err.contains("init.json"), "{err}");
+    std::fs::write(
+        dir.join("init.json"),
+        r#"{"R": [[1, 0, 0], [0, 1, 0], [0, 0, 1]], "t": [0, 0, 1]}"#,
+    )
+    .unwrap();
+    std::fs::write(
+        dir.join("calibration.json"),
+        r#"{"R_CI": [[1, 0, 0], [0, 1, 0], [0, 0, 1]], "gps_latency": 0.1}"#,
+    )
+    .unwrap();
+    let err = recording::load(&dir).unwrap_err();
+    assert!(
+        err.contains("calibration.json") && err.contains("unknown field"),
+        "{err}"
+    );
+    std::fs::remove_file(dir.join("calibration.json")).unwrap();
+    // Loads; the frame itself is missing.
+    let rec = recording::load(&dir).unwrap();
+    let err = recording::run(&rec, Settings::default(), SupervisorConfig::default()).unwrap_err();
+    assert!(err.contains("a.png"), "{err}");
+    let _ = std::fs::remove_dir_all(&dir);
+}
