@@ -23,6 +23,27 @@ pub struct Calibration {
     pub utc_start_s: f64,
 }
 
+impl Calibration {
+    /// The calibration of sensors that are not there, or share the camera's frames:
+    /// R_CI identity, R_GW 0°, Lambert-93 → W the identity, a 1.6 m eye height, no clock
+    /// offset, latency or UTC start.
+    pub fn identity() -> Calibration {
+        Calibration {
+            r_ci: Rotation3::identity(),
+            r_gw_deg: 0.0,
+            lambert_to_w: GridToLocal {
+                origin: [0.0; 2],
+                angle_deg: 0.0,
+                t: [0.0; 2],
+            },
+            eye_height_m: 1.6,
+            imu_clock_offset_s: 0.0,
+            gps_latency_s: 0.0,
+            utc_start_s: 0.0,
+        }
+    }
+}
+
 /// A model point: its position, its façade (a plane of the model), and its reference
 /// SURF descriptor (upright, at [`Settings::descriptor_scale`]).
 #[derive(Debug, Clone, PartialEq)]

@@ -25,7 +25,7 @@ use relais_klt::{track, KltConfig, PyramidBuffer, Status, Track};
 use relais_ransac::SplitMix64;
 use std::fmt;
 
-use crate::surf_features::{distance2, view_features, Feature, FeatureConfig};
+use crate::surf_features::{distance2, view_features, Feature, FeatureConfig, NearestTwo};
 
 /// Settings of [`match_images`].
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -337,39 +337,30 @@ pub fn match_images(
 }
 
 /// For each feature of `from`, its nearest and second-nearest features of `to` (same
-/// Laplacian sign): (index, best², second²).
-fn nearest(from: &[Feature], to: &[Feature]) -> Vec<Option<(usize, f32, f32)>> {
+/// Laplacian sign).
+fn nearest(from: &[Feature], to: &[Feature]) -> Vec<NearestTwo> {
     from.iter()
         .map(|f| {
-            let (mut best, mut best_d, mut second) = (None, f32::INFINITY, f32::INFINITY);
+            let mut near = NearestTwo::default();
             for (j, t) in to.iter().enumerate() {
-                if t.dark_blob != f.dark_blob {
-                    continue;
-                }
-                let d = distance2(&f.descriptor, &t.descriptor);
-                if d < best_d {
-                    second = best_d;
-                    best_d = d;
-                    best = Some(j);
-                } else if d < second {
-                    second = d;
+                if t.dark_blob == f.dark_blob {
+                    near.offer(j, distance2(&f.descriptor, &t.descriptor));
                 }
             }
-            best.map(|j| (j, best_d, second))
+            near
         })
         .collect()
 }
 
 /// Mutual nearest neighbours that pass the ratio test both ways.
 fn mutual_matches(fa: &[Feature], fb: &[Feature], ratio: f32) -> Vec<(usize, usize)> {
-    let r2 = ratio * ratio;
     let (ab, ba) = (nearest(fa, fb), nearest(fb, fa));
     ab.iter()
         .enumerate()
         .filter_map(|(i, m)| {
-            let (j, d, s) = (*m)?;
-            let (back, d2, s2) = ba.get(j).copied().flatten()?;
-            (back == i && d < r2 * s && d2 < r2 * s2).then_some((i, j))
+            let (j, _) = m.passing(ratio)?;
+            let (back, _) = ba.get(j)?.passing(ratio)?;
+            (back == i).then_some((i, j))
         })
         .collect()
 }

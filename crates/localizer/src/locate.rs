@@ -26,7 +26,9 @@ use relais_pose_oi::{solve_robust, Pose, RobustConfig, RobustSolution};
 use relais_ransac::SplitMix64;
 use std::fmt;
 
-use crate::surf_features::{distance2, distance2_below, view_features, Feature, FeatureConfig};
+use crate::surf_features::{
+    distance2, distance2_below, view_features, Feature, FeatureConfig, NearestTwo,
+};
 
 /// A reference feature of a model point (from one view it was seen in).
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -609,7 +611,6 @@ impl Locator {
             return None;
         }
         let grid = FeatureGrid::new(features, self.camera.width(), self.camera.height(), radius);
-        let ratio2 = self.config.ratio * self.config.ratio;
         let mut best_for_point: Vec<Option<Candidate>> = vec![None; self.model.points.len()];
         for m in &self.model.features {
             let c = pose.transform(&self.model.points[m.point]);
@@ -619,24 +620,16 @@ impl Locator {
             let Ok(p) = self.camera.project(&c) else {
                 continue;
             };
-            let (mut best, mut best_d, mut second) = (usize::MAX, f32::INFINITY, f32::INFINITY);
+            let mut near = NearestTwo::default();
             for q in grid.near(&p) {
                 let f = &features[q];
-                if f.dark_blob != m.dark_blob || (pixel(f) - p).norm() > radius {
-                    continue;
-                }
-                let d = distance2(&f.descriptor, &m.descriptor);
-                if d < best_d {
-                    second = best_d;
-                    best_d = d;
-                    best = q;
-                } else if d < second {
-                    second = d;
+                if f.dark_blob == m.dark_blob && (pixel(f) - p).norm() <= radius {
+                    near.offer(q, distance2(&f.descriptor, &m.descriptor));
                 }
             }
-            if best == usize::MAX || !(best_d < ratio2 * second) {
+            let Some((best, best_d)) = near.passing(self.config.ratio) else {
                 continue;
-            }
+            };
             let slot = &mut best_for_point[m.point];
             if slot.is_none_or(|c| best_d < c.distance2) {
                 *slot = Some(Candidate {

@@ -14,7 +14,7 @@ use relais_features::ImageView;
 use relais_pose_oi::Pose;
 use std::fmt;
 
-use crate::surf_features::{distance2, view_features, Feature, FeatureConfig};
+use crate::surf_features::{distance2, view_features, Feature, FeatureConfig, NearestTwo};
 use crate::triangulate::{triangulate, Ray, TriangulationCheck};
 
 /// A view with its known pose.
@@ -403,7 +403,7 @@ fn nearest_on_lines(
     b: &Described,
     e: &Matrix3<f64>,
     tolerance: f64,
-) -> Vec<Option<(usize, f32, f32)>> {
+) -> Vec<Option<NearestTwo>> {
     a.features
         .iter()
         .zip(&a.normalised)
@@ -413,7 +413,7 @@ fn nearest_on_lines(
             if !(l.x.hypot(l.y) > 0.0) {
                 return None;
             }
-            let (mut best, mut best_d, mut second) = (None, f32::INFINITY, f32::INFINITY);
+            let mut near = NearestTwo::default();
             for (j, (fb, xb)) in b.features.iter().zip(&b.normalised).enumerate() {
                 if fb.dark_blob != fa.dark_blob {
                     continue;
@@ -422,16 +422,9 @@ fn nearest_on_lines(
                 if line_distance(&l, xb) > tolerance {
                     continue;
                 }
-                let d = distance2(&fa.descriptor, &fb.descriptor);
-                if d < best_d {
-                    second = best_d;
-                    best_d = d;
-                    best = Some(j);
-                } else if d < second {
-                    second = d;
-                }
+                near.offer(j, distance2(&fa.descriptor, &fb.descriptor));
             }
-            best.map(|j| (j, best_d, second))
+            Some(near)
         })
         .collect()
 }
@@ -448,14 +441,12 @@ fn match_pair(
     let e_ab = essential(&a.pose, &b.pose);
     let forward = nearest_on_lines(a, b, &e_ab, tolerance);
     let backward = nearest_on_lines(b, a, &e_ab.transpose(), tolerance);
-    let ratio2 = config.ratio * config.ratio;
-    let passes = |m: &Option<(usize, f32, f32)>| m.filter(|(_, d, s)| *d < ratio2 * *s);
     forward
         .iter()
         .enumerate()
         .filter_map(|(i, m)| {
-            let (j, _, _) = passes(m)?;
-            let (back, _, _) = passes(backward.get(j)?)?;
+            let (j, _) = m.as_ref()?.passing(config.ratio)?;
+            let (back, _) = backward.get(j)?.as_ref()?.passing(config.ratio)?;
             (back == i).then_some((i, j))
         })
         .collect()

@@ -83,6 +83,47 @@ pub fn view_features(
         .collect())
 }
 
+/// The nearest and the second-nearest of the candidates offered, by squared distance.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct NearestTwo {
+    /// The nearest candidate, if any was offered.
+    pub best: Option<usize>,
+    /// Its squared distance.
+    pub best_d2: f32,
+    /// The second-nearest's squared distance (infinite with fewer than two).
+    pub second_d2: f32,
+}
+
+impl Default for NearestTwo {
+    fn default() -> Self {
+        NearestTwo {
+            best: None,
+            best_d2: f32::INFINITY,
+            second_d2: f32::INFINITY,
+        }
+    }
+}
+
+impl NearestTwo {
+    /// Offers candidate `j` at squared distance `d2`.
+    #[inline]
+    pub fn offer(&mut self, j: usize, d2: f32) {
+        if d2 < self.best_d2 {
+            self.second_d2 = self.best_d2;
+            self.best_d2 = d2;
+            self.best = Some(j);
+        } else if d2 < self.second_d2 {
+            self.second_d2 = d2;
+        }
+    }
+
+    /// The nearest when it passes Lowe's ratio test (`ratio` on distances).
+    pub fn passing(&self, ratio: f32) -> Option<(usize, f32)> {
+        let j = self.best?;
+        (self.best_d2 < ratio * ratio * self.second_d2).then_some((j, self.best_d2))
+    }
+}
+
 /// The descriptor's components `8 k .. 8 k + 8` as a vector.
 #[inline(always)]
 fn lanes(d: &Descriptor, k: usize) -> f32x8 {

@@ -36,19 +36,7 @@ fn localizer(
     model: Vec<ModelPoint>,
     fsm: SupervisorConfig,
 ) -> Result<Localizer, LocalizerError> {
-    let cal = Calibration {
-        r_ci: Rotation3::identity(),
-        r_gw_deg: 0.0,
-        lambert_to_w: GridToLocal {
-            origin: [0.0; 2],
-            angle_deg: 0.0,
-            t: [0.0; 2],
-        },
-        eye_height_m: 1.6,
-        imu_clock_offset_s: 0.0,
-        gps_latency_s: 0.0,
-        utc_start_s: 0.0,
-    };
+    let cal = Calibration::identity();
     Localizer::new(
         *w.camera(),
         cal,

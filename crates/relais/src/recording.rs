@@ -3,7 +3,7 @@
 //! captures, the calibration and a ground truth.
 
 use crate::files::{self, FileError};
-use nalgebra::{Matrix3, Rotation3, UnitQuaternion, Vector2, Vector3};
+use nalgebra::{Matrix3, UnitQuaternion, Vector2, Vector3};
 use relais_camera_model::Camera;
 use relais_features::surf::{describe, Keypoint};
 use relais_features::{
@@ -80,17 +80,8 @@ fn file_error(path: &Path, field: &str, what: impl Into<String>) -> String {
 
 fn identity_calibration() -> Calibration {
     Calibration {
-        r_ci: Rotation3::identity(),
-        r_gw_deg: 0.0,
-        lambert_to_w: GridToLocal {
-            origin: [0.0; 2],
-            angle_deg: 0.0,
-            t: [0.0; 2],
-        },
         eye_height_m: eye_height(),
-        imu_clock_offset_s: 0.0,
-        gps_latency_s: 0.0,
-        utc_start_s: 0.0,
+        ..Calibration::identity()
     }
 }
 
@@ -452,13 +443,7 @@ fn overlay(
             crate::replay::draw_line(&mut rgb, w, h, (pa.x, pa.y), (pb.x, pb.y), colour);
         }
     }
-    let file =
-        std::fs::File::create(out).map_err(|e| format!("cannot write {}: {e}", out.display()))?;
-    let mut enc = png::Encoder::new(std::io::BufWriter::new(file), w as u32, h as u32);
-    enc.set_color(png::ColorType::Rgb);
-    enc.set_depth(png::BitDepth::Eight);
-    let mut writer = enc.write_header().map_err(|e| e.to_string())?;
-    writer.write_image_data(&rgb).map_err(|e| e.to_string())
+    crate::replay::write_rgb_png(out, &rgb, w, h)
 }
 
 /// Writes a run's files into `out`: trajectory.csv, estimate.tum, events.csv,

@@ -235,12 +235,17 @@ fn overlay_png(
             draw_line(&mut rgb, w, h, (pa.x, pa.y), (pb.x, pb.y), colour);
         }
     }
+    write_rgb_png(path, &rgb, w, h)
+}
+
+/// Writes an 8-bit RGB image (rows of `w` pixels, 3 bytes each) as PNG.
+pub(crate) fn write_rgb_png(path: &Path, rgb: &[u8], w: usize, h: usize) -> Result<(), String> {
     let file = std::fs::File::create(path).map_err(|e| format!("{}: {e}", path.display()))?;
     let mut enc = png::Encoder::new(std::io::BufWriter::new(file), w as u32, h as u32);
     enc.set_color(png::ColorType::Rgb);
     enc.set_depth(png::BitDepth::Eight);
     let mut writer = enc.write_header().map_err(|e| e.to_string())?;
-    writer.write_image_data(&rgb).map_err(|e| e.to_string())
+    writer.write_image_data(rgb).map_err(|e| e.to_string())
 }
 
 fn summary_md(s: &Summary, r: &Replay) -> String {
