@@ -3,6 +3,7 @@
 //! captures, the calibration and a ground truth.
 
 use crate::files::{self, FileError};
+use crate::replay::cell;
 use nalgebra::{Matrix3, UnitQuaternion, Vector2, Vector3};
 use relais_camera_model::Camera;
 use relais_features::surf::{describe, Keypoint};
@@ -412,14 +413,6 @@ fn errors(camera: &Camera, points: &[ModelPoint], truth: &Pose, pose: &Pose) -> 
     (reg, (pose.camera_centre() - truth.camera_centre()).norm())
 }
 
-fn cell(v: f64) -> String {
-    if v.is_finite() {
-        format!("{v:.4}")
-    } else {
-        String::new()
-    }
-}
-
 /// A frame with the model's wireframe drawn by `pose`, as PNG.
 fn overlay(
     rec: &Recording,
@@ -471,8 +464,6 @@ pub fn write_outputs(rec: &Recording, run: &Run, out: &Path) -> Result<(), Strin
         match o.pose {
             Some(p) => {
                 est += &crate::replay::tum(*t, &p);
-                let c = p.camera_centre();
-                let q = UnitQuaternion::from_rotation_matrix(&p.r_cw);
                 let (reg, pos) = truth.map_or((f64::NAN, f64::NAN), |tp| {
                     errors(&rec.camera, &run.points, &tp, &p)
                 });
@@ -484,14 +475,8 @@ pub fn write_outputs(rec: &Recording, run: &Run, out: &Path) -> Result<(), Strin
                 }
                 let _ = writeln!(
                     traj,
-                    "{t:.3},{:.4},{:.4},{:.4},{:.6},{:.6},{:.6},{:.6},{},{},{},{},{}",
-                    c.x,
-                    c.y,
-                    c.z,
-                    q.w,
-                    q.i,
-                    q.j,
-                    q.k,
+                    "{t:.3},{},{},{},{},{},{}",
+                    crate::replay::pose_cells(&p),
                     o.source.name(),
                     o.state.name(),
                     r.vision_points,

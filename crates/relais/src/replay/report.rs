@@ -26,7 +26,18 @@ pub(crate) fn tum(t: f64, p: &Pose) -> String {
     )
 }
 
-fn f(v: f64) -> String {
+/// trajectory.csv's pose cells: the camera centre x, y, z and R_CW as qw, qx, qy, qz.
+pub(crate) fn pose_cells(p: &Pose) -> String {
+    let c = p.camera_centre();
+    let q = UnitQuaternion::from_rotation_matrix(&p.r_cw);
+    format!(
+        "{:.4},{:.4},{:.4},{:.6},{:.6},{:.6},{:.6}",
+        c.x, c.y, c.z, q.w, q.i, q.j, q.k
+    )
+}
+
+/// A number for a CSV cell, empty when it is not finite.
+pub(crate) fn f(v: f64) -> String {
     if v.is_finite() {
         format!("{v:.4}")
     } else {
@@ -355,18 +366,10 @@ pub fn write_outputs(r: &Replay, out: &Path) -> Result<(), String> {
         truth += &tum(t, &r.files.truth[k]);
         if let Some(p) = o.pose {
             est += &tum(t, &p);
-            let c = p.camera_centre();
-            let q = UnitQuaternion::from_rotation_matrix(&p.r_cw);
             let _ = writeln!(
                 traj,
-                "{t:.3},{:.4},{:.4},{:.4},{:.6},{:.6},{:.6},{:.6},{},{},{},{},{},{},{}",
-                c.x,
-                c.y,
-                c.z,
-                q.w,
-                q.i,
-                q.j,
-                q.k,
+                "{t:.3},{},{},{},{},{},{},{},{}",
+                pose_cells(&p),
                 o.source.name(),
                 o.state.name(),
                 f(m.registration_px),
