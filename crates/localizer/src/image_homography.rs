@@ -63,6 +63,8 @@ impl Default for HomographyConfig {
             features: FeatureConfig {
                 surf: FeatureConfig::default().surf.with_upright(false),
                 max_features: 2000,
+                // Bilinear: the MSAC estimate the alignment starts from is the better for it.
+                sampling: relais_features::surf::Sampling::Bilinear,
                 ..FeatureConfig::default()
             },
             ratio: 0.8,

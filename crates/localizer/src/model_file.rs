@@ -30,10 +30,10 @@ use crate::ModelPoint;
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize, Default)]
 #[serde(rename_all = "kebab-case")]
 pub enum FeatureKind {
-    /// Upright SURF (U-SURF): no orientation.
+    /// Upright SURF (U-SURF): no orientation; descriptors sampled at the nearest pixel.
     #[default]
     SurfUpright,
-    /// SURF with its dominant orientation.
+    /// SURF with its dominant orientation; descriptors sampled at the nearest pixel.
     Surf,
 }
 

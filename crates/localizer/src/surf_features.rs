@@ -1,7 +1,9 @@
 //! SURF keypoints with their descriptors over a whole image: what model building and
 //! single-image localisation describe a view by.
 
-use relais_features::surf::{describe, detect, Descriptor, SurfConfig, DESCRIPTOR_LEN};
+use relais_features::surf::{
+    describe_with, detect, Descriptor, Sampling, SurfConfig, DESCRIPTOR_LEN,
+};
 use relais_features::{ImageError, ImageView, IntegralImage};
 use wide::f32x8;
 
@@ -39,6 +41,10 @@ pub struct FeatureConfig {
     /// (default 300). The Hessian threshold is absolute, so a dark or low-contrast image
     /// (dusk, a gain drop, haze) would otherwise keep too few features to match.
     pub min_features: usize,
+    /// How the descriptor samples the Haar wavelets (default nearest: half the cost of
+    /// bilinear, and on the Strecha scenes the same views located within 1° / 0.25 m,
+    /// docs/benchmarks.md). Models and images must be described alike.
+    pub sampling: Sampling,
 }
 
 impl Default for FeatureConfig {
@@ -49,6 +55,7 @@ impl Default for FeatureConfig {
                 .with_upright(true),
             max_features: 1500,
             min_features: 300,
+            sampling: Sampling::Nearest,
         }
     }
 }
@@ -78,7 +85,7 @@ pub fn view_features(
             scale: k.scale,
             angle: k.angle,
             dark_blob: k.dark_blob,
-            descriptor: describe(&ii, k),
+            descriptor: describe_with(&ii, k, config.sampling),
         })
         .collect())
 }
