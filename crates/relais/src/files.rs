@@ -213,6 +213,92 @@ pub fn read_pose(path: &Path) -> Result<Pose, FileError> {
     parse_pose(&read_text(path)?).map_err(in_file(path))
 }
 
+/// Largest RMS of clicked correspondences that still make an initial pose, pixels.
+const MAX_CLICK_RMS_PX: f64 = 5.0;
+
+/// Parses `init.json`: a pose ([`parse_pose_value`]), or the correspondences a user
+/// clicked on the first frame, `{"points2d": [[u, v], ...], "points3d": [[x, y, z], ...]}`
+/// (pixels, W metres; four at least, six or more advisable), from which the pose is solved
+/// (Orthogonal Iteration then pixel Gauss–Newton, every click used) and refused when the
+/// clicks disagree by more than 5 px RMS.
+///
+/// # Errors
+/// The field at fault.
+pub fn parse_init(text: &str, camera: &Camera) -> Result<Pose, FieldError> {
+    use nalgebra::Vector2;
+    use relais_pose_oi::{solve_pose, Init, OiConfig};
+    let v: Value = serde_json::from_str(text).map_err(|e| field_error("", e.to_string()))?;
+    let is_clicks = v.get("points2d").is_some() || v.get("points3d").is_some();
+    if !is_clicks {
+        return parse_pose_value(&v);
+    }
+    let map = object(&v, &["points2d", "points3d"])?;
+    let list = |key: &str, n: usize| -> Result<Vec<Vec<f64>>, FieldError> {
+        let items = map
+            .get(key)
+            .and_then(Value::as_array)
+            .ok_or_else(|| field_error(key, "an array of points expected"))?;
+        items
+            .iter()
+            .enumerate()
+            .map(|(i, p)| {
+                let field = format!("{key}[{i}]");
+                let a = p
+                    .as_array()
+                    .filter(|a| a.len() == n)
+                    .ok_or_else(|| field_error(&field, format!("{n} numbers expected")))?;
+                a.iter()
+                    .map(|x| {
+                        x.as_f64()
+                            .filter(|x| x.is_finite())
+                            .ok_or_else(|| field_error(&field, "a finite number expected"))
+                    })
+                    .collect()
+            })
+            .collect()
+    };
+    let (px, pw) = (list("points2d", 2)?, list("points3d", 3)?);
+    if px.len() != pw.len() {
+        return Err(field_error(
+            "points2d",
+            format!("{} points against {} in points3d", px.len(), pw.len()),
+        ));
+    }
+    if px.len() < 4 {
+        return Err(field_error(
+            "points2d",
+            format!("{} correspondences, 4 at least", px.len()),
+        ));
+    }
+    let pixels: Vec<Vector2<f64>> = px.iter().map(|p| Vector2::new(p[0], p[1])).collect();
+    let points: Vec<Vector3<f64>> = pw.iter().map(|p| Vector3::new(p[0], p[1], p[2])).collect();
+    let mut scratch = vec![Vector2::zeros(); points.len()];
+    let (solution, stats) = solve_pose(
+        camera,
+        &points,
+        &pixels,
+        Init::Auto,
+        &OiConfig::default(),
+        &mut scratch,
+    )
+    .map_err(|e| field_error("points2d", format!("no pose from the clicks: {e}")))?;
+    if !(stats.rms_px <= MAX_CLICK_RMS_PX) {
+        return Err(field_error(
+            "points2d",
+            format!("the clicks disagree: {:.1} px RMS for the best pose (a point clicked on the wrong vertex?)", stats.rms_px),
+        ));
+    }
+    Ok(solution.pose)
+}
+
+/// Reads `init.json` ([`parse_init`]).
+///
+/// # Errors
+/// [`FileError`] naming the field.
+pub fn read_init(path: &Path, camera: &Camera) -> Result<Pose, FileError> {
+    parse_init(&read_text(path)?, camera).map_err(in_file(path))
+}
+
 /// The JSON of a pose: `R`, `t` (X_c = R X_w + t), `R_CW` (the same R) and the camera
 /// centre `C`, rotations as rows.
 pub fn pose_json(pose: &Pose) -> Map<String, Value> {
@@ -348,6 +434,55 @@ mod tests {
             -s
         );
         assert!(parse_pose(&text).is_ok());
+    }
+
+    #[test]
+    fn clicked_correspondences_give_the_pose_and_disagreeing_clicks_are_refused() {
+        let camera = parse_camera(r#"{"K": [700, 700, 384, 256], "size": [768, 512]}"#).unwrap();
+        let truth =
+            parse_pose(r#"{"R_CW": [[1, 0, 0], [0, 0, -1], [0, 1, 0]], "C": [0.5, -8, 1.6]}"#)
+                .unwrap();
+        let world = [
+            [0.0, 0.0, 0.0],
+            [4.0, 0.0, 0.0],
+            [4.0, 0.0, 3.0],
+            [0.0, 0.0, 3.0],
+            [2.0, 0.5, 1.0],
+            [1.0, -0.3, 2.2],
+        ];
+        let pixels: Vec<[f64; 2]> = world
+            .iter()
+            .map(|p| {
+                let q = camera
+                    .project(&truth.transform(&Vector3::from(*p)))
+                    .unwrap();
+                [q.x, q.y]
+            })
+            .collect();
+        let text = serde_json::json!({"points2d": pixels, "points3d": world}).to_string();
+        let pose = parse_init(&text, &camera).unwrap();
+        assert!((pose.camera_centre() - truth.camera_centre()).norm() < 1e-6);
+        // A click on the wrong vertex.
+        let mut wrong = pixels.clone();
+        wrong[2] = wrong[0];
+        let text = serde_json::json!({"points2d": wrong, "points3d": world}).to_string();
+        assert!(parse_init(&text, &camera)
+            .unwrap_err()
+            .1
+            .contains("disagree"));
+        let short =
+            serde_json::json!({"points2d": &pixels[..3], "points3d": &world[..3]}).to_string();
+        assert_eq!(parse_init(&short, &camera).unwrap_err().0, "points2d");
+        let uneven = serde_json::json!({"points2d": &pixels[..5], "points3d": world}).to_string();
+        assert_eq!(parse_init(&uneven, &camera).unwrap_err().0, "points2d");
+        let extra = serde_json::json!({"points2d": pixels, "points3d": world, "R": 1}).to_string();
+        assert_eq!(parse_init(&extra, &camera).unwrap_err().0, "R");
+        // A pose is an init too.
+        assert!(parse_init(
+            r#"{"R": [[1, 0, 0], [0, 1, 0], [0, 0, 1]], "t": [0, 0, 1]}"#,
+            &camera
+        )
+        .is_ok());
     }
 
     #[test]

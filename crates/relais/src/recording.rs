@@ -224,7 +224,7 @@ pub fn load(dir: &Path) -> Result<Recording, String> {
         .ok_or_else(|| format!("{}: no model.json or model.cao", dir.display()))?;
     let model = files::read_model(&model_path).map_err(|e| e.to_string())?;
     let frames = read_frames(dir)?;
-    let init = files::read_pose(&dir.join("init.json")).map_err(|e| e.to_string())?;
+    let init = files::read_init(&dir.join("init.json"), &camera).map_err(|e| e.to_string())?;
     let imu = optional(&dir.join("imu.mtb"))?;
     let gps = optional(&dir.join("gps.nmea"))?;
     let cal_path = dir.join("calibration.json");
