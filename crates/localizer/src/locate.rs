@@ -65,8 +65,8 @@ pub struct Prior {
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct LocateConfig {
     /// Features of the image (default: [`FeatureConfig::default`] with at most 1200, the
-    /// strongest; more cost time in description and matching and gained no view on the
-    /// Strecha scenes, docs/benchmarks.md).
+    /// strongest; the time of description and matching grows with the count,
+    /// docs/benchmarks.md).
     pub features: FeatureConfig,
     /// Lowe's ratio between the nearest and the second-nearest model point (default 0.8).
     pub ratio: f32,
@@ -86,17 +86,18 @@ pub struct LocateConfig {
     /// Share of the first pass's inliers the final pose must still explain (default 0.8).
     pub min_evidence_kept: f64,
     /// Smallest share of the model points the pose puts in the image that must be inliers
-    /// (default 0.12). On the Strecha scenes (docs/real.md) right poses found 0.18–0.72 of
-    /// them, the one wrong pose seen (an extreme view whose matches mixed the model's wall
-    /// with a building the model does not hold) 0.08.
+    /// (default 0.12). A pose resting on a handful of the points it predicts visible is
+    /// more likely a mix of right and wrong matches than a right pose; the default is the
+    /// one measured case, not a derived bound (docs/benchmarks.md).
     pub min_support_share: f64,
     /// Largest ratio of a different runner-up pose's inliers to the pose's (default 0.4).
     pub max_runner_up: f64,
     /// Smallest extent of the inliers, as the square root of their bounding box's share
     /// of the image area (default 0.15: a box of 15 % × 15 % of the image).
     pub min_spread: f64,
-    /// Largest reprojection RMS over the inliers, pixels (default 3: inliers within the 4 px
-    /// threshold of right poses had 1.1–2.4 px on Strecha).
+    /// Largest reprojection RMS over the inliers, pixels (default 3, three quarters of the
+    /// default RANSAC threshold: a loose check, the residuals of inliers accepted at 4 px
+    /// stay below it unless they crowd the threshold).
     pub max_rms_px: f64,
     /// Seed of the RANSAC samples.
     pub seed: u64,

@@ -88,6 +88,8 @@ pub enum BuildError {
         /// The view.
         view: usize,
     },
+    /// One view and no face to put its features on.
+    NoFaces,
     /// An invalid setting.
     InvalidConfig,
 }
@@ -102,6 +104,7 @@ impl fmt::Display for BuildError {
             BuildError::Features { view } => {
                 write!(f, "view {view}: no features could be detected")
             }
+            BuildError::NoFaces => write!(f, "one view needs the model's planar faces"),
             BuildError::InvalidConfig => write!(f, "invalid model-building settings"),
         }
     }
@@ -284,7 +287,7 @@ pub fn build_from_faces(
     config: &BuildConfig,
 ) -> Result<Vec<BuiltPoint>, BuildError> {
     if faces.is_empty() {
-        return Err(BuildError::TooFewViews);
+        return Err(BuildError::NoFaces);
     }
     if view.image.width() != camera.width() as usize
         || view.image.height() != camera.height() as usize
