@@ -119,6 +119,12 @@ pub struct Settings {
     /// No re-initialisation attempt while the IMU turns faster than this, °/s: the frame
     /// is motion-blurred and fresh detections on it are biased.
     pub reinit_max_rate_deg_s: f64,
+    /// With a locator ([`VisionModel`](crate::VisionModel)), a tracked pose resting on
+    /// fewer points than this (default 20) is replaced by the frame's located pose when
+    /// one is found: a pose from a few points is poorly determined (its error grows as
+    /// the points thin out and crowd), and tracked points are only lost, never gained
+    /// back far from their projection. Not used without a locator.
+    pub relocate_below_points: usize,
     /// Seed of the RANSAC generators.
     pub seed: u64,
 }
@@ -141,6 +147,7 @@ impl Default for Settings {
             reinit_narrow_zone_px: Some(40.0),
             reinit_min_support: 0.75,
             reinit_max_rate_deg_s: 20.0,
+            relocate_below_points: 20,
             seed: 0x5EED,
         }
     }

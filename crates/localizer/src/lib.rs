@@ -21,7 +21,7 @@ mod vision;
 
 pub use config::{Calibration, ModelPoint, Settings};
 pub use ekf::{Ekf, EkfConfig};
-pub use pipeline::{FrameRecord, Localizer, LocalizerError, Timings};
+pub use pipeline::{FrameRecord, Localizer, LocalizerError, Relocation, Timings, VisionModel};
 pub use relais_geodesy::GridToLocal;
 pub use sensors::{gps_fixes, ImuTrack, WorldFix};
 pub use vision::{ModelSupport, Tracked, Vision, SUPPORT_PX};

@@ -385,6 +385,11 @@ impl Locator {
         })
     }
 
+    /// The settings.
+    pub fn config(&self) -> &LocateConfig {
+        &self.config
+    }
+
     /// The model located against.
     pub fn model(&self) -> &LocateModel {
         &self.model

@@ -12,10 +12,50 @@ use relais_supply_fsm::{
     GpsFix, Output, Source, State, Supervisor, SupervisorConfig, VisionResult,
 };
 
+use relais_features::ImageView;
+
 use crate::config::{Calibration, ModelPoint, Settings};
 use crate::ekf::{Ekf, EkfConfig};
+use crate::locate::{LocateError, Locator, NoPose};
 use crate::sensors::{ImuTrack, WorldFix};
 use crate::vision::Vision;
+
+/// What the vision subsystem follows: the model points, and optionally a [`Locator`] over
+/// the same points (index for index) that finds the pose from the image alone.
+///
+/// With a locator the pipeline localises a frame from scratch when the thesis's steps
+/// have nothing to work from: in initialisation without the user's alignment, in
+/// re-initialisation without an assistance pose or when the assistance-guided attempt
+/// found none, and on the very frame the tracker loses the model (before the supervisor
+/// leaves vision). Without one, the pipeline is the thesis's.
+#[derive(Debug, Clone)]
+pub struct VisionModel {
+    /// The model points (W, metres).
+    pub points: Vec<ModelPoint>,
+    /// Localisation from the image alone, over `points`.
+    pub locator: Option<Locator>,
+}
+
+impl From<Vec<ModelPoint>> for VisionModel {
+    fn from(points: Vec<ModelPoint>) -> Self {
+        VisionModel {
+            points,
+            locator: None,
+        }
+    }
+}
+
+/// What the locator did in a frame.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum Relocation {
+    /// A pose from this many inliers.
+    Located {
+        /// Inliers.
+        inliers: usize,
+    },
+    /// No pose, and why.
+    NoPose(NoPose),
+}
 
 /// Why a localizer could not be built.
 #[derive(Debug, Clone, PartialEq, Eq)]
@@ -23,15 +63,29 @@ use crate::vision::Vision;
 pub enum LocalizerError {
     /// The supervisor's settings are invalid.
     Config(String),
-    /// No model point has a reference descriptor.
+    /// No model point has a reference descriptor and there is no locator.
     EmptyModel,
+    /// The locator's model does not hold the same points as the tracker's.
+    LocatorMismatch {
+        /// Points of the tracker's model.
+        points: usize,
+        /// Points of the locator's model.
+        locator: usize,
+    },
 }
 
 impl core::fmt::Display for LocalizerError {
     fn fmt(&self, f: &mut core::fmt::Formatter<'_>) -> core::fmt::Result {
         match self {
             LocalizerError::Config(e) => write!(f, "configuration: {e}"),
-            LocalizerError::EmptyModel => write!(f, "the model has no point with a descriptor"),
+            LocalizerError::EmptyModel => write!(
+                f,
+                "the model has no point with a reference descriptor and no SURF features to locate with"
+            ),
+            LocalizerError::LocatorMismatch { points, locator } => write!(
+                f,
+                "the locator's model has {locator} points, the tracker's {points}: they must be the same points"
+            ),
         }
     }
 }
@@ -51,6 +105,8 @@ pub struct Timings {
     pub accept_ms: f64,
     /// Automatic re-initialisation attempt.
     pub reinit_ms: f64,
+    /// Localisation from the image alone ([`VisionModel::locator`]).
+    pub locate_ms: f64,
     /// The supervisor.
     pub fsm_ms: f64,
     /// Whole frame.
@@ -70,6 +126,8 @@ pub struct FrameRecord {
     pub ekf_pose: Option<Pose>,
     /// Whether a re-initialisation was attempted.
     pub reinit_attempted: bool,
+    /// What the locator did, when it ran.
+    pub relocation: Option<Relocation>,
     /// Stage timings.
     pub timings: Timings,
 }
@@ -78,6 +136,7 @@ pub struct FrameRecord {
 #[derive(Debug)]
 pub struct Localizer {
     vision: Vision,
+    locator: Option<Locator>,
     fsm: Supervisor,
     calibration: Calibration,
     imu: ImuTrack,
@@ -87,6 +146,9 @@ pub struct Localizer {
     last_r_ig: Option<Rotation3<f64>>,
     last_pose: Option<Pose>,
     settings: Settings,
+    /// The supervisor's smallest point count and largest reprojection MSE, px².
+    min_points: usize,
+    max_reprojection_mse: f64,
 }
 
 fn ms(since: Instant) -> f64 {
@@ -101,16 +163,31 @@ impl Localizer {
     pub fn new(
         camera: Camera,
         calibration: Calibration,
-        model: Vec<ModelPoint>,
+        model: impl Into<VisionModel>,
         imu: ImuTrack,
         gps: Vec<WorldFix>,
         settings: Settings,
         mut fsm: SupervisorConfig,
     ) -> Result<Localizer, LocalizerError> {
-        if model.iter().all(|m| m.descriptor.is_none()) {
+        let VisionModel {
+            points: model,
+            locator,
+        } = model.into();
+        if let Some(l) = &locator {
+            if l.model().points.len() != model.len() {
+                return Err(LocalizerError::LocatorMismatch {
+                    points: model.len(),
+                    locator: l.model().points.len(),
+                });
+            }
+        } else if model.iter().all(|m| m.descriptor.is_none()) {
             return Err(LocalizerError::EmptyModel);
         }
         fsm.eye_height_m = calibration.eye_height_m;
+        let (min_points, max_reprojection_mse) = (
+            fsm.validation.min_points,
+            fsm.validation.max_reprojection_mse,
+        );
         let theta = calibration.r_gw_deg.to_radians();
         let imu_camera = ImuCamera {
             r_ci: calibration.r_ci,
@@ -123,6 +200,7 @@ impl Localizer {
             Supervisor::new(fsm, &imu_camera).map_err(|e| LocalizerError::Config(e.to_string()))?;
         Ok(Localizer {
             vision: Vision::new(camera, model, settings),
+            locator,
             fsm,
             calibration,
             imu,
@@ -132,6 +210,8 @@ impl Localizer {
             last_r_ig: None,
             last_pose: None,
             settings,
+            min_points,
+            max_reprojection_mse,
         })
     }
 
@@ -183,42 +263,67 @@ impl Localizer {
         // The vision step the state asks for.
         let state = self.fsm.state();
         let mut reinit_attempted = false;
+        let mut relocation = None;
         let vision: Option<VisionResult> = match state {
-            State::Initialisation => alignment.map(|p| {
-                let s = Instant::now();
-                let r = self.vision.init(image, p);
-                timings.init_ms = ms(s);
-                r
-            }),
+            State::Initialisation => {
+                let initial = alignment.map(|p| {
+                    let s = Instant::now();
+                    let r = self.vision.init(image, p);
+                    timings.init_ms = ms(s);
+                    r
+                });
+                match initial {
+                    Some(r) if r.pose.is_some() => Some(r),
+                    _ => self
+                        .relocate(image, &mut timings, &mut relocation)
+                        .or(initial),
+                }
+            }
             State::VisionDominant => {
                 let s = Instant::now();
-                // The last pose turned by the IMU's rotation since the last frame.
-                let predicted = match (self.last_pose, self.last_r_ig, r_ig) {
-                    (Some(p), Some(r0), Some(r1)) => {
-                        let r_ci = self.calibration.r_ci;
-                        let turn = r_ci * r1 * r0.inverse() * r_ci.inverse();
-                        let r = turn * p.r_cw;
-                        Some(Pose::new(r, -(r * p.camera_centre())))
-                    }
-                    _ => self.last_pose,
-                };
+                let predicted = self.predicted(r_ig);
                 let r = self.vision.track(image, predicted.as_ref());
                 timings.track_ms = ms(s);
-                Some(r)
+                let weak = self.locator.is_some() && r.points < self.settings.relocate_below_points;
+                if self.usable(&r) && !weak {
+                    Some(r)
+                } else {
+                    // The tracker lost the model, or follows too few of its points: found
+                    // again in this very frame when a locator can, before the supervisor
+                    // leaves vision.
+                    match self.relocate(image, &mut timings, &mut relocation) {
+                        Some(found) if found.pose.is_some() => Some(found),
+                        _ => Some(r),
+                    }
+                }
             }
             State::Reinitialisation if self.turning_fast(t) => None,
-            State::Reinitialisation => self.fsm.assistance_pose(t).map(|al| {
-                let s = Instant::now();
-                reinit_attempted = true;
-                let r = self.vision.reinit(image, &al);
-                timings.reinit_ms = ms(s);
-                r
-            }),
+            State::Reinitialisation => {
+                let guided = self.fsm.assistance_pose(t).map(|al| {
+                    let s = Instant::now();
+                    reinit_attempted = true;
+                    let r = self.vision.reinit(image, &al);
+                    timings.reinit_ms = ms(s);
+                    r
+                });
+                match guided {
+                    Some(r) if r.pose.is_some() => Some(r),
+                    _ => self
+                        .relocate(image, &mut timings, &mut relocation)
+                        .or(guided),
+                }
+            }
             State::AssistDominant => None,
         };
 
         let s = Instant::now();
-        let output = self.fsm.frame(t, vision);
+        let output = match (&self.locator, relocation) {
+            (Some(l), Some(Relocation::Located { .. })) => {
+                let rms = l.config().max_rms_px;
+                self.fsm.frame_with_bound(t, vision, rms * rms)
+            }
+            _ => self.fsm.frame(t, vision),
+        };
         timings.fsm_ms = ms(s);
 
         if output.source == Source::Vision {
@@ -268,7 +373,67 @@ impl Localizer {
             vision_points: vision.map_or(0, |v| v.points),
             ekf_pose,
             reinit_attempted,
+            relocation,
             timings,
+        }
+    }
+
+    /// The last pose turned by the IMU's rotation since the last frame.
+    fn predicted(&self, r_ig: Option<Rotation3<f64>>) -> Option<Pose> {
+        match (self.last_pose, self.last_r_ig, r_ig) {
+            (Some(p), Some(r0), Some(r1)) => {
+                let r_ci = self.calibration.r_ci;
+                let turn = r_ci * r1 * r0.inverse() * r_ci.inverse();
+                let r = turn * p.r_cw;
+                Some(Pose::new(r, -(r * p.camera_centre())))
+            }
+            _ => self.last_pose,
+        }
+    }
+
+    /// Whether a tracked result passes the supervisor's point count and reprojection
+    /// bounds (its sensor checks aside): below them, a locator is tried.
+    fn usable(&self, r: &VisionResult) -> bool {
+        r.pose.is_some()
+            && r.points >= self.min_points
+            && r.reprojection_mse <= self.max_reprojection_mse
+    }
+
+    /// The pose of `image` from the image alone, when there is a locator: its inliers
+    /// become the tracked points.
+    fn relocate(
+        &mut self,
+        image: &[u8],
+        timings: &mut Timings,
+        relocation: &mut Option<Relocation>,
+    ) -> Option<VisionResult> {
+        let locator = self.locator.as_ref()?;
+        let (w, h) = self.vision.size();
+        let view = ImageView::new(image, w, h, w).ok()?;
+        let s = Instant::now();
+        let found = locator.locate(&view, None);
+        timings.locate_ms += ms(s);
+        match found {
+            Ok(l) => {
+                *relocation = Some(Relocation::Located {
+                    inliers: l.inliers.len(),
+                });
+                self.vision.seed(&l.inliers);
+                Some(VisionResult {
+                    pose: Some(l.pose),
+                    points: l.inliers.len(),
+                    reprojection_mse: l.rms_px * l.rms_px,
+                })
+            }
+            Err(LocateError::NoPose(why)) => {
+                *relocation = Some(Relocation::NoPose(why));
+                Some(VisionResult {
+                    pose: None,
+                    points: 0,
+                    reprojection_mse: f64::INFINITY,
+                })
+            }
+            Err(_) => None,
         }
     }
 }

@@ -119,6 +119,25 @@ impl Vision {
         &self.tracked
     }
 
+    /// Image width and height, px.
+    pub fn size(&self) -> (usize, usize) {
+        (self.width, self.height)
+    }
+
+    /// Follows `points` from now on (model point, pixel): the inliers of a pose found
+    /// another way.
+    pub fn seed(&mut self, points: &[(usize, Vector2<f64>)]) {
+        self.tracked = points
+            .iter()
+            .filter(|(i, _)| *i < self.model.len())
+            .map(|(i, px)| Tracked {
+                model: *i,
+                px: [px.x as f32, px.y as f32],
+            })
+            .collect();
+        self.inliers = vec![true; self.tracked.len()];
+    }
+
     /// Forgets the tracked points (vision was rejected).
     pub fn clear(&mut self) {
         self.tracked.clear();

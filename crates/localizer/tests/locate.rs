@@ -227,3 +227,79 @@ fn bad_input_is_refused_by_name() {
         Err(LocateError::InvalidPrior)
     ));
 }
+
+/// With no MTi and no GPS there is no assistance pose to re-initialise from: a localizer
+/// with a locator finds the pose from the image alone. Through the default script's total
+/// occlusion (19–23 s), vision comes back within a second of its end, and no vision pose
+/// is far from the truth.
+#[test]
+fn vision_comes_back_after_a_total_occlusion_without_sensors() {
+    use relais_localizer::{
+        Calibration, ImuTrack, Localizer, LocalizerError, ModelPoint, Relocation, Settings,
+        VisionModel,
+    };
+    use relais_supply_fsm::{Source, SupervisorConfig};
+    let mut w = world();
+    let m = model(&mut w, 130, 260);
+    let points: Vec<ModelPoint> = m
+        .points
+        .iter()
+        .map(|p| ModelPoint {
+            p_w: *p,
+            plane: 0,
+            descriptor: None,
+        })
+        .collect();
+    let locator = Locator::new(*w.camera(), m, LocateConfig::default()).unwrap();
+    let new = |points: Vec<ModelPoint>, locator: Option<Locator>| {
+        Localizer::new(
+            *w.camera(),
+            Calibration::identity(),
+            VisionModel { points, locator },
+            ImuTrack::default(),
+            Vec::new(),
+            Settings::default(),
+            SupervisorConfig::default(),
+        )
+    };
+    // Without descriptors and without a locator there is nothing to start from.
+    assert!(matches!(
+        new(points.clone(), None),
+        Err(LocalizerError::EmptyModel)
+    ));
+    assert!(matches!(
+        new(points[1..].to_vec(), Some(locator.clone())),
+        Err(LocalizerError::LocatorMismatch { .. })
+    ));
+    let mut localizer = new(points, Some(locator)).unwrap();
+    let (first, last) = (170, 260);
+    let start = w.pose(first);
+    let (mut back, mut located, mut worst) = (None, 0, (0.0f64, 0.0f64));
+    for k in first..last {
+        let img = frame(&mut w, k);
+        let t = k as f64 / 10.0;
+        let rec = localizer.process(t, &img, (k == first).then_some(&start));
+        located += usize::from(matches!(rec.relocation, Some(Relocation::Located { .. })));
+        if rec.output.source == Source::Vision {
+            let (rot, pos) = errors(&rec.output.pose.unwrap(), &w.pose(k));
+            worst = (worst.0.max(rot), worst.1.max(pos));
+            if t >= 23.0 && back.is_none() {
+                back = Some(t);
+            }
+        }
+        if (19.5..23.0).contains(&t) {
+            assert_ne!(
+                rec.output.source,
+                Source::Vision,
+                "t = {t}: vision in the occlusion"
+            );
+        }
+    }
+    eprintln!("vision back at {back:?}, {located} frames located, worst {worst:?}");
+    assert!(back.is_some_and(|t| t <= 24.0), "vision back at {back:?}");
+    assert!(located >= 2, "{located} frames located");
+    assert!(
+        worst.0 < 1.0 && worst.1 < 0.3,
+        "worst vision pose {worst:?}"
+    );
+}

@@ -12,10 +12,11 @@ use relais_features::{
     RefineConfig,
 };
 use relais_geodesy::GridToLocal;
+use relais_localizer::locate::Locator;
 use relais_localizer::model_build::points_on_faces;
 use relais_localizer::model_file::ModelFile;
 use relais_localizer::{
-    gps_fixes, Calibration, FrameRecord, ImuTrack, Localizer, ModelPoint, Settings,
+    gps_fixes, Calibration, FrameRecord, ImuTrack, Localizer, ModelPoint, Settings, VisionModel,
 };
 use relais_pose_oi::Pose;
 use relais_supply_fsm::SupervisorConfig;
@@ -262,20 +263,41 @@ pub fn load(dir: &Path) -> Result<Recording, String> {
 /// model's faces with the first frame's pose, each with its upright SURF descriptor.
 const REFERENCE_CORNERS: usize = 400;
 
-/// The model points the tracker follows: the model's own, when they carry reference
-/// descriptors; otherwise corners of the first frame on the model's faces.
+/// What the pipeline follows: the model's own points when they carry reference
+/// descriptors or SURF features (then with a [`Locator`] over them, so that frames are
+/// localised from the image alone when tracking has nothing to start from); otherwise
+/// corners of the first frame on the model's faces.
 ///
 /// # Errors
-/// A message when the model has neither.
-pub fn model_points(rec: &Recording, first: &ImageView<'_, u8>) -> Result<Vec<ModelPoint>, String> {
+/// A message naming the model file when the model has none of them.
+pub fn vision_model(rec: &Recording, first: &ImageView<'_, u8>) -> Result<VisionModel, String> {
     let own = rec.model.model_points().map_err(|e| e.to_string())?;
-    if own.iter().any(|p| p.descriptor.is_some()) {
-        return Ok(own);
+    let has_features = rec.model.points.iter().any(|p| !p.features.is_empty());
+    let locator = if has_features {
+        let model = rec.model.locate_model().map_err(|e| e.to_string())?;
+        let config = crate::model::locate_config(rec.model.feature_kind);
+        Some(Locator::new(rec.camera, model, config).map_err(|e| e.to_string())?)
+    } else {
+        None
+    };
+    if locator.is_some() || own.iter().any(|p| p.descriptor.is_some()) {
+        return Ok(VisionModel {
+            points: own,
+            locator,
+        });
     }
+    model_points_on_faces(rec, first).map(VisionModel::from)
+}
+
+/// Reference corners of the first frame on the model's faces, with their descriptors.
+fn model_points_on_faces(
+    rec: &Recording,
+    first: &ImageView<'_, u8>,
+) -> Result<Vec<ModelPoint>, String> {
     if rec.model.faces.is_empty() {
         return Err(
-            "the model has neither reference descriptors nor faces to find them on \
-                    (build it with `relais model build`, or give a wireframe with faces)"
+            "the model has no reference descriptors, no SURF features and no faces to find \
+                    corners on (build it with `relais model build`, or give a wireframe with faces)"
                 .into(),
         );
     }
@@ -352,7 +374,8 @@ pub struct Run {
 /// A message naming the frame at fault.
 pub fn run(rec: &Recording, settings: Settings, fsm: SupervisorConfig) -> Result<Run, String> {
     let first = files::read_frame_for(&rec.frames[0].0, &rec.camera).map_err(|e| e.to_string())?;
-    let points = model_points(rec, &first.view().map_err(|e| e.to_string())?)?;
+    let model = vision_model(rec, &first.view().map_err(|e| e.to_string())?)?;
+    let points = model.points.clone();
     let cal = rec.calibration;
     let imu = ImuTrack::from_bytes(&rec.imu, cal.imu_clock_offset_s);
     let gps = gps_fixes(
@@ -361,13 +384,18 @@ pub fn run(rec: &Recording, settings: Settings, fsm: SupervisorConfig) -> Result
         cal.utc_start_s,
         cal.gps_latency_s,
     );
-    let mut localizer = Localizer::new(rec.camera, cal, points.clone(), imu, gps, settings, fsm)
+    let mut localizer = Localizer::new(rec.camera, cal, model, imu, gps, settings, fsm)
         .map_err(|e| e.to_string())?;
-    let mut records = Vec::with_capacity(rec.frames.len());
+    let mut records: Vec<FrameRecord> = Vec::with_capacity(rec.frames.len());
     let mut times = Vec::with_capacity(rec.frames.len());
+    // init.json is the pose of the start: offered until the supervisor first leaves
+    // initialisation, never again (the camera has moved since).
+    let mut started = false;
     for (path, t) in &rec.frames {
         let image = files::read_frame_for(path, &rec.camera).map_err(|e| e.to_string())?;
-        records.push(localizer.process(*t, &image.pixels, Some(&rec.init)));
+        let record = localizer.process(*t, &image.pixels, (!started).then_some(&rec.init));
+        started |= record.output.state != relais_supply_fsm::State::Initialisation;
+        records.push(record);
         times.push(*t);
     }
     Ok(Run {
@@ -449,8 +477,9 @@ pub fn write_outputs(rec: &Recording, run: &Run, out: &Path) -> Result<(), Strin
     use relais_supply_fsm::{Source, State};
     use std::fmt::Write as _;
     std::fs::create_dir_all(out).map_err(|e| format!("cannot create {}: {e}", out.display()))?;
-    let mut traj =
-        String::from("t,x,y,z,qw,qx,qy,qz,source,state,vision_points,registration_px,position_m\n");
+    let mut traj = String::from(
+        "t,x,y,z,qw,qx,qy,qz,source,state,vision_points,registration_px,position_m,vision\n",
+    );
     let (mut est, mut truth_tum) = (String::new(), String::new());
     let mut timings = String::from(crate::replay::TIMINGS_HEADER);
     let mut events = String::from(crate::replay::EVENTS_HEADER);
@@ -475,22 +504,24 @@ pub fn write_outputs(rec: &Recording, run: &Run, out: &Path) -> Result<(), Strin
                 }
                 let _ = writeln!(
                     traj,
-                    "{t:.3},{},{},{},{},{},{}",
+                    "{t:.3},{},{},{},{},{},{},\"{}\"",
                     crate::replay::pose_cells(&p),
                     o.source.name(),
                     o.state.name(),
                     r.vision_points,
                     cell(reg),
-                    cell(pos)
+                    cell(pos),
+                    vision_note(r)
                 );
             }
             None => {
                 let _ = writeln!(
                     traj,
-                    "{t:.3},,,,,,,,{},{},{},,",
+                    "{t:.3},,,,,,,,{},{},{},,,\"{}\"",
                     o.source.name(),
                     o.state.name(),
-                    r.vision_points
+                    r.vision_points,
+                    vision_note(r)
                 );
             }
         }
@@ -509,6 +540,7 @@ pub fn write_outputs(rec: &Recording, run: &Run, out: &Path) -> Result<(), Strin
         |pred: &dyn Fn(&FrameRecord) -> bool| run.records.iter().filter(|r| pred(r)).count();
     let vision = count(&|r| r.output.source == Source::Vision);
     let assist = count(&|r| r.output.source == Source::Assistance);
+    let held = count(&|r| r.output.source == Source::Hold);
     let mut md = String::from("# relais run\n\n");
     let names = ["imu.mtb", "gps.nmea", "calibration.json", "truth.tum"];
     let present: Vec<&str> = names
@@ -536,7 +568,8 @@ pub fn write_outputs(rec: &Recording, run: &Run, out: &Path) -> Result<(), Strin
     for (name, k) in [
         ("vision", vision),
         ("assistance", assist),
-        ("none (no pose)", n - vision - assist),
+        ("held (the last pose, not a new one)", held),
+        ("none", n - vision - assist - held),
     ] {
         let _ = writeln!(
             md,
@@ -574,6 +607,7 @@ pub fn write_outputs(rec: &Recording, run: &Run, out: &Path) -> Result<(), Strin
         md,
         "\nPipeline time per frame: {mean_ms:.2} ms on average (timings.csv has every stage).\n"
     );
+    md += &why_no_vision(run);
     md += "## Transitions\n\n| t (s) | from | to | transition | reason |\n|---|---|---|---|---|\n";
     for r in &run.records {
         if let Some(tr) = r.output.transition {
@@ -615,6 +649,64 @@ pub fn write_outputs(rec: &Recording, run: &Run, out: &Path) -> Result<(), Strin
         );
     }
     write(out, "report.md", &md)
+}
+
+/// What vision did in a frame, for `trajectory.csv`'s `vision` column: `accepted`,
+/// `located (N inliers)`, `rejected: REASON` (with the locator's own reason when it ran
+/// and found none), or `not tried (STATE)`.
+fn vision_note(r: &FrameRecord) -> String {
+    use relais_localizer::Relocation;
+    use relais_supply_fsm::Source;
+    let located = match r.relocation {
+        Some(Relocation::Located { inliers }) => Some(inliers),
+        _ => None,
+    };
+    let locate_why = match r.relocation {
+        Some(Relocation::NoPose(why)) => format!("; locate: no pose: {why}"),
+        _ => String::new(),
+    };
+    let note = match (r.output.source, located, r.output.rejection) {
+        (Source::Vision, Some(k), _) => format!("located ({k} inliers)"),
+        (Source::Vision, None, _) => "accepted".to_string(),
+        (_, _, Some(rej)) => format!("rejected: {}{locate_why}", rej.name()),
+        _ if r.relocation.is_some() => format!("no pose{locate_why}"),
+        _ => format!("not tried ({})", r.output.state.name()),
+    };
+    note.replace('"', "'")
+}
+
+/// The report's table of the frames without a vision pose, by reason.
+fn why_no_vision(run: &Run) -> String {
+    use relais_supply_fsm::Source;
+    use std::fmt::Write as _;
+    let mut reasons: Vec<(String, usize)> = Vec::new();
+    for r in run
+        .records
+        .iter()
+        .filter(|r| r.output.source != Source::Vision)
+    {
+        // The reason without its numbers, so that alike frames count together.
+        let note: String = vision_note(r)
+            .split(|c: char| c.is_ascii_digit())
+            .next()
+            .unwrap_or_default()
+            .trim_end_matches(['(', ' ', '.'])
+            .to_string();
+        match reasons.iter_mut().find(|(n, _)| *n == note) {
+            Some((_, k)) => *k += 1,
+            None => reasons.push((note, 1)),
+        }
+    }
+    if reasons.is_empty() {
+        return "Every frame has a vision pose.\n\n".into();
+    }
+    let mut md = String::from(
+        "## Frames without a vision pose\n\nBy reason (trajectory.csv's `vision` column has each frame's in full):\n\n| reason | frames |\n|---|---|\n",
+    );
+    for (note, k) in reasons {
+        let _ = writeln!(md, "| {note} | {k} |");
+    }
+    md + "\n"
 }
 
 /// Writes a simulated scenario as a recording (`relais sim export`): the first

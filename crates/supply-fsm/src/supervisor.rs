@@ -415,6 +415,22 @@ impl Supervisor {
     /// VisionDominant, the re-initialisation's pose in Reinitialisation (`None` when no
     /// attempt was made); it is ignored in AssistDominant.
     pub fn frame(&mut self, t: f64, vision: Option<VisionResult>) -> Output {
+        let bound = self.config.reinit_max_reprojection_mse;
+        self.frame_with_bound(t, vision, bound)
+    }
+
+    /// [`Supervisor::frame`] for a vision result whose detections bring their own
+    /// reprojection bound for (re-)initialisation, px², in place of
+    /// [`SupervisorConfig::reinit_max_reprojection_mse`] (which is set for sub-pixel
+    /// corners): a pose located from scale-invariant blobs, whose centres move with the
+    /// viewpoint by a share of their scale, under its locator's own RMS bound. The
+    /// tracking bound [`ValidationConfig::max_reprojection_mse`] still caps it.
+    pub fn frame_with_bound(
+        &mut self,
+        t: f64,
+        vision: Option<VisionResult>,
+        reinit_max_reprojection_mse: f64,
+    ) -> Output {
         let assistance = self.assistance(t);
         let al = assistance.map(|(_, corrected)| corrected);
         let mut out = Output {
@@ -464,9 +480,8 @@ impl Supervisor {
             State::Reinitialisation | State::Initialisation => {
                 let reference = self.reference(t, true);
                 let mut strict = self.config.validation;
-                strict.max_reprojection_mse = strict
-                    .max_reprojection_mse
-                    .min(self.config.reinit_max_reprojection_mse);
+                strict.max_reprojection_mse =
+                    strict.max_reprojection_mse.min(reinit_max_reprojection_mse);
                 let checked = vision.map(|v| validate(&strict, &v, &reference));
                 match checked {
                     Some(Ok(pose)) => {

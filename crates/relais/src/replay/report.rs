@@ -309,7 +309,7 @@ fn summary_md(s: &Summary, r: &Replay) -> String {
 
 /// The header of timings.csv.
 pub(crate) const TIMINGS_HEADER: &str =
-    "t,state,sensors_ms,init_ms,track_ms,accept_ms,reinit_ms,fsm_ms,total_ms,vision_points\n";
+    "t,state,sensors_ms,init_ms,track_ms,accept_ms,reinit_ms,locate_ms,fsm_ms,total_ms,vision_points\n";
 /// The header of events.csv.
 pub(crate) const EVENTS_HEADER: &str = "t,from,to,transition,reason\n";
 
@@ -317,13 +317,14 @@ pub(crate) const EVENTS_HEADER: &str = "t,from,to,transition,reason\n";
 pub(crate) fn timings_row(t: f64, rec: &relais_localizer::FrameRecord) -> String {
     let tm = &rec.timings;
     format!(
-        "{t:.3},{},{:.3},{:.3},{:.3},{:.3},{:.3},{:.3},{:.3},{}\n",
+        "{t:.3},{},{:.3},{:.3},{:.3},{:.3},{:.3},{:.3},{:.3},{:.3},{}\n",
         rec.output.state.name(),
         tm.sensors_ms,
         tm.init_ms,
         tm.track_ms,
         tm.accept_ms,
         tm.reinit_ms,
+        tm.locate_ms,
         tm.fsm_ms,
         tm.total_ms,
         rec.vision_points
