@@ -607,6 +607,7 @@ pub fn write_outputs(rec: &Recording, run: &Run, out: &Path) -> Result<(), Strin
         md,
         "\nPipeline time per frame: {mean_ms:.2} ms on average (timings.csv has every stage).\n"
     );
+    md += &write_plots(rec, run, out)?;
     md += &why_no_vision(run);
     md += "## Transitions\n\n| t (s) | from | to | transition | reason |\n|---|---|---|---|---|\n";
     for r in &run.records {
@@ -673,6 +674,112 @@ fn vision_note(r: &FrameRecord) -> String {
         _ => format!("not tried ({})", r.output.state.name()),
     };
     note.replace('"', "'")
+}
+
+/// The run's plots (vision points per frame; with a truth, the registration and position
+/// errors; the camera centres from above), written into `out`; returns the report's
+/// section showing them.
+fn write_plots(rec: &Recording, run: &Run, out: &Path) -> Result<String, String> {
+    use crate::replay::{plot, top_view, Series};
+    use relais_supply_fsm::{Source, State};
+    let t0 = run.times.first().copied().unwrap_or(0.0);
+    let end = run.times.last().map_or(1.0, |t| t - t0 + 1e-3);
+    let states: Vec<(f64, State)> = run
+        .times
+        .iter()
+        .zip(&run.records)
+        .map(|(t, r)| (t - t0, r.output.state))
+        .chain(core::iter::once((end, State::Initialisation)))
+        .collect();
+    let points: Vec<(f64, f64)> = run
+        .times
+        .iter()
+        .zip(&run.records)
+        .map(|(t, r)| (t - t0, r.vision_points as f64))
+        .collect();
+    let most = points.iter().map(|p| p.1).fold(10.0, f64::max);
+    write(
+        out,
+        "vision_points.svg",
+        &plot(
+            "Points of the vision pose (tracked, matched or located)",
+            "points",
+            most,
+            &states,
+            &[("vision points", "#0050c0", points)],
+        ),
+    )?;
+    let mut md = String::from(
+        "## Plots\n\nStates shaded: grey initialisation, blue vision, pink assistance, yellow re-initialisation.\n\n![vision points](vision_points.svg)\n\n",
+    );
+    let centre = |p: &Pose| (p.camera_centre().x, p.camera_centre().y);
+    let by = |src: Source| -> Vec<(f64, f64)> {
+        run.records
+            .iter()
+            .filter(|r| r.output.source == src)
+            .filter_map(|r| r.output.pose.as_ref().map(centre))
+            .collect()
+    };
+    let mut series: Vec<Series<'_>> = vec![
+        ("vision", "#c00000", by(Source::Vision)),
+        ("assistance", "#c000c0", by(Source::Assistance)),
+        ("held", "#909090", by(Source::Hold)),
+    ];
+    if let Some(truth) = rec.truth.as_deref() {
+        let errors: Vec<(f64, (f64, f64))> = run
+            .times
+            .iter()
+            .zip(&run.records)
+            .map(|(t, r)| {
+                let e = match (truth_at(truth, *t), r.output.pose) {
+                    (Some(tp), Some(p)) => errors(&rec.camera, &run.points, &tp, &p),
+                    _ => (f64::NAN, f64::NAN),
+                };
+                (t - t0, e)
+            })
+            .collect();
+        let reg: Vec<(f64, f64)> = errors.iter().map(|(t, e)| (*t, e.0)).collect();
+        let pos: Vec<(f64, f64)> = errors.iter().map(|(t, e)| (*t, e.1)).collect();
+        let top = |v: &[(f64, f64)], floor: f64| {
+            v.iter()
+                .map(|p| p.1)
+                .filter(|x| x.is_finite())
+                .fold(floor, f64::max)
+        };
+        write(
+            out,
+            "registration.svg",
+            &plot(
+                "Registration error against truth.tum (mean over the model points in view)",
+                "px",
+                top(&reg, 5.0).min(100.0),
+                &states,
+                &[("output", "#c00000", reg)],
+            ),
+        )?;
+        write(
+            out,
+            "position.svg",
+            &plot(
+                "Camera position error against truth.tum",
+                "m",
+                top(&pos, 0.5).min(20.0),
+                &states,
+                &[("output", "#c00000", pos)],
+            ),
+        )?;
+        md += "![registration](registration.svg)\n\n![position](position.svg)\n\n";
+        let truth_xy: Vec<(f64, f64)> = run
+            .times
+            .iter()
+            .filter_map(|t| truth_at(truth, *t).as_ref().map(centre))
+            .collect();
+        series.insert(0, ("truth", "#000000", truth_xy));
+    }
+    let footprint: Vec<[[f64; 3]; 2]> = rec.model.wireframe.clone();
+    write(out, "top_view.svg", &top_view(&footprint, &series))?;
+    md += "![top view](top_view.svg)\n\n";
+    Ok(md)
 }
 
 /// The report's table of the frames without a vision pose, by reason.

@@ -53,6 +53,10 @@ fn an_exported_scenario_runs_as_it_replays() {
         "timings.csv",
         "report.md",
         "truth.tum",
+        "vision_points.svg",
+        "registration.svg",
+        "position.svg",
+        "top_view.svg",
     ] {
         assert!(out.join(f).exists(), "{f}");
     }

@@ -56,7 +56,7 @@ fn stats_row(name: &str, s: &Stats, unit: &str) -> String {
 }
 
 /// A plotted series: name, colour, points.
-type Series<'a> = (&'a str, &'a str, Vec<(f64, f64)>);
+pub(crate) type Series<'a> = (&'a str, &'a str, Vec<(f64, f64)>);
 
 const STATE_COLOURS: [(State, &str); 4] = [
     (State::Initialisation, "#dddddd"),
@@ -66,7 +66,7 @@ const STATE_COLOURS: [(State, &str); 4] = [
 ];
 
 /// A line plot with the states shaded behind it.
-fn plot(
+pub(crate) fn plot(
     title: &str,
     y_label: &str,
     y_max: f64,
@@ -145,7 +145,7 @@ fn plot(
 }
 
 /// Top view (x, y in W) of trajectories, equal axes, with the building's footprint.
-fn top_view(footprint: &[[[f64; 3]; 2]], series: &[Series<'_>]) -> String {
+pub(crate) fn top_view(footprint: &[[[f64; 3]; 2]], series: &[Series<'_>]) -> String {
     let all = series
         .iter()
         .flat_map(|s| s.2.iter())
