@@ -218,6 +218,12 @@ pub fn mtdata2_json(payload: &[u8]) -> Value {
         }
         let v = match p.value {
             Packet::Reals(r) if r.as_slice().len() == 1 => json!(r.as_slice()[0]),
+            // Sent column-major (a..i is R = [[a d g], [b e h], [c f i]]): printed as
+            // rows, as every rotation relais prints.
+            Packet::Reals(r) if q == Quantity::RotationMatrix && r.as_slice().len() == 9 => {
+                let m = r.as_slice();
+                json!([[m[0], m[3], m[6]], [m[1], m[4], m[7]], [m[2], m[5], m[8]]])
+            }
             Packet::Reals(r) => json!(r.as_slice()),
             Packet::Unsigned(u) => json!(u),
             Packet::UtcTime(t) => json!(utc(&t)),
@@ -327,8 +333,17 @@ fn decode_file(args: &DecodeArgs) -> ExitCode {
     let (out, stats) = decode_bytes(&bytes);
     let written = print_lines(&out);
     eprintln!(
-        "relais mti decode: {} frames, {} bytes skipped, rejected: checksum {}, too long {}, bad extended length {}",
-        stats.frames, stats.bytes_skipped, stats.bad_checksum, stats.too_long, stats.bad_extended_length
+        "relais mti decode: {} frames, {} bytes skipped, rejected: checksum {}, too long {}, bad extended length {}, cut short {}, overlapping a frame {}",
+        stats.frames, stats.bytes_skipped, stats.bad_checksum, stats.too_long, stats.bad_extended_length,
+        stats.truncated, stats.overlapped
     );
+    if stats.frames == 0 {
+        eprintln!(
+            "relais mti decode: {}: no Xbus frame in {} bytes",
+            args.file,
+            bytes.len()
+        );
+        return ExitCode::FAILURE;
+    }
     report_write("relais mti decode", written)
 }

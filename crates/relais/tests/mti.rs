@@ -202,3 +202,29 @@ fn config_rejects_unknown_outputs() {
     assert_eq!(code, Some(1));
     assert!(stderr.contains("unknown output \"bogus\""), "{stderr}");
 }
+
+/// A RotationMatrix packet (sent column-major) is printed as a 3 × 3 array of rows.
+#[test]
+fn a_rotation_matrix_prints_as_rows() {
+    let mut payload = [0u8; 128];
+    let mut w = MtData2Writer::new(&mut payload);
+    let id = DataId::new(
+        Quantity::RotationMatrix,
+        CoordinateFrame::Enu,
+        Precision::Float32,
+    );
+    // R = [[0, -1, 0], [1, 0, 0], [0, 0, 1]] (a 90° turn about z), columns first.
+    w.reals(id, &[0.0, 1.0, 0.0, -1.0, 0.0, 0.0, 0.0, 0.0, 1.0])
+        .unwrap();
+    let n = w.len();
+    let mut s = Vec::new();
+    push(&mut s, &Message::MtData2(&payload[..n]));
+    let (code, stdout, stderr) = relais_stdin(&["mti", "decode", "-"], &s);
+    assert_eq!(code, Some(0), "{stderr}");
+    let v: serde_json::Value = serde_json::from_str(stdout.lines().next().unwrap()).unwrap();
+    assert_eq!(
+        v["packets"]["RotationMatrix"],
+        serde_json::json!([[0.0, -1.0, 0.0], [1.0, 0.0, 0.0], [0.0, 0.0, 1.0]]),
+        "{stdout}"
+    );
+}

@@ -186,7 +186,19 @@ impl<P: Read + Write> Device<P> {
                     if matches!(
                         e.kind(),
                         ErrorKind::TimedOut | ErrorKind::WouldBlock | ErrorKind::Interrupted
-                    ) => {}
+                    ) =>
+                {
+                    // The line is quiet: a complete frame held back for the bytes after it
+                    // (a reply, the last sample) is decided now.
+                    let pending = &mut self.pending;
+                    self.decoder.idle(|f| {
+                        pending.push_back(OwnedFrame {
+                            bid: f.bid,
+                            mid: f.mid,
+                            data: f.data.to_vec(),
+                        })
+                    });
+                }
                 Err(e) => return Err(io_error(e)),
             }
         }

@@ -107,23 +107,109 @@ pub struct DecoderStats {
     pub too_long: u64,
     /// Candidate frames with an extended length below 255.
     pub bad_extended_length: u64,
+    /// Candidate frames cut short by the end of the stream.
+    pub truncated: u64,
+    /// Candidates with a valid checksum dropped for a valid frame that begins inside them
+    /// (a false preamble in junk whose checksum passed by chance).
+    pub overlapped: u64,
 }
 
-/// Incremental Xbus decoder. After garbage or a damaged candidate frame it searches the
-/// bytes it had taken, from the one after the failed preamble, for the next preamble — so
-/// a frame hidden inside a false start is found and only the damaged frame is lost.
+/// Bytes the decoder holds: a candidate frame and the frames that may begin inside it.
+const BUF: usize = 2 * RAW;
+/// Bytes past a candidate and the frame inside it over which their readings are compared:
+/// room for the frame after them.
+const LOOKAHEAD: usize = RAW;
+
+/// What the bytes from a preamble hold.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+enum Candidate {
+    /// Not all of the frame has arrived.
+    NeedMore,
+    /// Not a frame, and why.
+    Invalid(Invalid),
+    /// A frame of `total` bytes whose payload starts at `header`.
+    Valid { header: usize, total: usize },
+}
+
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+enum Invalid {
+    Checksum,
+    TooLong,
+    ExtendedLength,
+}
+
+/// The frame that `b` (starting with a preamble) begins with, if any.
+fn candidate(b: &[u8], max_payload: usize) -> Candidate {
+    if b.len() < 4 {
+        return Candidate::NeedMore;
+    }
+    let (header, len) = if b[3] == 0xFF {
+        if b.len() < 6 {
+            return Candidate::NeedMore;
+        }
+        let ext = usize::from(b[4]) << 8 | usize::from(b[5]);
+        if ext < 255 {
+            return Candidate::Invalid(Invalid::ExtendedLength);
+        }
+        (6, ext)
+    } else {
+        (4, usize::from(b[3]))
+    };
+    if len > max_payload {
+        return Candidate::Invalid(Invalid::TooLong);
+    }
+    let total = header + len + 1;
+    if b.len() < total {
+        return Candidate::NeedMore;
+    }
+    if b[1..total].iter().fold(0u8, |a, x| a.wrapping_add(*x)) != 0 {
+        return Candidate::Invalid(Invalid::Checksum);
+    }
+    Candidate::Valid { header, total }
+}
+
+/// Whether a valid candidate is kept.
+enum Verdict {
+    Keep,
+    /// A valid frame begins inside it: it is dropped and the search resumes after its
+    /// preamble.
+    Overlapped,
+    NeedMore,
+}
+
+/// How much more the stream may bring.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+enum Mode {
+    /// More bytes will come.
+    Stream,
+    /// The line is quiet for now: a complete frame is not held back for bytes after it.
+    Idle,
+    /// The stream has ended.
+    End,
+}
+
+/// Incremental Xbus decoder that loses no frame to junk between frames.
+///
+/// A preamble may be false (0xFA in junk, in idle bytes, in a damaged frame) and an 8-bit
+/// checksum passes by chance once in 256, so a valid candidate is returned at once only
+/// when no valid frame begins inside it. When one does, the two readings are compared
+/// over the bytes that follow (the candidate and the frames after it, or the inner frame
+/// and the frames after that) and the one explaining more frames wins (on a tie, the
+/// candidate if a valid frame follows it directly); if the candidate
+/// loses, the search resumes at the byte after its preamble and finds the frame it
+/// overlapped. A frame without a 0xFA byte after its preamble is returned as soon as its
+/// checksum byte arrives; one with such a byte waits until the candidate starting there
+/// is decided (at most its announced length, bounded by [`Decoder::with_max_payload`], or
+/// until [`Decoder::idle`] when the line falls quiet). No decoder is right every time:
+/// the same bytes can be a frame holding a chance frame, or junk with a false preamble and
+/// then a frame; on junk of preambles and header bytes before nine frames in ten, 5 frames
+/// in 100 000 are lost to such a reading, none on a clean stream (docs/benchmarks.md).
+/// Memory: 4.2 KiB, no allocation.
 #[derive(Debug, Clone)]
 pub struct Decoder {
-    raw: [u8; RAW],
-    raw_len: usize,
-    /// Index in `replay` of the current candidate's preamble, if it began there.
-    start_in_replay: Option<usize>,
-    replay: [u8; RAW],
-    replay_pos: usize,
-    replay_end: usize,
+    buf: [u8; BUF],
+    len: usize,
     max_payload: usize,
-    /// A frame found while resynchronising, held until the next byte confirms it.
-    tentative: bool,
     stats: DecoderStats,
 }
 
@@ -140,17 +226,12 @@ impl Decoder {
     }
 
     /// A decoder that rejects frames announcing more than `max_payload` bytes (capped at
-    /// [`MAX_PAYLOAD`]).
+    /// [`MAX_PAYLOAD`]); a lower bound also bounds how long a frame may be held back.
     pub fn with_max_payload(max_payload: usize) -> Self {
         Decoder {
-            raw: [0; RAW],
-            raw_len: 0,
-            start_in_replay: None,
-            replay: [0; RAW],
-            replay_pos: 0,
-            replay_end: 0,
+            buf: [0; BUF],
+            len: 0,
             max_payload: max_payload.min(MAX_PAYLOAD),
-            tentative: false,
             stats: DecoderStats::default(),
         }
     }
@@ -160,159 +241,155 @@ impl Decoder {
         &self.stats
     }
 
-    /// The end of the stream: a frame still waiting for confirmation is returned, and an
-    /// incomplete candidate is searched again for the frames it may hide (a false
-    /// preamble near the end can announce more bytes than the stream has).
-    pub fn finish(&mut self, mut on_frame: impl FnMut(Frame<'_>)) {
-        loop {
-            if self.tentative {
-                self.tentative = false;
-                self.emit(&mut on_frame);
-            } else if self.raw_len > 0 {
-                self.reject();
-                self.feed_with(&[], &mut on_frame);
-            } else {
-                return;
-            }
-        }
-    }
-
-    fn emit(&mut self, on_frame: &mut impl FnMut(Frame<'_>)) {
-        let header = if self.raw[3] == 0xFF { 6 } else { 4 };
-        let len = self.raw_len - header - 1;
-        self.stats.frames += 1;
-        self.raw_len = 0;
-        self.start_in_replay = None;
-        on_frame(Frame {
-            bid: self.raw[1],
-            mid: self.raw[2],
-            data: &self.raw[header..header + len],
-        });
-    }
-
     /// Feeds bytes; `on_frame` receives every complete frame with a valid checksum.
     pub fn feed(&mut self, input: &[u8], mut on_frame: impl FnMut(Frame<'_>)) {
-        self.feed_with(input, &mut on_frame);
+        let mut rest = input;
+        while !rest.is_empty() {
+            let n = rest.len().min(BUF - self.len);
+            self.buf[self.len..self.len + n].copy_from_slice(&rest[..n]);
+            self.len += n;
+            rest = &rest[n..];
+            self.scan(Mode::Stream, &mut on_frame);
+        }
     }
 
-    fn feed_with(&mut self, input: &[u8], on_frame: &mut impl FnMut(Frame<'_>)) {
-        let mut i = 0;
-        loop {
-            let (byte, from_replay_at) = if self.replay_pos < self.replay_end {
-                let at = self.replay_pos;
-                self.replay_pos += 1;
-                (self.replay[at], Some(at))
-            } else if i < input.len() {
-                i += 1;
-                (input[i - 1], None)
-            } else {
-                return;
+    /// The line fell quiet (a read timed out): a complete frame held back for the bytes
+    /// after it is decided without them; an incomplete one keeps waiting.
+    pub fn idle(&mut self, mut on_frame: impl FnMut(Frame<'_>)) {
+        self.scan(Mode::Idle, &mut on_frame);
+    }
+
+    /// The end of the stream: what is held is decided with no more bytes to come (a
+    /// candidate cut short is searched again for the frames it may hide).
+    pub fn finish(&mut self, mut on_frame: impl FnMut(Frame<'_>)) {
+        self.scan(Mode::End, &mut on_frame);
+    }
+
+    /// Decides what `buf` holds as far as it can, then keeps the undecided bytes.
+    fn scan(&mut self, mode: Mode, on_frame: &mut impl FnMut(Frame<'_>)) {
+        let mut at = 0;
+        while at < self.len {
+            let Some(p) = self.buf[at..self.len].iter().position(|b| *b == PREAMBLE) else {
+                self.stats.bytes_skipped += (self.len - at) as u64;
+                at = self.len;
+                break;
             };
-            self.step(byte, from_replay_at, on_frame);
+            self.stats.bytes_skipped += p as u64;
+            at += p;
+            match candidate(&self.buf[at..self.len], self.max_payload) {
+                Candidate::NeedMore if mode != Mode::End => break,
+                Candidate::NeedMore => {
+                    self.stats.truncated += 1;
+                    self.stats.bytes_skipped += 1;
+                    at += 1;
+                }
+                Candidate::Invalid(why) => {
+                    match why {
+                        Invalid::Checksum => self.stats.bad_checksum += 1,
+                        Invalid::TooLong => self.stats.too_long += 1,
+                        Invalid::ExtendedLength => self.stats.bad_extended_length += 1,
+                    }
+                    self.stats.bytes_skipped += 1;
+                    at += 1;
+                }
+                Candidate::Valid { header, total } => match self.verdict(at, total, mode) {
+                    Verdict::NeedMore => break,
+                    Verdict::Overlapped => {
+                        self.stats.overlapped += 1;
+                        self.stats.bytes_skipped += 1;
+                        at += 1;
+                    }
+                    Verdict::Keep => {
+                        self.stats.frames += 1;
+                        on_frame(Frame {
+                            bid: self.buf[at + 1],
+                            mid: self.buf[at + 2],
+                            data: &self.buf[at + header..at + total - 1],
+                        });
+                        at += total;
+                    }
+                },
+            }
+        }
+        self.buf.copy_within(at..self.len, 0);
+        self.len -= at;
+        if self.len == BUF {
+            // Unreachable: every decision needs at most BUF bytes from a candidate's start.
+            self.stats.bytes_skipped += 1;
+            self.buf.copy_within(1..BUF, 0);
+            self.len -= 1;
         }
     }
 
-    fn step(
-        &mut self,
-        byte: u8,
-        from_replay_at: Option<usize>,
-        on_frame: &mut impl FnMut(Frame<'_>),
-    ) {
-        if self.tentative {
-            self.tentative = false;
-            if byte == PREAMBLE {
-                self.emit(on_frame);
-            } else {
-                // An 8-bit checksum passes by chance once in 256: a frame found while
-                // resynchronising must be followed by a preamble.
-                self.raw[self.raw_len] = byte;
-                self.raw_len += 1;
-                self.stats.bad_checksum += 1;
-                self.reject();
-                return;
+    /// Whether the valid candidate of `total` bytes at `at` is a frame. Kept when no valid
+    /// frame begins inside it; when one does, the reading that explains more frames wins:
+    /// the candidate and what follows it, or the inner frame and what follows that
+    /// (counted over the bytes held, [`LOOKAHEAD`] past both). On as many frames, the
+    /// candidate wins when a valid frame or the end of the stream follows it directly (a
+    /// run of payload bytes that passes as a frame by chance sits inside a frame that is
+    /// followed by the next), the inner frame otherwise (a false preamble in junk cut into
+    /// it).
+    fn verdict(&self, at: usize, total: usize, mode: Mode) -> Verdict {
+        let held = &self.buf[..self.len];
+        let next = at + total;
+        let mut inner_end = None;
+        for j in (at + 1..next).filter(|j| held[*j] == PREAMBLE) {
+            match candidate(&held[j..], self.max_payload) {
+                Candidate::Valid { total, .. } => {
+                    inner_end = Some(j + total);
+                    break;
+                }
+                Candidate::NeedMore if mode == Mode::Stream => return Verdict::NeedMore,
+                _ => {}
             }
         }
-        if self.raw_len == 0 {
-            if byte == PREAMBLE {
-                self.raw[0] = byte;
-                self.raw_len = 1;
-                self.start_in_replay = from_replay_at;
-            } else {
-                self.stats.bytes_skipped += 1;
-            }
-            return;
-        }
-        self.raw[self.raw_len] = byte;
-        self.raw_len += 1;
-        let n = self.raw_len;
-        if n < 4 {
-            return;
-        }
-        let (header, len) = if self.raw[3] == 0xFF {
-            if n < 6 {
-                return;
-            }
-            let ext = usize::from(self.raw[4]) << 8 | usize::from(self.raw[5]);
-            if ext < 255 {
-                self.stats.bad_extended_length += 1;
-                self.reject();
-                return;
-            }
-            (6, ext)
-        } else {
-            (4, usize::from(self.raw[3]))
+        let Some(inner_end) = inner_end else {
+            return Verdict::Keep;
         };
-        if len > self.max_payload {
-            self.stats.too_long += 1;
-            self.reject();
-            return;
+        // Both readings are judged on the same bytes whatever the chunks they came in:
+        // up to LOOKAHEAD past both frames (the end of the stream if sooner).
+        let horizon = (next.max(inner_end) + LOOKAHEAD).min(at + BUF);
+        if mode == Mode::Stream && held.len() < horizon {
+            return Verdict::NeedMore;
         }
-        let total = header + len + 1;
-        if n < total {
-            return;
+        let seen = &held[..horizon.min(held.len())];
+        let keep = 1 + self.greedy(seen, next);
+        let drop = self.greedy(seen, at + 1);
+        // On a tie, the candidate when a valid frame (or the end of the stream) follows it
+        // directly.
+        let followed = match seen.get(next) {
+            Some(&PREAMBLE) => {
+                matches!(
+                    candidate(&seen[next..], self.max_payload),
+                    Candidate::Valid { .. }
+                )
+            }
+            Some(_) => false,
+            None => mode == Mode::End && next == held.len(),
+        };
+        if keep > drop || (keep == drop && followed) {
+            Verdict::Keep
+        } else {
+            Verdict::Overlapped
         }
-        let sum = self.raw[1..total]
-            .iter()
-            .fold(0u8, |a, b| a.wrapping_add(*b));
-        if sum != 0 {
-            self.stats.bad_checksum += 1;
-            self.reject();
-            return;
-        }
-        if self.start_in_replay.is_some() {
-            self.tentative = true;
-            return;
-        }
-        self.emit(on_frame);
     }
 
-    /// Drops the candidate's preamble and searches the rest of its bytes again.
-    fn reject(&mut self) {
-        self.stats.bytes_skipped += 1;
-        match self.start_in_replay {
-            // All of the candidate is still in the replay buffer: resume after its start.
-            Some(k)
-                if self.replay_pos <= self.replay_end
-                    && k < self.replay_pos
-                    && self.replay_pos - k == self.raw_len =>
-            {
-                self.replay_pos = k + 1;
-            }
-            _ => {
-                let rest = self.raw_len - 1;
-                // The candidate's bytes, then what the replay buffer still held.
-                let pending = self.replay_end - self.replay_pos;
-                let mut tmp = [0u8; RAW];
-                tmp[..rest].copy_from_slice(&self.raw[1..self.raw_len]);
-                let keep = pending.min(RAW - rest);
-                tmp[rest..rest + keep]
-                    .copy_from_slice(&self.replay[self.replay_pos..self.replay_pos + keep]);
-                self.replay[..rest + keep].copy_from_slice(&tmp[..rest + keep]);
-                self.replay_pos = 0;
-                self.replay_end = rest + keep;
+    /// Frames a plain first-fit reading finds in `seen` from `from`.
+    fn greedy(&self, seen: &[u8], from: usize) -> usize {
+        let (mut x, mut n) = (from, 0);
+        while let Some(p) = seen
+            .get(x..)
+            .and_then(|h| h.iter().position(|b| *b == PREAMBLE))
+        {
+            x += p;
+            match candidate(&seen[x..], self.max_payload) {
+                Candidate::Valid { total, .. } => {
+                    n += 1;
+                    x += total;
+                }
+                _ => x += 1,
             }
         }
-        self.raw_len = 0;
-        self.start_in_replay = None;
+        n
     }
 }

@@ -51,6 +51,12 @@ impl<R: embedded_io::Read> FrameReader<R> {
         Ok(n)
     }
 
+    /// The line fell quiet (the reader timed out or has nothing for now): see
+    /// [`Decoder::idle`].
+    pub fn idle(&mut self, on_frame: impl FnMut(Frame<'_>)) {
+        self.decoder.idle(on_frame);
+    }
+
     /// The decoder's counters.
     pub fn stats(&self) -> &DecoderStats {
         self.decoder.stats()

@@ -87,11 +87,13 @@ fn einride_captures_split_into_their_golden_frames() {
         let golden = std::fs::read_to_string(sub.join("messages.golden")).unwrap();
         let mut d = Decoder::new();
         let mut ours = Vec::new();
-        d.feed(&bytes, |f| {
+        let mut push = |f: relais_mti::Frame<'_>| {
             let mut buf = vec![0u8; f.data.len() + 7];
             let n = encode(f.bid, f.mid, f.data, &mut buf).unwrap();
             ours.push(hex(&buf[..n]));
-        });
+        };
+        d.feed(&bytes, &mut push);
+        d.finish(&mut push);
         let want: Vec<&str> = golden.lines().filter(|l| !l.is_empty()).collect();
         assert_eq!(ours.len(), want.len(), "einride-{k}");
         for (o, w) in ours.iter().zip(&want) {
@@ -173,6 +175,205 @@ proptest! {
             if !touched[*start..*end].iter().any(|t| *t) {
                 prop_assert!(got.contains(&data), "lost the frame at {}", start);
             }
+        }
+    }
+}
+
+fn frame_bytes(mid: u8, data: &[u8]) -> Vec<u8> {
+    let mut buf = vec![0u8; data.len() + 7];
+    let n = encode(BID_MASTER, mid, data, &mut buf).unwrap();
+    buf.truncate(n);
+    buf
+}
+
+/// Frames of the einride-1 capture (real MTData2 frames), when the corpus is here.
+fn real_frames() -> Option<Vec<Vec<u8>>> {
+    let dir = corpus()?;
+    let bytes = std::fs::read(dir.join("einride-1/output.bin")).ok()?;
+    let mut out = Vec::new();
+    let mut d = Decoder::new();
+    d.feed(&bytes, |f| out.push(frame_bytes(f.mid, f.data)));
+    d.finish(|f| out.push(frame_bytes(f.mid, f.data)));
+    Some(out)
+}
+
+#[test]
+fn a_frame_after_a_false_start_and_before_an_idle_byte_is_kept() {
+    let f: Vec<Vec<u8>> = (0..3u8)
+        .map(|i| frame_bytes(0x36, &[i, 0x10, 0x20, 0x30, 0x40, i ^ 0x5A]))
+        .collect();
+    let mut bytes = vec![0xFA];
+    bytes.extend(&f[0]);
+    bytes.push(0x00);
+    bytes.extend(&f[1]);
+    bytes.extend(&f[2]);
+    let (got, d) = frames(&bytes);
+    let want: Vec<Vec<u8>> = (0..3u8)
+        .map(|i| vec![i, 0x10, 0x20, 0x30, 0x40, i ^ 0x5A])
+        .collect();
+    assert_eq!(
+        got.iter().map(|g| g.2.clone()).collect::<Vec<_>>(),
+        want,
+        "{:?}",
+        d.stats()
+    );
+    assert_eq!(d.stats().bytes_skipped, 2);
+}
+
+#[test]
+fn real_frames_with_junk_between_are_all_recovered_and_a_truncated_last_one_costs_only_itself() {
+    let Some(real) = real_frames() else {
+        eprintln!("SKIPPED: ../shared/corpus/mti is absent on this machine");
+        return;
+    };
+    let real = &real[..23];
+    let junk: [&[u8]; 6] = [
+        &[0x00],
+        &[0xFA],
+        &[0xFF, 0xFF],
+        &[0x36, 0xFA, 0xFF],
+        &[0xFA, 0xFF, 0x36, 0x10],
+        &[0x13, 0xFA, 0x00, 0x99, 0xFA],
+    ];
+    let mut bytes = Vec::new();
+    for (k, f) in real.iter().enumerate() {
+        bytes.extend_from_slice(junk[k % junk.len()]);
+        bytes.extend_from_slice(f);
+    }
+    let (got, d) = frames(&bytes);
+    let want: Vec<Vec<u8>> = real.iter().map(|f| f[4..f.len() - 1].to_vec()).collect();
+    let got_data: Vec<Vec<u8>> = got.iter().map(|g| g.2.clone()).collect();
+    assert_eq!(got_data, want, "{:?}", d.stats());
+    // Byte by byte: the same frames.
+    let mut one = Decoder::new();
+    let mut n = 0;
+    for b in &bytes {
+        one.feed(&[*b], |_| n += 1);
+    }
+    one.finish(|_| n += 1);
+    assert_eq!(n, real.len());
+    // The last frame cut short: every other one still comes out.
+    let cut = &bytes[..bytes.len() - 7];
+    let (got, _) = frames(cut);
+    assert_eq!(got.len(), real.len() - 1);
+}
+
+/// Junk from bytes a serial line and a confused device produce: idle bytes, preambles,
+/// bus identifiers, MTData2 message identifiers, anything.
+fn junk() -> impl Strategy<Value = Vec<u8>> {
+    proptest::collection::vec(
+        prop_oneof![
+            Just(0x00u8),
+            Just(0xFAu8),
+            Just(0xFFu8),
+            Just(0x36u8),
+            any::<u8>()
+        ],
+        0..12,
+    )
+    // Junk that holds a valid frame of its own is a frame, not junk.
+    .prop_filter("junk holding a frame", |j| frames(j).0.is_empty())
+}
+
+/// Spans (start, end) of the frames a decoder returns, located in `bytes`.
+fn returned_spans(bytes: &[u8]) -> Vec<(usize, usize)> {
+    let mut d = Decoder::new();
+    let mut found = Vec::new();
+    let mut push = |f: relais_mti::Frame<'_>| found.push(frame_bytes(f.mid, f.data));
+    d.feed(bytes, &mut push);
+    d.finish(&mut push);
+    // Each returned frame is the first occurrence at or after the previous one's start.
+    let mut spans = Vec::new();
+    let mut from = 0;
+    for f in found {
+        let at = (from..=bytes.len() - f.len())
+            .find(|&i| bytes[i..i + f.len()] == f[..])
+            .unwrap();
+        spans.push((at, at + f.len()));
+        from = at + 1;
+    }
+    spans
+}
+
+proptest! {
+    #![proptest_config(ProptestConfig::with_cases(500))]
+    /// Junk between valid frames: every frame comes out, or, where the bytes read as well
+    /// another way (an 8-bit checksum passes by chance), a frame overlapping it does.
+    #[test]
+    fn junk_between_frames_loses_no_frame_but_to_an_equally_valid_reading(
+        payloads in proptest::collection::vec(proptest::collection::vec(any::<u8>(), 0..60), 1..12),
+        gaps in proptest::collection::vec(junk(), 12),
+    ) {
+        let mut bytes = Vec::new();
+        let mut sent = Vec::new();
+        for (k, p) in payloads.iter().enumerate() {
+            bytes.extend_from_slice(&gaps[k]);
+            let f = frame_bytes(0x36, p);
+            sent.push((bytes.len(), bytes.len() + f.len()));
+            bytes.extend_from_slice(&f);
+        }
+        let got = returned_spans(&bytes);
+        for (s, e) in &sent {
+            let kept = got.contains(&(*s, *e));
+            let overlapped = got.iter().any(|(a, b)| a < e && s < b);
+            prop_assert!(kept || overlapped, "lost the frame at {s}..{e} to nothing");
+        }
+    }
+}
+
+/// A fixed sample of 20 000 streams: frames of 0–59 random bytes after junk of 0–11
+/// preambles, bus and message identifiers and noise (nine frames in ten after junk), and
+/// clean streams of 100-byte frames. The share of frames lost to an equally valid reading.
+#[test]
+fn frames_lost_to_chance_readings_are_rare_with_junk_and_absent_without() {
+    let mut s: u64 = 0x5EED;
+    let mut rnd = move || {
+        s ^= s << 13;
+        s ^= s >> 7;
+        s ^= s << 17;
+        s
+    };
+    for with_junk in [true, false] {
+        let (mut lost, mut total) = (0usize, 0usize);
+        for _ in 0..20_000 {
+            let n = 1 + (rnd() % 11) as usize;
+            let mut bytes = Vec::new();
+            let mut sent = Vec::new();
+            for _ in 0..n {
+                let jl = if with_junk { (rnd() % 12) as usize } else { 0 };
+                let junk: Vec<u8> = loop {
+                    let j: Vec<u8> = (0..jl)
+                        .map(|_| match rnd() % 5 {
+                            0 => 0x00,
+                            1 => 0xFA,
+                            2 => 0xFF,
+                            3 => 0x36,
+                            _ => rnd() as u8,
+                        })
+                        .collect();
+                    if frames(&j).0.is_empty() {
+                        break j;
+                    }
+                };
+                let len = if with_junk {
+                    (rnd() % 60) as usize
+                } else {
+                    100
+                };
+                let p: Vec<u8> = (0..len).map(|_| rnd() as u8).collect();
+                bytes.extend(&junk);
+                sent.push(p.clone());
+                bytes.extend(frame_bytes(0x36, &p));
+            }
+            let got: Vec<Vec<u8>> = frames(&bytes).0.into_iter().map(|g| g.2).collect();
+            total += sent.len();
+            lost += sent.iter().filter(|p| !got.contains(p)).count();
+        }
+        eprintln!("junk {with_junk}: {lost} of {total} frames lost");
+        if with_junk {
+            assert!(lost * 10_000 <= total, "{lost} of {total} lost");
+        } else {
+            assert_eq!(lost, 0, "{lost} of {total} lost on clean streams");
         }
     }
 }

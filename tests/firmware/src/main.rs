@@ -79,7 +79,7 @@ fn run() -> ! {
     let mut t = 0.0f64;
     loop {
         let n = read_rx(&IMU_RX, &RX_LEN[0], &mut chunk);
-        mti.feed(&chunk[..n], |f| {
+        let mut on_frame = |f: relais_mti::Frame<'_>| {
             if let Ok(Message::MtData2(payload)) = Message::decode(&f) {
                 if let Ok(s) = ImuSample::from_mtdata2(payload) {
                     if let (Some(o), Some(ts)) = (s.orientation, s.time_s()) {
@@ -88,7 +88,13 @@ fn run() -> ! {
                     }
                 }
             }
-        });
+        };
+        if n == 0 {
+            // Nothing received: a frame held back for the bytes after it is decided now.
+            mti.idle(&mut on_frame);
+        } else {
+            mti.feed(&chunk[..n], &mut on_frame);
+        }
         let n = read_rx(&GPS_RX, &RX_LEN[1], &mut chunk);
         for &b in &chunk[..n] {
             let Some(Framed::Sentence(line)) = framer.push(b) else {
