@@ -1,6 +1,7 @@
 //! Arbitrary bytes into the NMEA framer, the decoder and the GST / HDT parsers: no panic; every
 //! sentence starts with `$` or `!`, fits the bound, is printable ASCII and carries a
-//! checksum that verifies; parsed numbers are finite; the counters add up.
+//! checksum that verifies; parsed numbers are finite and in range, a fix's covariance
+//! positive; the counters add up.
 #![no_main]
 
 use libfuzzer_sys::fuzz_target;
@@ -22,8 +23,21 @@ fuzz_target!(|data: &[u8]| {
                 let sum = bytes[1..n - 3].iter().fold(0u8, |a, c| a ^ c);
                 let want = u8::from_str_radix(&s[n - 2..], 16).expect("hex");
                 assert_eq!(sum, want);
-                if let Ok(Decoded::Standard { lat, lon, .. }) = decode(s) {
-                    assert!(lat.is_none_or(f64::is_finite) && lon.is_none_or(f64::is_finite));
+                if let Ok(d) = decode(s) {
+                    if let Some((lat, lon)) = d.position() {
+                        assert!(lat.abs() <= 90.0 && lon.abs() <= 180.0);
+                    }
+                    if let Decoded::Gga(g) = d {
+                        let v = [g.time_s, g.hdop, g.alt_msl, g.geoid_sep, g.dgps_age_s];
+                        assert!(v.iter().flatten().all(|x| x.is_finite()));
+                    }
+                    let mut assembler = relais_nmea::FixAssembler::new();
+                    assembler.push(&d);
+                    if let Some(f) = assembler.finish() {
+                        if let Some(c) = f.covariance_ne {
+                            assert!(c[0][0] > 0.0 && c[1][1] > 0.0 && c.iter().flatten().all(|x| x.is_finite()));
+                        }
+                    }
                 }
                 if let Ok(sentence) = Sentence::split(s) {
                     if let Ok(g) = parse_gst(&sentence) {
@@ -47,6 +61,9 @@ fuzz_target!(|data: &[u8]| {
             Some(Framed::Rejected(_)) => rejected += 1,
             None => {}
         }
+    }
+    if framer.finish().is_some() {
+        rejected += 1;
     }
     let stats = framer.stats();
     assert_eq!(stats.accepted, framed);

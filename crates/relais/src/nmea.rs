@@ -1,10 +1,7 @@
 //! `relais nmea decode FILE|- [--fixes]`: NMEA 0183 sentences (or fixes) as JSON lines.
 
 use clap::{Args, Subcommand};
-use relais_nmea::nmea0183::ParseResult;
-use relais_nmea::{
-    decode, f32_decimal, Decoded, FixAssembler, Framed, Framer, FramerStats, GpsFix, Sentence,
-};
+use relais_nmea::{decode, Decoded, FixAssembler, Framed, Framer, FramerStats, GpsFix, Sentence};
 use serde_json::{json, Map, Value};
 
 use crate::lines::{cannot_write, print_lines, read_input, report_write, write_line};
@@ -91,47 +88,106 @@ fn opt(v: Option<f64>) -> Value {
     v.map_or(Value::Null, |x| json!(x))
 }
 
-/// The JSON object of one decoded sentence.
+fn date_json(d: Option<(u16, u8, u8)>) -> Value {
+    d.map_or(Value::Null, |(y, m, d)| {
+        json!(format!("{y:04}-{m:02}-{d:02}"))
+    })
+}
+
+fn letter(c: Option<u8>) -> Value {
+    c.map_or(Value::Null, |c| json!(char::from(c).to_string()))
+}
+
+/// The JSON object of one decoded sentence: talker, type, its fields (absent ones as
+/// null; times as `time_s`, seconds of the UTC day; dates as `YYYY-MM-DD`), and
+/// `bad_fields` listing the positions of fields present but malformed or out of range.
 pub fn sentence_json(line: &str, d: &Decoded) -> Value {
     let mut m = Map::new();
     if let Ok(s) = Sentence::split(line) {
         m.insert("talker".into(), json!(s.talker));
         m.insert("type".into(), json!(s.kind));
     }
+    let mut put = |k: &str, v: Value| {
+        m.insert(k.into(), v);
+    };
     match d {
-        Decoded::Standard { value, lat, lon } => {
-            if lat.is_some() || lon.is_some() {
-                m.insert("lat".into(), opt(*lat));
-                m.insert("lon".into(), opt(*lon));
-            }
-            match value {
-                ParseResult::GGA(Some(g)) => {
-                    m.insert("quality".into(), json!(format!("{:?}", g.gps_quality)));
-                    m.insert("satellites".into(), json!(g.sat_in_use));
-                    m.insert("hdop".into(), json!(f32_decimal(g.hdop)));
-                    m.insert(
-                        "alt_msl".into(),
-                        opt(g.altitude.as_ref().map(|a| f32_decimal(a.meters))),
-                    );
-                    m.insert(
-                        "geoid_sep".into(),
-                        opt(g.geoidal_separation.map(f32_decimal)),
-                    );
-                }
-                ParseResult::RMC(Some(r)) => {
-                    let d = &r.datetime.date;
-                    m.insert(
-                        "date".into(),
-                        json!(format!("{:04}-{:02}-{:02}", d.year, d.month, d.day)),
-                    );
-                }
-                ParseResult::GSA(Some(g)) => {
-                    m.insert("pdop".into(), json!(f32_decimal(g.pdop)));
-                    m.insert("hdop".into(), json!(f32_decimal(g.hdop)));
-                    m.insert("vdop".into(), json!(f32_decimal(g.vdop)));
-                }
-                _ => {}
-            }
+        Decoded::Gga(g) => {
+            put("time_s", opt(g.time_s));
+            put("lat", opt(g.lat));
+            put("lon", opt(g.lon));
+            put("quality", json!(g.quality));
+            put("satellites", json!(g.satellites));
+            put("hdop", opt(g.hdop));
+            put("alt_msl", opt(g.alt_msl));
+            put("geoid_sep", opt(g.geoid_sep));
+            put("dgps_age_s", opt(g.dgps_age_s));
+            put("dgps_station", json!(g.dgps_station));
+        }
+        Decoded::Rmc(r) => {
+            put("time_s", opt(r.time_s));
+            put("date", date_json(r.date));
+            put("status", letter(r.status));
+            put("lat", opt(r.lat));
+            put("lon", opt(r.lon));
+            put("speed_knots", opt(r.speed_knots));
+            put("course_deg", opt(r.course_deg));
+            put("magnetic_variation_deg", opt(r.magnetic_variation_deg));
+            put("mode", letter(r.mode));
+        }
+        Decoded::Gll(g) => {
+            put("time_s", opt(g.time_s));
+            put("lat", opt(g.lat));
+            put("lon", opt(g.lon));
+            put("status", letter(g.status));
+            put("mode", letter(g.mode));
+        }
+        Decoded::Gns(g) => {
+            put("time_s", opt(g.time_s));
+            put("lat", opt(g.lat));
+            put("lon", opt(g.lon));
+            put("quality", json!(g.quality));
+            put("satellites", json!(g.satellites));
+            put("hdop", opt(g.hdop));
+            put("alt_msl", opt(g.alt_msl));
+            put("geoid_sep", opt(g.geoid_sep));
+        }
+        Decoded::Gsa(g) => {
+            put("fix_type", json!(g.fix_type));
+            put(
+                "satellites",
+                json!(g.satellites.iter().flatten().collect::<Vec<_>>()),
+            );
+            put("pdop", opt(g.pdop));
+            put("hdop", opt(g.hdop));
+            put("vdop", opt(g.vdop));
+            put("system_id", json!(g.system_id));
+        }
+        Decoded::Vtg(v) => {
+            put("course_true_deg", opt(v.course_true_deg));
+            put("course_magnetic_deg", opt(v.course_magnetic_deg));
+            put("speed_knots", opt(v.speed_knots));
+            put("speed_kmh", opt(v.speed_kmh));
+            put("mode", letter(v.mode));
+        }
+        Decoded::Zda(z) => {
+            put("time_s", opt(z.time_s));
+            put("date", date_json(z.date));
+            put("zone_minutes", json!(z.zone_minutes));
+        }
+        Decoded::Gsv(g) => {
+            put("in_view", json!(g.in_view));
+            put(
+                "satellites",
+                json!(g
+                    .satellites
+                    .iter()
+                    .flatten()
+                    .map(
+                        |s| json!({"prn": s.prn, "elevation_deg": opt(s.elevation_deg),
+                        "azimuth_deg": opt(s.azimuth_deg), "snr_db": opt(s.snr_db)})
+                    )
+                    .collect::<Vec<_>>()),
+            );
         }
         Decoded::Gst(g) => {
             for (k, v) in [
@@ -144,13 +200,15 @@ pub fn sentence_json(line: &str, d: &Decoded) -> Value {
                 ("sigma_lon", g.lon),
                 ("sigma_alt", g.alt),
             ] {
-                m.insert(k.into(), opt(v));
+                put(k, opt(v));
             }
         }
-        Decoded::Hdt(h) => {
-            m.insert("heading_deg".into(), opt(h.heading_deg));
-        }
+        Decoded::Hdt(h) => put("heading_deg", opt(h.heading_deg)),
         _ => {}
+    }
+    let bad = d.bad_fields();
+    if !bad.is_empty() {
+        m.insert("bad_fields".into(), json!(bad.iter().collect::<Vec<_>>()));
     }
     Value::Object(m)
 }
@@ -170,25 +228,52 @@ pub fn fix_json(f: &GpsFix) -> Value {
     })
 }
 
-/// Decodes a byte stream: the output objects, the framer's counters and the sentences
-/// the decoder refused.
-pub fn decode_bytes(bytes: &[u8], fixes: bool) -> (Vec<Value>, FramerStats, u64) {
+/// What `decode_bytes` counted beyond the framer's counters.
+#[derive(Debug, Clone, Copy, Default, PartialEq, Eq)]
+pub struct DecodeCounts {
+    /// Sentences of the types read.
+    pub decoded: u64,
+    /// Proprietary sentences (`$P…`), framed and skipped.
+    pub proprietary: u64,
+    /// Standard sentences of other types, framed and skipped.
+    pub other: u64,
+    /// Sentences with at least one bad field.
+    pub with_bad_fields: u64,
+    /// Lines that were framed but are not sentences.
+    pub refused: u64,
+}
+
+/// Decodes a byte stream: the output objects, the framer's counters and what the
+/// decoder made of the framed sentences.
+pub fn decode_bytes(bytes: &[u8], fixes: bool) -> (Vec<Value>, FramerStats, DecodeCounts) {
     let mut framer = Framer::<160>::new();
     let mut assembler = FixAssembler::new();
-    let (mut out, mut refused) = (Vec::new(), 0u64);
+    let (mut out, mut counts) = (Vec::new(), DecodeCounts::default());
     for &b in bytes {
         if let Some(Framed::Sentence(s)) = framer.push(b) {
             match decode(s) {
-                Ok(d) if fixes => out.extend(assembler.push(&d).map(|f| fix_json(&f))),
-                Ok(d) => out.push(sentence_json(s, &d)),
-                Err(_) => refused += 1,
+                Ok(d) => {
+                    match d {
+                        Decoded::Proprietary => counts.proprietary += 1,
+                        Decoded::Unsupported => counts.other += 1,
+                        _ => counts.decoded += 1,
+                    }
+                    counts.with_bad_fields += u64::from(!d.bad_fields().is_empty());
+                    if fixes {
+                        out.extend(assembler.push(&d).map(|f| fix_json(&f)));
+                    } else {
+                        out.push(sentence_json(s, &d));
+                    }
+                }
+                Err(_) => counts.refused += 1,
             }
         }
     }
+    framer.finish();
     if fixes {
         out.extend(assembler.finish().map(|f| fix_json(&f)));
     }
-    (out, *framer.stats(), refused)
+    (out, *framer.stats(), counts)
 }
 
 /// Runs `relais nmea`.
@@ -212,11 +297,15 @@ pub fn run(command: &NmeaCommand) -> ExitCode {
             return ExitCode::FAILURE;
         }
     };
-    let (out, stats, refused) = decode_bytes(&bytes, args.fixes);
+    let (out, stats, counts) = decode_bytes(&bytes, args.fixes);
     let written = print_lines(&out);
     eprintln!(
-        "relais nmea decode: {} sentences accepted, {} rejected (checksum {}, no checksum {}, too long {}, cut short {}, bad byte {}), {} bytes skipped, {} not decodable",
+        "relais nmea decode: {} sentences accepted ({} read, {} proprietary and {} of other types skipped, {} with bad fields), {} lines rejected (checksum {}, no checksum {}, too long {}, cut short {}, bad byte {}), {} bytes skipped, {} not sentences",
         stats.accepted,
+        counts.decoded,
+        counts.proprietary,
+        counts.other,
+        counts.with_bad_fields,
         stats.rejected(),
         stats.bad_checksum,
         stats.missing_checksum,
@@ -224,7 +313,15 @@ pub fn run(command: &NmeaCommand) -> ExitCode {
         stats.truncated,
         stats.invalid_byte,
         stats.bytes_skipped,
-        refused
+        counts.refused
     );
+    if stats.accepted == 0 {
+        eprintln!(
+            "relais nmea decode: {}: no NMEA sentence in {} bytes",
+            args.file,
+            bytes.len()
+        );
+        return ExitCode::FAILURE;
+    }
     report_write("relais nmea decode", written)
 }

@@ -48,10 +48,25 @@ fn decode_prints_sentences_and_a_summary() {
     assert_eq!(v[0]["alt_msl"], 545.4);
     assert_eq!(v[3]["heading_deg"], 274.07);
     assert!(
-        stderr.contains("5 sentences accepted, 2 rejected (checksum 1,"),
+        stderr.contains("5 sentences accepted (5 read, 0 proprietary"),
         "{stderr}"
     );
+    assert!(stderr.contains("2 lines rejected (checksum 1,"), "{stderr}");
     assert!(stderr.contains("cut short 1"), "{stderr}");
+    // Every sentence with a time carries it.
+    assert_eq!(v[0]["time_s"], 12.0 * 3600.0 + 35.0 * 60.0 + 19.0);
+    assert_eq!(v[2]["time_s"], 12.0 * 3600.0 + 35.0 * 60.0 + 19.0);
+}
+
+#[test]
+fn decode_of_input_without_a_sentence_fails() {
+    let (code, stdout, stderr) = relais_stdin(&["nmea", "decode", "-"], b"no sentence here\n");
+    assert_eq!(code, Some(1), "{stderr}");
+    assert!(stdout.is_empty());
+    assert!(stderr.contains("no NMEA sentence"), "{stderr}");
+    let (code, _, stderr) = relais_stdin(&["mti", "decode", "-"], b"\x00\x01 no frame");
+    assert_eq!(code, Some(1), "{stderr}");
+    assert!(stderr.contains("no Xbus frame"), "{stderr}");
 }
 
 #[test]

@@ -1,10 +1,12 @@
-//! One `GpsFix` per epoch from the decoded sentences of a receiver: position and heights
-//! from GGA (RMC or GLL when there is no GGA), date from RMC, DOPs from GSA, and the
-//! horizontal covariance from GST — σlat / σlon first, the ellipse only when all its
-//! fields are present — or from HDOP when the receiver sends no GST.
+//! One `GpsFix` per position epoch from the decoded sentences of a receiver, whatever
+//! sentences carry it: an epoch is the run of sentences with one time of day (GGA, RMC,
+//! GLL, GNS, GST and ZDA carry it; GSA, VTG, GSV and HDT join the epoch they arrive in).
+//! Position and heights from GGA, else GNS, else a valid RMC, else a valid GLL; date from
+//! RMC or ZDA; DOPs from GSA (HDOP from GGA or GNS first); the horizontal covariance from
+//! GST — σlat / σlon first, the ellipse when all its fields are present, positive σ only —
+//! or from HDOP when the receiver sends no usable GST.
 
 use crate::decode::Decoded;
-use nmea0183::ParseResult;
 
 /// Where a fix's horizontal covariance came from.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -23,7 +25,7 @@ pub enum CovarianceSource {
 pub struct GpsFix {
     /// UTC time of day, seconds.
     pub time_s: Option<f64>,
-    /// UTC date (year, month, day) from RMC.
+    /// UTC date (year, month, day) from RMC or ZDA.
     pub date: Option<(u16, u8, u8)>,
     /// Latitude, degrees north.
     pub lat: Option<f64>,
@@ -33,7 +35,8 @@ pub struct GpsFix {
     pub alt_msl: Option<f64>,
     /// Height above the WGS84 ellipsoid (MSL + geoid separation), metres.
     pub alt_ellipsoid: Option<f64>,
-    /// GGA fix quality (0 none, 1 GPS, 2 DGPS, 4 RTK fixed, 5 RTK float, …).
+    /// Fix quality as GGA codes (0 none, 1 GPS, 2 DGPS, 4 RTK fixed, 5 RTK float, …),
+    /// from GGA, else the GNS or FAA mode letters.
     pub quality: Option<u8>,
     /// Satellites used.
     pub satellites: Option<u8>,
@@ -51,13 +54,24 @@ pub struct GpsFix {
     pub sigma_alt: Option<f64>,
 }
 
+/// Which sentence gave the epoch's position (higher wins).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, PartialOrd, Ord, Default)]
+enum Rank {
+    #[default]
+    None,
+    Gll,
+    Rmc,
+    Gns,
+    Gga,
+}
+
 /// Collects sentences into fixes: a sentence with another time of day than the current
-/// epoch's closes it.
+/// epoch's closes it; an epoch with a position gives a fix.
 #[derive(Debug, Clone)]
 pub struct FixAssembler {
     current: GpsFix,
+    rank: Rank,
     gst: Option<crate::Gst>,
-    started: bool,
     /// User equivalent range error for the HDOP fallback, metres (default 5).
     pub uere_m: f64,
 }
@@ -66,50 +80,73 @@ impl Default for FixAssembler {
     fn default() -> Self {
         FixAssembler {
             current: GpsFix::default(),
+            rank: Rank::None,
             gst: None,
-            started: false,
             uere_m: 5.0,
         }
     }
 }
 
-fn quality_code(q: &nmea0183::GPSQuality) -> u8 {
-    use nmea0183::GPSQuality::*;
-    match q {
-        NoFix => 0,
-        GPS => 1,
-        DGPS => 2,
-        PPS => 3,
-        RTK => 4,
-        FRTK => 5,
-        Estimated => 6,
-        Manual => 7,
-        Simulated => 8,
-    }
+/// A position, its heights, quality and satellites from one sentence.
+struct Position {
+    rank: Rank,
+    lat: f64,
+    lon: f64,
+    alt_msl: Option<f64>,
+    geoid_sep: Option<f64>,
+    quality: Option<u8>,
+    satellites: Option<u8>,
+    hdop: Option<f64>,
 }
 
-fn seconds(t: &nmea0183::datetime::Time) -> f64 {
-    f64::from(t.hours) * 3600.0 + f64::from(t.minutes) * 60.0 + decimal(t.seconds)
-}
-
-/// An f32 from `nmea0183` as the f64 of its shortest decimal form (218.1, not
-/// 218.10000610351562): the receiver sent decimal digits, not binary ones. The decimal
-/// with the fewest fraction digits (up to 9) that rounds to the same f32 — no float
-/// formatting, which would cost a microcontroller 8 KiB of flash.
-pub fn decimal(x: f32) -> f64 {
-    let v = f64::from(x);
-    if !v.is_finite() {
-        return v;
-    }
-    let mut scale = 1.0f64;
-    for _ in 0..=9 {
-        let d = libm::round(v * scale) / scale;
-        if d as f32 == x {
-            return d;
-        }
-        scale *= 10.0;
-    }
-    v
+/// The position a sentence gives, if it gives a usable one (a GGA or GNS of quality 0,
+/// an RMC or GLL of status V, is no fix).
+fn position(d: &Decoded) -> Option<Position> {
+    let mode_quality = |m: Option<u8>| m.and_then(crate::sentences::mode_as_quality);
+    let p = match d {
+        Decoded::Gga(g) if g.quality != Some(0) => Position {
+            rank: Rank::Gga,
+            lat: g.lat?,
+            lon: g.lon?,
+            alt_msl: g.alt_msl,
+            geoid_sep: g.geoid_sep,
+            quality: g.quality,
+            satellites: g.satellites,
+            hdop: g.hdop,
+        },
+        Decoded::Gns(g) if g.quality != Some(0) => Position {
+            rank: Rank::Gns,
+            lat: g.lat?,
+            lon: g.lon?,
+            alt_msl: g.alt_msl,
+            geoid_sep: g.geoid_sep,
+            quality: g.quality,
+            satellites: g.satellites,
+            hdop: g.hdop,
+        },
+        Decoded::Rmc(r) if r.status != Some(b'V') && mode_quality(r.mode) != Some(0) => Position {
+            rank: Rank::Rmc,
+            lat: r.lat?,
+            lon: r.lon?,
+            alt_msl: None,
+            geoid_sep: None,
+            quality: mode_quality(r.mode),
+            satellites: None,
+            hdop: None,
+        },
+        Decoded::Gll(g) if g.status != Some(b'V') && mode_quality(g.mode) != Some(0) => Position {
+            rank: Rank::Gll,
+            lat: g.lat?,
+            lon: g.lon?,
+            alt_msl: None,
+            geoid_sep: None,
+            quality: mode_quality(g.mode),
+            satellites: None,
+            hdop: None,
+        },
+        _ => return None,
+    };
+    Some(p)
 }
 
 impl FixAssembler {
@@ -119,65 +156,42 @@ impl FixAssembler {
     }
 
     /// Takes one decoded sentence; returns the previous epoch's fix when this sentence
-    /// opens a new epoch.
+    /// opens a new epoch and the previous one had a position.
     pub fn push(&mut self, d: &Decoded) -> Option<GpsFix> {
-        let time = match d {
-            Decoded::Standard {
-                value: ParseResult::GGA(Some(g)),
-                ..
-            } => Some(seconds(&g.time)),
-            Decoded::Standard {
-                value: ParseResult::RMC(Some(r)),
-                ..
-            } => Some(seconds(&r.datetime.time)),
-            Decoded::Gst(g) => g.time_s,
-            _ => None,
-        };
         let mut out = None;
-        if let (Some(t), Some(cur)) = (time, self.current.time_s) {
-            if (t - cur).abs() > 1e-3 {
+        if let Some(t) = d.time_s() {
+            if self
+                .current
+                .time_s
+                .is_some_and(|cur| (t - cur).abs() > 1e-3)
+            {
                 out = self.take();
             }
-        }
-        if let Some(t) = time {
             self.current.time_s = Some(t);
         }
-        self.started = true;
+        if let Some(p) = position(d).filter(|p| p.rank > self.rank) {
+            let c = &mut self.current;
+            self.rank = p.rank;
+            c.lat = Some(p.lat);
+            c.lon = Some(p.lon);
+            c.alt_msl = p.alt_msl.or(c.alt_msl);
+            c.alt_ellipsoid = p
+                .alt_msl
+                .zip(p.geoid_sep)
+                .map(|(m, s)| m + s)
+                .or(c.alt_ellipsoid);
+            c.quality = p.quality.or(c.quality);
+            c.satellites = p.satellites.or(c.satellites);
+            c.hdop = p.hdop.or(c.hdop);
+        }
         match d {
-            Decoded::Standard {
-                value: ParseResult::GGA(Some(g)),
-                lat,
-                lon,
-            } => {
-                self.current.lat = *lat;
-                self.current.lon = *lon;
-                self.current.quality = Some(quality_code(&g.gps_quality));
-                self.current.satellites = Some(g.sat_in_use);
-                self.current.hdop = Some(decimal(g.hdop));
-                let msl = g.altitude.as_ref().map(|a| decimal(a.meters));
-                self.current.alt_msl = msl;
-                self.current.alt_ellipsoid =
-                    msl.zip(g.geoidal_separation).map(|(m, s)| m + decimal(s));
-            }
-            Decoded::Standard {
-                value: ParseResult::RMC(Some(r)),
-                lat,
-                lon,
-            } => {
-                let d = &r.datetime.date;
-                self.current.date = Some((d.year, d.month, d.day));
-                if self.current.lat.is_none() {
-                    self.current.lat = *lat;
-                    self.current.lon = *lon;
-                }
-            }
-            Decoded::Standard {
-                value: ParseResult::GSA(Some(g)),
-                ..
-            } => {
-                self.current.pdop = Some(decimal(g.pdop));
-                self.current.hdop = self.current.hdop.or(Some(decimal(g.hdop)));
-                self.current.vdop = Some(decimal(g.vdop));
+            Decoded::Rmc(r) => self.current.date = self.current.date.or(r.date),
+            Decoded::Zda(z) => self.current.date = z.date.or(self.current.date),
+            Decoded::Gsa(g) => {
+                let c = &mut self.current;
+                c.pdop = c.pdop.or(g.pdop);
+                c.hdop = c.hdop.or(g.hdop);
+                c.vdop = c.vdop.or(g.vdop);
             }
             Decoded::Gst(g) => self.gst = Some(*g),
             _ => {}
@@ -190,19 +204,23 @@ impl FixAssembler {
         self.take()
     }
 
+    /// Closes the current epoch: its fix when it had a position.
     fn take(&mut self) -> Option<GpsFix> {
-        if !self.started {
-            return None;
-        }
         let mut fix = core::mem::take(&mut self.current);
         let gst = self.gst.take();
-        self.started = false;
+        let had_position = core::mem::take(&mut self.rank) != Rank::None;
+        if !had_position {
+            return None;
+        }
+        let positive = |v: Option<f64>| v.filter(|x| *x > 0.0);
         if let Some(g) = gst {
-            fix.sigma_alt = g.alt;
-            if let (Some(sn), Some(se)) = (g.lat, g.lon) {
+            fix.sigma_alt = positive(g.alt);
+            if let (Some(sn), Some(se)) = (positive(g.lat), positive(g.lon)) {
                 fix.covariance_ne = Some([[sn * sn, 0.0], [0.0, se * se]]);
                 fix.covariance_source = Some(CovarianceSource::GstSigmas);
-            } else if let (Some(a), Some(b), Some(t)) = (g.major, g.minor, g.orientation_deg) {
+            } else if let (Some(a), Some(b), Some(t)) =
+                (positive(g.major), positive(g.minor), g.orientation_deg)
+            {
                 let (s, c) = (libm::sin(t.to_radians()), libm::cos(t.to_radians()));
                 let nn = a * a * c * c + b * b * s * s;
                 let ee = a * a * s * s + b * b * c * c;

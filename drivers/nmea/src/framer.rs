@@ -1,5 +1,5 @@
-//! Byte stream → NMEA 0183 sentences: resynchronisation on `$` / `!`, CRLF or LF-only
-//! line ends, a bounded line length and checksum verification (either hex case), with a
+//! Byte stream → NMEA 0183 sentences: resynchronisation on `$` / `!`, CR LF, LF-only or
+//! CR-only line ends, a bounded line length and checksum verification (either hex case), with a
 //! count of everything rejected and why. A sentence cut short never swallows the next
 //! one: a start character inside a line restarts the line there.
 
@@ -105,6 +105,8 @@ pub struct Framer<const N: usize = DEFAULT_MAX_LEN> {
     buf: [u8; N],
     len: usize,
     state: State,
+    /// Whether the last byte ended a line with CR (an LF after it is that line end's).
+    after_cr: bool,
     stats: FramerStats,
 }
 
@@ -148,6 +150,7 @@ impl<const N: usize> Framer<N> {
             buf: [0; N],
             len: 0,
             state: State::Idle,
+            after_cr: false,
             stats: FramerStats::default(),
         }
     }
@@ -164,8 +167,20 @@ impl<const N: usize> Framer<N> {
                 self.start(byte);
                 None
             }
+            (State::Idle, b'\n') if self.after_cr => {
+                // The LF of a CR LF line end.
+                self.after_cr = false;
+                None
+            }
             (State::Idle, _) => {
+                self.after_cr = false;
                 self.stats.bytes_skipped += 1;
+                None
+            }
+            (State::Line, b'$' | b'!') if self.len == 1 => {
+                // `$$GPGGA…` (a Teseo's line start): the lone start character is skipped.
+                self.stats.bytes_skipped += 1;
+                self.start(byte);
                 None
             }
             (State::Line | State::Overlong, b'$' | b'!') => {
@@ -180,13 +195,12 @@ impl<const N: usize> Framer<N> {
                 self.stats.count(r);
                 Some(Framed::Rejected(r))
             }
-            (State::Line | State::Overlong, b'\n') => {
+            (State::Line | State::Overlong, b'\n' | b'\r') => {
+                // CR LF, LF alone and CR alone all end a line.
                 let overlong = self.state == State::Overlong;
                 self.state = State::Idle;
-                let mut len = self.len;
-                if len > 0 && self.buf[len - 1] == b'\r' {
-                    len -= 1;
-                }
+                self.after_cr = byte == b'\r';
+                let len = self.len;
                 let result = if overlong {
                     Err(Rejection::TooLong)
                 } else if self.buf[..len].iter().any(|b| !(0x20..0x7f).contains(b)) {
@@ -221,8 +235,22 @@ impl<const N: usize> Framer<N> {
         }
     }
 
+    /// The end of the stream: a line still open was cut short (counted, and returned).
+    pub fn finish(&mut self) -> Option<Rejection> {
+        let r = match self.state {
+            State::Idle => return None,
+            State::Line => Rejection::Truncated,
+            State::Overlong => Rejection::TooLong,
+        };
+        self.state = State::Idle;
+        self.len = 0;
+        self.stats.count(r);
+        Some(r)
+    }
+
     fn start(&mut self, byte: u8) {
         self.state = State::Line;
+        self.after_cr = false;
         self.len = 0;
         if N > 0 {
             self.buf[0] = byte;

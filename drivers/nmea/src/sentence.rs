@@ -1,5 +1,7 @@
-//! A framed sentence split into talker, type and fields, and the parsers the `nmea0183`
-//! crate lacks: GST (pseudorange error statistics) and HDT (true heading).
+//! A framed sentence split into talker, type and fields, and the GST (pseudorange error
+//! statistics) and HDT (true heading) parsers.
+
+use crate::fields::{BadFields, Fields};
 
 /// Why a sentence's fields could not be read.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -9,16 +11,6 @@ pub enum ParseError {
     Malformed,
     /// Another sentence type than the parser's.
     WrongType,
-    /// A field is not a number (or not the letter) its position requires.
-    BadField {
-        /// Field position after the tag, from 1.
-        index: usize,
-    },
-    /// Fewer fields than the sentence type has.
-    MissingField {
-        /// Field position after the tag, from 1.
-        index: usize,
-    },
 }
 
 impl core::fmt::Display for ParseError {
@@ -26,8 +18,6 @@ impl core::fmt::Display for ParseError {
         match self {
             ParseError::Malformed => write!(f, "not an NMEA sentence"),
             ParseError::WrongType => write!(f, "another sentence type"),
-            ParseError::BadField { index } => write!(f, "field {index} is malformed"),
-            ParseError::MissingField { index } => write!(f, "field {index} is missing"),
         }
     }
 }
@@ -77,41 +67,6 @@ impl<'a> Sentence<'a> {
     }
 }
 
-/// An optional number: empty → `None`.
-fn number(s: &Sentence<'_>, i: usize) -> Result<Option<f64>, ParseError> {
-    match s.field(i) {
-        None => Err(ParseError::MissingField { index: i }),
-        Some("") => Ok(None),
-        Some(v) => v
-            .parse::<f64>()
-            .ok()
-            .filter(|x| x.is_finite())
-            .map(Some)
-            .ok_or(ParseError::BadField { index: i }),
-    }
-}
-
-/// UTC time of day `hhmmss.ss` → seconds since midnight (60 accepted for leap seconds).
-fn time_of_day(s: &Sentence<'_>, i: usize) -> Result<Option<f64>, ParseError> {
-    let Some(v) = s.field(i) else {
-        return Err(ParseError::MissingField { index: i });
-    };
-    if v.is_empty() {
-        return Ok(None);
-    }
-    let bad = ParseError::BadField { index: i };
-    if v.len() < 6 || !v.as_bytes()[..6].iter().all(u8::is_ascii_digit) {
-        return Err(bad);
-    }
-    let h: f64 = v[0..2].parse().map_err(|_| bad)?;
-    let m: f64 = v[2..4].parse().map_err(|_| bad)?;
-    let sec: f64 = v[4..].parse().map_err(|_| bad)?;
-    if h >= 24.0 || m >= 60.0 || !(0.0..61.0).contains(&sec) {
-        return Err(bad);
-    }
-    Ok(Some(h * 3600.0 + m * 60.0 + sec))
-}
-
 /// GST: pseudorange error statistics (1σ, metres; orientation in degrees from true north).
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct Gst {
@@ -131,9 +86,15 @@ pub struct Gst {
     pub lon: Option<f64>,
     /// σ of altitude, metres.
     pub alt: Option<f64>,
+    /// Fields present but malformed or out of range.
+    pub bad: BadFields,
 }
 
-/// Parses a GST sentence.
+/// Largest σ accepted, m: beyond it a receiver reports no fix, not a statistic.
+const SIGMA_MAX_M: f64 = 1e5;
+
+/// Parses a GST sentence. A σ that is negative or over 100 km (the RMS: 10⁹) is a bad field (`None`,
+/// named in `bad`); a σ of 0 is kept as sent (a fix does not take a zero covariance).
 ///
 /// ```
 /// use relais_nmea::{parse_gst, Sentence};
@@ -144,20 +105,22 @@ pub struct Gst {
 /// ```
 ///
 /// # Errors
-/// [`ParseError::WrongType`], [`ParseError::MissingField`], [`ParseError::BadField`].
+/// [`ParseError::WrongType`].
 pub fn parse_gst(s: &Sentence<'_>) -> Result<Gst, ParseError> {
     if s.kind != "GST" {
         return Err(ParseError::WrongType);
     }
+    let mut f = Fields::new(*s);
     Ok(Gst {
-        time_s: time_of_day(s, 1)?,
-        rms: number(s, 2)?,
-        major: number(s, 3)?,
-        minor: number(s, 4)?,
-        orientation_deg: number(s, 5)?,
-        lat: number(s, 6)?,
-        lon: number(s, 7)?,
-        alt: number(s, 8)?,
+        time_s: f.time(1),
+        rms: f.real(2, 0.0, 1e9),
+        major: f.real(3, 0.0, SIGMA_MAX_M),
+        minor: f.real(4, 0.0, SIGMA_MAX_M),
+        orientation_deg: f.real(5, -360.0, 360.0),
+        lat: f.real(6, 0.0, SIGMA_MAX_M),
+        lon: f.real(7, 0.0, SIGMA_MAX_M),
+        alt: f.real(8, 0.0, SIGMA_MAX_M),
+        bad: f.bad,
     })
 }
 
@@ -166,22 +129,24 @@ pub fn parse_gst(s: &Sentence<'_>) -> Result<Gst, ParseError> {
 pub struct Hdt {
     /// Heading, degrees from true north (`None` when the receiver has none).
     pub heading_deg: Option<f64>,
+    /// Fields present but malformed or out of range.
+    pub bad: BadFields,
 }
 
-/// Parses an HDT sentence (`$GPHDT,274.07,T*03`).
+/// Parses an HDT sentence (`$GPHDT,274.07,T*03`); a heading outside 0–360° or a second
+/// field other than `T` is a bad field.
 ///
 /// # Errors
-/// [`ParseError::WrongType`], [`ParseError::MissingField`], [`ParseError::BadField`]
-/// (including a second field other than `T` or empty).
+/// [`ParseError::WrongType`].
 pub fn parse_hdt(s: &Sentence<'_>) -> Result<Hdt, ParseError> {
     if s.kind != "HDT" {
         return Err(ParseError::WrongType);
     }
-    let heading_deg = number(s, 1)?;
-    match s.field(2) {
-        Some("T") | Some("") => {}
-        Some(_) => return Err(ParseError::BadField { index: 2 }),
-        None => return Err(ParseError::MissingField { index: 2 }),
-    }
-    Ok(Hdt { heading_deg })
+    let mut f = Fields::new(*s);
+    let heading_deg = f.real(1, 0.0, 360.0);
+    f.letter(2, b"T");
+    Ok(Hdt {
+        heading_deg,
+        bad: f.bad,
+    })
 }

@@ -172,10 +172,18 @@ fn every_accepted_sentence_decodes_and_positions_equal_pynmea2s() {
             let number = n.as_u64().expect("line") as usize;
             let line = line_text(&lines, number);
             match decode(line) {
-                Ok(Decoded::Unsupported) => unsupported += 1,
-                Ok(Decoded::Standard { lat, lon, .. }) => {
+                Ok(Decoded::Unsupported | Decoded::Proprietary) => unsupported += 1,
+                Ok(d) => {
                     decoded += 1;
-                    if let Some(v) = values.get(&number.to_string()) {
+                    let (lat, lon) = match &d {
+                        Decoded::Gga(g) => (g.lat, g.lon),
+                        Decoded::Rmc(r) => (r.lat, r.lon),
+                        Decoded::Gll(g) => (g.lat, g.lon),
+                        _ => (None, None),
+                    };
+                    let positional =
+                        matches!(d, Decoded::Gga(_) | Decoded::Rmc(_) | Decoded::Gll(_));
+                    if let Some(v) = values.get(&number.to_string()).filter(|_| positional) {
                         let want: Vec<Option<f64>> = v
                             .as_object()
                             .and_then(|o| o.values().next())
@@ -199,7 +207,6 @@ fn every_accepted_sentence_decodes_and_positions_equal_pynmea2s() {
                         positions += 1;
                     }
                 }
-                Ok(_) => decoded += 1,
                 Err(e) => failures.push(format!("{name}:{number} {line}: {e}")),
             }
         }
@@ -287,4 +294,159 @@ fn fixes_agree_with_gpsd() {
         matched > 400 && worst <= 1e-9,
         "{matched} matched, worst {worst}"
     );
+}
+
+/// Our value of the field pynmea2's oracle names, as JSON.
+fn ours(d: &relais_nmea::Decoded, field: &str) -> serde_json::Value {
+    use relais_nmea::Decoded;
+    use serde_json::json;
+    let date = |d: Option<(u16, u8, u8)>| d.map(|(y, m, d)| format!("{y:04}-{m:02}-{d:02}"));
+    let letter = |c: Option<u8>| c.map(|c| char::from(c).to_string());
+    match (d, field) {
+        (Decoded::Gga(g), "time_s") => json!(g.time_s),
+        (Decoded::Gga(g), "lat") => json!(g.lat),
+        (Decoded::Gga(g), "lon") => json!(g.lon),
+        (Decoded::Gga(g), "quality") => json!(g.quality.map(f64::from)),
+        (Decoded::Gga(g), "satellites") => json!(g.satellites.map(f64::from)),
+        (Decoded::Gga(g), "hdop") => json!(g.hdop),
+        (Decoded::Gga(g), "alt_msl") => json!(g.alt_msl),
+        (Decoded::Gga(g), "geoid_sep") => json!(g.geoid_sep),
+        (Decoded::Rmc(r), "time_s") => json!(r.time_s),
+        (Decoded::Rmc(r), "lat") => json!(r.lat),
+        (Decoded::Rmc(r), "lon") => json!(r.lon),
+        (Decoded::Rmc(r), "status") => json!(letter(r.status)),
+        (Decoded::Rmc(r), "speed_knots") => json!(r.speed_knots),
+        (Decoded::Rmc(r), "course_deg") => json!(r.course_deg),
+        (Decoded::Rmc(r), "date") => json!(date(r.date)),
+        (Decoded::Gll(g), "time_s") => json!(g.time_s),
+        (Decoded::Gll(g), "lat") => json!(g.lat),
+        (Decoded::Gll(g), "lon") => json!(g.lon),
+        (Decoded::Gll(g), "status") => json!(letter(g.status)),
+        (Decoded::Gns(g), "time_s") => json!(g.time_s),
+        (Decoded::Gns(g), "lat") => json!(g.lat),
+        (Decoded::Gns(g), "lon") => json!(g.lon),
+        (Decoded::Gns(g), "satellites") => json!(g.satellites.map(f64::from)),
+        (Decoded::Gns(g), "hdop") => json!(g.hdop),
+        (Decoded::Gns(g), "alt_msl") => json!(g.alt_msl),
+        (Decoded::Gns(g), "geoid_sep") => json!(g.geoid_sep),
+        (Decoded::Gsa(g), "fix_type") => json!(g.fix_type.map(f64::from)),
+        (Decoded::Gsa(g), "pdop") => json!(g.pdop),
+        (Decoded::Gsa(g), "hdop") => json!(g.hdop),
+        (Decoded::Gsa(g), "vdop") => json!(g.vdop),
+        (Decoded::Vtg(v), "course_true_deg") => json!(v.course_true_deg),
+        (Decoded::Vtg(v), "course_magnetic_deg") => json!(v.course_magnetic_deg),
+        (Decoded::Vtg(v), "speed_knots") => json!(v.speed_knots),
+        (Decoded::Vtg(v), "speed_kmh") => json!(v.speed_kmh),
+        (Decoded::Zda(z), "time_s") => json!(z.time_s),
+        _ => json!("not read"),
+    }
+}
+
+fn agree(a: &serde_json::Value, b: &serde_json::Value) -> bool {
+    match (a.as_f64(), b.as_f64()) {
+        (Some(x), Some(y)) => (x - y).abs() <= 1e-9 * x.abs().max(1.0),
+        _ => a == b,
+    }
+}
+
+/// Every field relais-nmea reads in GGA, RMC, GLL, GNS, GSA, VTG and ZDA against
+/// pynmea2's value of it (fixtures/nmea/pynmea2_accepts.py): at least 99 % agree (all of
+/// them on these logs; a field pynmea2 converts but relais finds out of range would
+/// differ).
+#[test]
+fn fields_agree_with_pynmea2s() {
+    use relais_nmea::decode;
+    let Some(dir) = corpus() else {
+        eprintln!("SKIPPED: ../shared/corpus/nmea is absent on this machine");
+        return;
+    };
+    let oracle = oracle();
+    let (mut same, mut all) = (0usize, 0usize);
+    let mut differ = Vec::new();
+    for (name, entry) in oracle["logs"].as_object().expect("logs") {
+        let bytes = std::fs::read(dir.join(name)).expect("log");
+        let lines: Vec<&[u8]> = bytes.split(|&b| b == b'\n').collect();
+        for (number, v) in entry["fields"].as_object().expect("fields") {
+            let line = line_text(&lines, number.parse().expect("line number"));
+            let d = decode(line).unwrap_or_else(|e| panic!("{name}:{number} {line}: {e}"));
+            for (field, want) in v["fields"].as_object().expect("fields") {
+                all += 1;
+                let got = ours(&d, field);
+                if agree(&got, want) {
+                    same += 1;
+                } else {
+                    differ.push(format!(
+                        "{name}:{number} {field}: ours {got}, pynmea2 {want} ({line})"
+                    ));
+                }
+            }
+        }
+    }
+    eprintln!("{same} of {all} fields equal pynmea2's");
+    for d in differ.iter().take(20) {
+        eprintln!("  {d}");
+    }
+    assert!(all > 10_000, "{all} fields");
+    assert!(same * 100 >= all * 99, "{same} of {all}");
+}
+
+/// One fix per position epoch: the epochs counted from pynmea2's fields (the distinct
+/// times of the sentences with a usable position — GGA or GNS of non-zero quality, RMC or
+/// GLL of status A — in each log) against the fixes of `FixAssembler`, within one epoch
+/// at each end of a log.
+#[test]
+fn every_position_epoch_gives_one_fix() {
+    use relais_nmea::{decode, FixAssembler, Framed, Framer};
+    let Some(dir) = corpus() else {
+        eprintln!("SKIPPED: ../shared/corpus/nmea is absent on this machine");
+        return;
+    };
+    let oracle = oracle();
+    let mut total = 0;
+    for (name, entry) in oracle["logs"].as_object().expect("logs") {
+        let mut numbers: Vec<(usize, &serde_json::Value)> = entry["fields"]
+            .as_object()
+            .expect("fields")
+            .iter()
+            .map(|(k, v)| (k.parse().expect("line"), v))
+            .collect();
+        numbers.sort_by_key(|(n, _)| *n);
+        let mut times: Vec<f64> = Vec::new();
+        for (_, v) in numbers {
+            let f = &v["fields"];
+            let usable = f["lat"].is_number()
+                && f["lon"].is_number()
+                && f["quality"].as_f64() != Some(0.0)
+                && f["status"].as_str() != Some("V");
+            if let (true, Some(t)) = (usable, f["time_s"].as_f64()) {
+                if times.last().is_none_or(|l| (l - t).abs() > 1e-3) && !times.contains(&t) {
+                    times.push(t);
+                }
+            }
+        }
+        let bytes = std::fs::read(dir.join(name)).expect("log");
+        let (mut framer, mut assembler, mut fixes) =
+            (Framer::<160>::new(), FixAssembler::new(), 0usize);
+        for line in bytes
+            .split(|&b| b == b'\n')
+            .filter(|l| !l.starts_with(b"#"))
+        {
+            for &b in line.iter().chain(b"\n") {
+                if let Some(Framed::Sentence(s)) = framer.push(b) {
+                    if let Ok(d) = decode(s) {
+                        fixes += usize::from(assembler.push(&d).is_some());
+                    }
+                }
+            }
+        }
+        fixes += usize::from(assembler.finish().is_some());
+        eprintln!("{name}: {} position epochs, {fixes} fixes", times.len());
+        assert!(
+            fixes.abs_diff(times.len()) <= 2,
+            "{name}: {} position epochs, {fixes} fixes",
+            times.len()
+        );
+        total += fixes;
+    }
+    assert!(total > 400, "{total} fixes");
 }

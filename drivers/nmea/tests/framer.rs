@@ -154,18 +154,30 @@ fn gst_and_hdt_parsers_check_their_fields() {
         None
     );
     assert_eq!(parse_hdt(&s), Err(ParseError::WrongType));
+    // A malformed or out-of-range field is absent and named; the sentence is kept.
+    let h = parse_hdt(&Sentence::split("$GPHDT,27x,T*00").unwrap()).unwrap();
     assert_eq!(
-        parse_hdt(&Sentence::split("$GPHDT,27x,T*00").unwrap()),
-        Err(ParseError::BadField { index: 1 })
+        (h.heading_deg, h.bad.iter().collect::<Vec<_>>()),
+        (None, vec![1])
     );
+    let h = parse_hdt(&Sentence::split("$GPHDT,1e308,T*00").unwrap()).unwrap();
     assert_eq!(
-        parse_hdt(&Sentence::split("$GPHDT,274.07*00").unwrap()),
-        Err(ParseError::MissingField { index: 2 })
+        (h.heading_deg, h.bad.iter().collect::<Vec<_>>()),
+        (None, vec![1])
     );
+    // A sentence that ends early: the missing fields are absent.
+    let h = parse_hdt(&Sentence::split("$GPHDT,274.07*00").unwrap()).unwrap();
+    assert_eq!((h.heading_deg, h.bad.is_empty()), (Some(274.07), true));
+    let g = parse_gst(&Sentence::split("$GPGST,256000.00,1*00").unwrap()).unwrap();
     assert_eq!(
-        parse_gst(&Sentence::split("$GPGST,256000.00,1*00").unwrap()),
-        Err(ParseError::BadField { index: 1 })
+        (g.time_s, g.rms, g.bad.iter().collect::<Vec<_>>()),
+        (None, Some(1.0), vec![1])
     );
+    // Negative and absurd σ are bad fields, not a covariance.
+    let g =
+        parse_gst(&Sentence::split("$GPGST,123519,0.006,,,,-0.5,1e200,0.9*00").unwrap()).unwrap();
+    assert_eq!((g.lat, g.lon, g.alt), (None, None, Some(0.9)));
+    assert_eq!(g.bad.iter().collect::<Vec<_>>(), vec![6, 7]);
     assert_eq!(Sentence::split("GPHDT,1,T*00"), Err(ParseError::Malformed));
     let p = Sentence::split("$PTNTA,20160203131539,2*18").unwrap();
     assert_eq!((p.talker, p.kind), ("P", "TNTA"));
