@@ -1,16 +1,22 @@
 //! In-place Cholesky factorisation and triangular solves on the leading n × n block of
 //! a fixed-capacity matrix.
 
+/// Smallest pivot accepted, relative to its diagonal entry: below it the pivot is the
+/// rounding left of a zero (a duplicate input without noise or jitter), and dividing by it
+/// would give a mean of 1e45.
+const PIVOT_REL: f64 = 1e-13;
+
 /// Factorises the symmetric positive definite leading `n × n` block of `a` in place into
 /// its lower Cholesky factor L (A = L Lᵀ; the upper triangle is left as is). Returns
-/// `false` when a pivot is not positive.
+/// `false` when a pivot is not positive, or not above [`PIVOT_REL`] of its diagonal entry.
 pub(crate) fn cholesky<const N: usize>(a: &mut [[f64; N]; N], n: usize) -> bool {
     for j in 0..n {
-        let mut d = a[j][j];
+        let diag = a[j][j];
+        let mut d = diag;
         for k in 0..j {
             d -= a[j][k] * a[j][k];
         }
-        if !(d > 0.0) || !d.is_finite() {
+        if !(d > PIVOT_REL * diag) || !d.is_finite() {
             return false;
         }
         let d = libm::sqrt(d);

@@ -129,6 +129,37 @@ fn pairs<'a>(
     })
 }
 
+/// Smallest rotation of a relative motion that carries an axis, degrees.
+const MIN_MOTION_DEG: f64 = 1.0;
+/// Smallest angle between two motions' axes for X to be determined, degrees.
+const MIN_AXIS_SPREAD_DEG: f64 = 2.0;
+
+/// [`CalibError::Degenerate`] unless two relative gripper motions turn by at least
+/// [`MIN_MOTION_DEG`] about axes at least [`MIN_AXIS_SPREAD_DEG`] apart: with every axis
+/// parallel (or no rotation at all) the rotation of X about that axis and its translation
+/// along it are not observable, whatever the method (Tsai, Park, Horaud, Andreff and
+/// Daniilidis all need it; without the check they return a confident answer, e.g. a
+/// translation of 10¹⁶ m).
+fn motions_constrain(gripper2base: &[Rigid], target2cam: &[Rigid]) -> Result<(), CalibError> {
+    let min_angle = MIN_MOTION_DEG.to_radians();
+    let min_sin = libm::sin(MIN_AXIS_SPREAD_DEG.to_radians());
+    let mut first: Option<Vector3<f64>> = None;
+    for (a, _) in pairs(gripper2base, target2cam) {
+        let w = a.r.scaled_axis();
+        let angle = w.norm();
+        if !(angle >= min_angle) {
+            continue;
+        }
+        let axis = w / angle;
+        match first {
+            None => first = Some(axis),
+            Some(f) if f.cross(&axis).norm() >= min_sin => return Ok(()),
+            Some(_) => {}
+        }
+    }
+    Err(CalibError::Degenerate)
+}
+
 /// Solves A X = X B (see the module docs for the frames).
 ///
 /// # Errors
@@ -152,6 +183,7 @@ pub fn hand_eye(
     }
     validate(gripper2base)?;
     validate(target2cam)?;
+    motions_constrain(gripper2base, target2cam)?;
     let keep = |a: &Rigid| match method {
         HandEyeMethod::Park
         | HandEyeMethod::Horaud

@@ -76,6 +76,9 @@ fn rms3(
     (sq / gps.len() as f64).map(libm::sqrt)
 }
 
+/// Smallest sine of the angle between two point differences of the thesis's method (1°).
+const MIN_SPREAD_SIN: f64 = 0.017_452_406;
+
 /// The thesis's method (eq. 4.28–4.34): normalised differences N_i = (p_j − p_i)/‖·‖ for
 /// i < n/2, j = i + n/2, in both frames; [N_gps + N_cam]× Ω = N_gps − N_cam by least
 /// squares; R = (I + \[Ω\]×)(I − \[Ω\]×)⁻¹ (Cayley, θ = 2 atan ‖Ω‖: rotations near 180° are
@@ -84,7 +87,7 @@ fn rms3(
 /// # Errors
 /// [`CalibError::NotEnoughData`] below 4 points, [`CalibError::LengthMismatch`],
 /// [`CalibError::InvalidInput`], [`CalibError::Degenerate`] for coincident points or
-/// differences all parallel.
+/// differences all within 1° of parallel (collinear points).
 pub fn register_thesis(
     gps: &[Vector3<f64>],
     cam: &[Vector3<f64>],
@@ -93,6 +96,9 @@ pub fn register_thesis(
     let half = gps.len() / 2;
     let (mut n, mut rhs) = (Matrix3::zeros(), Vector3::zeros());
     let mut used = 0;
+    // The differences must span two directions: collinear points leave the rotation
+    // about their line free (the least-norm solution would pick one silently).
+    let (mut first, mut spread) = (None::<Vector3<f64>>, 0.0f64);
     for i in 0..half {
         let j = i + half;
         let (dg, dc) = (gps[j] - gps[i], cam[j] - cam[i]);
@@ -101,12 +107,16 @@ pub fn register_thesis(
             continue;
         }
         let (ng, nc) = (dg / lg, dc / lc);
+        match first {
+            None => first = Some(ng),
+            Some(f) => spread = spread.max(f.cross(&ng).norm()),
+        }
         let s = (ng + nc).cross_matrix();
         n += s.transpose() * s;
         rhs += s.transpose() * (ng - nc);
         used += 1;
     }
-    if used < 2 {
+    if used < 2 || !(spread >= MIN_SPREAD_SIN) {
         return Err(CalibError::Degenerate);
     }
     let scale = n.norm().max(1e-300);

@@ -393,3 +393,62 @@ fn geodesic_refinement_lowers_the_residual_and_keeps_exact_solutions() {
         "{better:?} vs {start:?}"
     );
 }
+
+/// Motions that cannot determine X are refused by every hand-eye method: all poses the
+/// same, and every rotation about one axis (Daniilidis once answered 10¹⁶ m); collinear
+/// points are refused by the thesis's GPS registration as by Umeyama's.
+#[test]
+fn unobservable_calibrations_are_refused_by_every_method() {
+    let x = Rigid {
+        r: Rotation3::from_euler_angles(0.3, -0.2, 1.1),
+        t: Vector3::new(0.05, -0.02, 0.1),
+    };
+    let pose = |r: Rotation3<f64>, t: Vector3<f64>| Rigid { r, t };
+    let same: Vec<Rigid> = (0..5)
+        .map(|_| pose(rz(20.0), Vector3::new(0.1, 0.2, 0.3)))
+        .collect();
+    let one_axis: Vec<Rigid> = (0..5)
+        .map(|k| pose(rz(15.0 * k as f64), Vector3::new(0.1 * k as f64, 0.0, 0.2)))
+        .collect();
+    for gripper in [same, one_axis] {
+        // The camera side: the gripper's poses seen through X (any consistent list; the
+        // motions alone make the data degenerate).
+        let cam: Vec<Rigid> = gripper
+            .iter()
+            .map(|g| Rigid {
+                r: x.r.inverse() * g.r * x.r,
+                t: x.r.inverse() * g.t,
+            })
+            .collect();
+        for method in [
+            HandEyeMethod::Park,
+            HandEyeMethod::Horaud,
+            HandEyeMethod::Andreff,
+            HandEyeMethod::Daniilidis,
+            HandEyeMethod::Tsai {
+                pair_range_deg: (0.0, 180.0),
+            },
+        ] {
+            assert_eq!(
+                hand_eye(&gripper, &cam, method).map(|_| ()),
+                Err(CalibError::Degenerate),
+                "{method:?}"
+            );
+        }
+    }
+    let line: Vec<Vector3<f64>> = (0..6)
+        .map(|k| Vector3::new(k as f64, 2.0 * k as f64, 0.0))
+        .collect();
+    let moved: Vec<Vector3<f64>> = line
+        .iter()
+        .map(|p| rz(30.0) * p + Vector3::new(1.0, 0.0, 0.0))
+        .collect();
+    assert_eq!(
+        register_thesis(&line, &moved).map(|_| ()),
+        Err(CalibError::Degenerate)
+    );
+    assert_eq!(
+        register_umeyama(&line, &moved, false).map(|_| ()),
+        Err(CalibError::Degenerate)
+    );
+}

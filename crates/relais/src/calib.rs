@@ -183,6 +183,16 @@ fn rows3(m: &Matrix3<f64>) -> Value {
 /// A message for malformed input or a calibration error.
 pub fn handeye_json(text: &str, method: HandeyeSolver, refine: bool) -> Result<Value, String> {
     let v = parse(text)?;
+    crate::files::known_keys(
+        &v,
+        &[
+            "R_gripper2base",
+            "t_gripper2base",
+            "R_target2cam",
+            "t_target2cam",
+        ],
+        "",
+    )?;
     let rg = list(&v, "R_gripper2base", rotation)?;
     let tg = list(&v, "t_gripper2base", vec3)?;
     let rc = list(&v, "R_target2cam", rotation)?;
@@ -228,6 +238,15 @@ pub fn handeye_json(text: &str, method: HandeyeSolver, refine: bool) -> Result<V
 /// A message for malformed input or a calibration error.
 pub fn imu_camera_json(text: &str, method: ImuSolver, refine: bool) -> Result<Value, String> {
     let v = parse(text)?;
+    crate::files::known_keys(&v, &["R_CW", "R_IG", "t_CW", "t_IG"], "")?;
+    if refine && matches!(method, ImuSolver::Shah | ImuSolver::Li) {
+        return Err(
+            "--refine refines the thesis and gravity solutions (R_CI, R_GW from rotations); \
+             Shah's and Li's robot-world solutions are given as solved: drop --refine or use \
+             --method thesis|gravity"
+                .into(),
+        );
+    }
     let cw = list(&v, "R_CW", rotation)?;
     let ig = list(&v, "R_IG", rotation)?;
     if cw.len() != ig.len() {
@@ -310,6 +329,7 @@ pub fn imu_camera_json(text: &str, method: ImuSolver, refine: bool) -> Result<Va
 /// A message for malformed input or a registration error.
 pub fn gps_camera_json(text: &str, method: GpsSolver, scale: bool) -> Result<Value, String> {
     let v = parse(text)?;
+    crate::files::known_keys(&v, &["p_gps", "p_cam"], "")?;
     let gps = list(&v, "p_gps", numbers)?;
     let cam = list(&v, "p_cam", numbers)?;
     let dim = gps.first().map_or(0, Vec::len);

@@ -54,6 +54,41 @@ fn read_text(path: &Path) -> Result<String, FileError> {
     })
 }
 
+/// Makes sure `dir` exists and can take files, before any work is done for it.
+///
+/// # Errors
+/// A message naming the folder and what failed.
+pub fn writable_dir(dir: &Path) -> Result<(), String> {
+    std::fs::create_dir_all(dir).map_err(|e| format!("cannot create {}: {e}", dir.display()))?;
+    let probe = dir.join(".relais-write-check");
+    std::fs::write(&probe, b"").map_err(|e| format!("cannot write into {}: {e}", dir.display()))?;
+    let _ = std::fs::remove_file(&probe);
+    Ok(())
+}
+
+/// Refuses keys of the JSON object `v` outside `allowed`: a misspelt key is an error, not a
+/// silently different result. `what` names the object in the message (`""` for the top).
+///
+/// # Errors
+/// A message naming the key and the ones expected; also when `v` is not an object.
+pub fn known_keys(v: &serde_json::Value, allowed: &[&str], what: &str) -> Result<(), String> {
+    let at = if what.is_empty() {
+        String::new()
+    } else {
+        format!("{what}: ")
+    };
+    let map = v
+        .as_object()
+        .ok_or_else(|| format!("{at}a JSON object expected"))?;
+    match map.keys().find(|k| !allowed.contains(&k.as_str())) {
+        Some(k) => Err(format!(
+            "{at}unknown key \"{k}\" (expected one of: {})",
+            allowed.join(", ")
+        )),
+        None => Ok(()),
+    }
+}
+
 fn field_error(field: &str, what: impl Into<String>) -> FieldError {
     (field.to_string(), what.into())
 }
@@ -124,9 +159,19 @@ pub fn parse_camera(text: &str) -> Result<Camera, FieldError> {
                 )
             })
     };
-    Camera::new(intrinsics, distortion, dim(size[0], 0)?, dim(size[1], 1)?)
-        .map_err(|e| field_error("", e.to_string()))
+    let (w, h) = (dim(size[0], 0)?, dim(size[1], 1)?);
+    if u64::from(w) * u64::from(h) > MAX_PIXELS {
+        return Err(field_error(
+            "size",
+            format!("{w} x {h} pixels: at most {MAX_PIXELS} in all (8192 x 4096)"),
+        ));
+    }
+    Camera::new(intrinsics, distortion, w, h).map_err(|e| field_error("", e.to_string()))
 }
+
+/// Most pixels a camera may have: the pipeline holds a few dozen bytes a pixel (pyramids,
+/// integral images, corner responses), 1–2 GiB at this size.
+pub const MAX_PIXELS: u64 = 1 << 25;
 
 /// Reads a `camera.json` file.
 ///

@@ -80,7 +80,17 @@ fn run_inner(args: &PredictArgs) -> Result<Value, String> {
 /// A message for malformed JSON, missing or inconsistent fields, or a GP error.
 pub fn predict_json(text: &str) -> Result<Value, String> {
     let v: Value = serde_json::from_str(text).map_err(|e| e.to_string())?;
+    crate::files::known_keys(
+        &v,
+        &["kernel", "x", "y", "query", "prior_mean", "model"],
+        "",
+    )?;
     let k = v.get("kernel").ok_or("\"kernel\" is missing")?;
+    crate::files::known_keys(
+        k,
+        &["type", "length_scales", "variance", "noise", "jitter"],
+        "kernel",
+    )?;
     let kind = match k["type"].as_str() {
         Some("se") => KernelKind::SquaredExponential,
         Some("matern12") => KernelKind::Matern12,

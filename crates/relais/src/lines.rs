@@ -2,6 +2,24 @@
 
 use std::io::{Read, Write};
 
+/// Longest `--timeout` accepted, s (a million seconds, eleven and a half days: past it a
+/// deadline would overflow the clock on some systems, and no serial read waits that long).
+pub(crate) const MAX_TIMEOUT_S: f64 = 1e6;
+
+/// `--timeout` as a duration: a positive number of seconds up to [`MAX_TIMEOUT_S`].
+///
+/// # Errors
+/// A message naming the option.
+pub(crate) fn timeout_arg(seconds: f64) -> Result<std::time::Duration, String> {
+    if seconds > 0.0 && seconds <= MAX_TIMEOUT_S {
+        Ok(std::time::Duration::from_secs_f64(seconds))
+    } else {
+        Err(format!(
+            "--timeout {seconds}: a number of seconds above 0 and at most {MAX_TIMEOUT_S:e} is required"
+        ))
+    }
+}
+
 /// The bytes of `file`, or of standard input for `-`.
 pub(crate) fn read_input(file: &str) -> std::io::Result<Vec<u8>> {
     if file == "-" {

@@ -121,12 +121,10 @@ pub fn output_configuration(
 }
 
 fn open(args: &PortArgs) -> Result<(Device<Box<dyn serialport::SerialPort>>, Duration), String> {
-    if !(args.timeout > 0.0 && args.timeout.is_finite()) {
-        return Err("--timeout must be a positive number of seconds".into());
-    }
+    let timeout = crate::lines::timeout_arg(args.timeout)?;
     let dev = Device::open(&args.port, args.baud, Duration::from_millis(50))
-        .map_err(|e| e.to_string())?;
-    Ok((dev, Duration::from_secs_f64(args.timeout)))
+        .map_err(|e| format!("cannot open {}: {e}", args.port))?;
+    Ok((dev, timeout))
 }
 
 fn read(args: &PortArgs) -> Result<(), String> {

@@ -37,39 +37,40 @@ pub struct ReadArgs {
 }
 
 fn read(args: &ReadArgs) -> Result<(), String> {
-    use relais_nmea::{Receiver, ReceiverError};
+    use relais_nmea::{ReceiverError, Reconnecting};
     use std::time::Duration;
-    if !(args.timeout > 0.0 && args.timeout.is_finite()) {
-        return Err("--timeout must be a positive number of seconds".into());
-    }
-    let timeout = Duration::from_secs_f64(args.timeout);
+    let timeout = crate::lines::timeout_arg(args.timeout)?;
     let mut stdout = std::io::stdout().lock();
-    if args.fixes {
-        let mut rx = relais_nmea::Reconnecting::new(
-            &args.port,
-            args.baud,
-            Duration::from_millis(50),
-            Duration::from_millis(500),
-        );
-        loop {
-            let fix = rx.next_fix(timeout).map_err(|e| e.to_string())?;
-            if !write_line(&mut stdout, fix_json(&fix)).map_err(cannot_write)? {
-                return Ok(());
-            }
+    let mut rx = Reconnecting::new(
+        &args.port,
+        args.baud,
+        Duration::from_millis(50),
+        Duration::from_millis(500),
+    );
+    let mut seen = 0;
+    let failed = |e: ReceiverError| match e {
+        ReceiverError::Open(e) => format!("cannot open {}: {e}", args.port),
+        ReceiverError::Timeout => {
+            format!("nothing received from {} for {} s", args.port, args.timeout)
         }
-    }
-    let mut rx = Receiver::open(&args.port, args.baud, Duration::from_millis(50))
-        .map_err(|e| e.to_string())?;
+        e => format!("{}: {e}", args.port),
+    };
     loop {
-        let s = match rx.next_sentence(timeout) {
-            Ok(s) => s,
-            Err(ReceiverError::Ended) => return Err("receiver went away".into()),
-            Err(e) => return Err(e.to_string()),
-        };
-        if let Some(d) = &s.decoded {
-            if !write_line(&mut stdout, sentence_json(&s.text, d)).map_err(cannot_write)? {
-                return Ok(());
+        let line = if args.fixes {
+            fix_json(&rx.next_fix(timeout).map_err(failed)?)
+        } else {
+            let s = rx.next_sentence(timeout).map_err(failed)?;
+            match &s.decoded {
+                Some(d) => sentence_json(&s.text, d),
+                None => continue,
             }
+        };
+        if rx.reconnections() > seen {
+            seen = rx.reconnections();
+            eprintln!("relais nmea read: {} went away and was reopened", args.port);
+        }
+        if !write_line(&mut stdout, line).map_err(cannot_write)? {
+            return Ok(());
         }
     }
 }

@@ -92,6 +92,14 @@ struct Problem {
 
 fn parse(text: &str) -> Result<Problem, String> {
     let v: Value = serde_json::from_str(text).map_err(|e| format!("invalid JSON: {e}"))?;
+    relais::files::known_keys(
+        &v,
+        &["K", "dist", "points3d", "points2d", "init", "ransac_px"],
+        "",
+    )?;
+    if !v["init"].is_null() {
+        relais::files::known_keys(&v["init"], &["R", "t"], "init")?;
+    }
     let k = fixed::<4>(&v["K"], "K")?;
     let d = match &v["dist"] {
         Value::Null => vec![0.0; 5],

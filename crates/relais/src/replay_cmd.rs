@@ -26,6 +26,7 @@ pub(crate) fn run_cmd(args: &ReplayArgs) -> ExitCode {
                 return Err("--duration must be a positive number of seconds".into());
             }
         }
+        relais::files::writable_dir(&args.out)?;
         let files = match &args.dir {
             Some(dir) => load(dir)?,
             None => default_scenario()?,

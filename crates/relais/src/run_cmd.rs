@@ -26,8 +26,7 @@ pub(crate) struct RunArgs {
 pub(crate) fn run_cmd(args: &RunArgs) -> ExitCode {
     let result = (|| -> Result<(), String> {
         // The output folder must be writable before the work starts.
-        std::fs::create_dir_all(&args.out)
-            .map_err(|e| format!("cannot create {}: {e}", args.out.display()))?;
+        relais::files::writable_dir(&args.out)?;
         let rec = recording::load(&args.dir)?;
         let start = std::time::Instant::now();
         let run = recording::run(&rec, Settings::default(), SupervisorConfig::default())?;

@@ -81,12 +81,18 @@ fn imu_camera_and_gps_camera_recover_known_calibrations() {
         );
         ig.push(r);
     }
-    for method in ["thesis", "gravity", "shah"] {
+    for (method, refine) in [
+        ("thesis", true),
+        ("thesis", false),
+        ("gravity", true),
+        ("shah", false),
+    ] {
         let input = json!({"R_CW": cw, "R_IG": ig});
-        let (code, stdout, stderr) = relais_stdin(
-            &["calib", "imu-camera", "-", "--method", method, "--refine"],
-            &input.to_string(),
-        );
+        let mut args = vec!["calib", "imu-camera", "-", "--method", method];
+        if refine {
+            args.push("--refine");
+        }
+        let (code, stdout, stderr) = relais_stdin(&args, &input.to_string());
         assert_eq!(code, Some(0), "{stderr}");
         let out: Value = serde_json::from_str(&stdout).expect("JSON");
         assert!(
@@ -95,6 +101,21 @@ fn imu_camera_and_gps_camera_recover_known_calibrations() {
         );
         assert!(out["residual_deg"].as_f64().expect("res") < 1e-9);
     }
+    // --refine with a robot-world solver is refused, not ignored; a misspelt key too.
+    for method in ["shah", "li"] {
+        let (code, _, stderr) = relais_stdin(
+            &["calib", "imu-camera", "-", "--method", method, "--refine"],
+            &json!({"R_CW": cw, "R_IG": ig}).to_string(),
+        );
+        assert_eq!(code, Some(1), "{stderr}");
+        assert!(stderr.contains("--refine"), "{stderr}");
+    }
+    let (code, _, stderr) = relais_stdin(
+        &["calib", "imu-camera", "-"],
+        &json!({"R_CW": cw, "R_IG": ig, "t_cw": []}).to_string(),
+    );
+    assert_eq!(code, Some(1), "{stderr}");
+    assert!(stderr.contains("unknown key \"t_cw\""), "{stderr}");
     let (code, _, stderr) = relais_stdin(
         &["calib", "imu-camera", "-", "--method", "li"],
         &json!({"R_CW": cw, "R_IG": ig}).to_string(),

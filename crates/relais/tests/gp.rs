@@ -88,3 +88,26 @@ fn predict_rejects_bad_input_with_a_message() {
     assert_eq!(code, Some(1));
     assert!(stderr.contains("relais gp predict"), "{stderr}");
 }
+
+/// Duplicate inputs with neither noise nor jitter: a finite, sensible mean (the jitter
+/// needed is added), not 1e45; a misspelt key is refused by name.
+#[test]
+fn duplicate_inputs_without_noise_give_a_sensible_mean_and_typos_are_refused() {
+    let input = json!({"kernel": {"type": "se", "variance": 1.0, "length_scales": [1.0],
+                                  "noise": 0.0, "jitter": 0.0},
+                       "x": [[0.0], [0.0], [1.0]], "y": [[1.0], [1.0], [2.0]], "query": [[0.0], [0.5]]});
+    let (code, stdout, stderr) = relais_stdin(&["gp", "predict", "-"], &input.to_string());
+    assert_eq!(code, Some(0), "{stderr}");
+    let out: Value = serde_json::from_str(&stdout).expect("JSON");
+    let mean = out["mean"].as_array().expect("mean");
+    for m in mean {
+        let v = m[0].as_f64().expect("number");
+        assert!(v.is_finite() && (0.0..3.0).contains(&v), "{out}");
+    }
+    assert!((mean[0][0].as_f64().unwrap() - 1.0).abs() < 1e-3, "{out}");
+    let mut typo = input.clone();
+    typo["kernel"]["lenght_scales"] = json!([1.0]);
+    let (code, _, stderr) = relais_stdin(&["gp", "predict", "-"], &typo.to_string());
+    assert_eq!(code, Some(1));
+    assert!(stderr.contains("unknown key \"lenght_scales\""), "{stderr}");
+}

@@ -85,3 +85,46 @@ fn decode_fixes_gives_one_fix_per_epoch() {
     assert_eq!(code, Some(1));
     assert!(stderr.contains("/nonexistent/log"));
 }
+
+fn relais(args: &[&str]) -> (Option<i32>, String, String) {
+    relais_stdin(args, b"")
+}
+
+/// Hostile options and missing ports: one-line errors naming the option or the port, no
+/// panic.
+#[test]
+fn read_refuses_absurd_timeouts_and_names_a_missing_port() {
+    for cmd in [
+        &["nmea", "read", "--port", "/dev/relais-none"][..],
+        &["nmea", "read", "--port", "/dev/relais-none", "--fixes"],
+        &["mti", "read", "--port", "/dev/relais-none"],
+        &[
+            "mti",
+            "config",
+            "--port",
+            "/dev/relais-none",
+            "--outputs",
+            "quat",
+            "--rate",
+            "100",
+        ],
+    ] {
+        for t in ["1e20", "1e19", "-1", "0", "nan"] {
+            let mut args = cmd.to_vec();
+            let option = format!("--timeout={t}");
+            args.push(&option);
+            let (code, _, stderr) = relais(&args);
+            assert_eq!(code, Some(1), "{args:?}: {stderr}");
+            assert!(stderr.contains("--timeout"), "{args:?}: {stderr}");
+            assert_eq!(stderr.trim().lines().count(), 1, "{args:?}: {stderr}");
+        }
+        let mut args = cmd.to_vec();
+        args.extend(["--timeout", "0.5"]);
+        let (code, _, stderr) = relais(&args);
+        assert_eq!(code, Some(1), "{args:?}: {stderr}");
+        assert!(
+            stderr.contains("cannot open /dev/relais-none"),
+            "{args:?}: {stderr}"
+        );
+    }
+}

@@ -6,6 +6,7 @@ use crate::render::{Effects, Occluder};
 
 /// What happens.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
 #[serde(tag = "type", rename_all = "snake_case")]
 pub enum EventKind {
     /// A passer-by (a rectangle `width_px` wide) crosses the image from left to right.
@@ -46,6 +47,7 @@ pub enum EventKind {
 
 /// An event with its interval, seconds.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
 pub struct Event {
     /// Start, s.
     pub start: f64,

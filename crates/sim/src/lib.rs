@@ -30,7 +30,7 @@ pub use render::{Effects, Occluder, Renderer};
 pub use rng::{GaussMarkov, Rng};
 pub use scenario::{
     generate, truth_csv, Calibration, CameraSpec, InitScript, Model, ReferencePoint, Scenario,
-    ScenarioBytes, ScenarioFiles, SimError, World,
+    ScenarioBytes, ScenarioFiles, SimError, World, MAX_SIDE_PX,
 };
 pub use scene::{Facade, ModelPoint, Scene};
 pub use sensors::{

@@ -53,6 +53,7 @@ impl From<relais_geodesy::Error> for SimError {
 
 /// The camera: pinhole + distortion, pixels.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
 pub struct CameraSpec {
     /// fx, fy, cx, cy, pixels.
     pub k: [f64; 4],
@@ -90,6 +91,7 @@ impl CameraSpec {
 
 /// What the localizer is given (estimates from a calibration session, with errors).
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
 pub struct Calibration {
     /// R_CI estimate (w, x, y, z).
     pub r_ci: [f64; 4],
@@ -112,6 +114,7 @@ pub struct Calibration {
 /// The scripted user alignment of the semi-automatic initialisation: the predefined pose
 /// is the true pose turned by `rotation_deg` about `axis` and moved by `translation_m`.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
 pub struct InitScript {
     /// Rotation error, degrees.
     pub rotation_deg: f64,
@@ -133,6 +136,7 @@ impl InitScript {
 
 /// The scenario description (`scenario.json`).
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
 pub struct Scenario {
     /// Seed of every random stream and of the textures.
     pub seed: u64,
@@ -163,6 +167,8 @@ pub struct Scenario {
 }
 
 /// A model point with its reference descriptor (`model.json`).
+// No deny_unknown_fields: serde cannot have it with `flatten` (model.json is checked by
+// the localizer's `ModelFile`, which refuses unknown keys).
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct ReferencePoint {
     /// The point.
@@ -177,6 +183,7 @@ pub struct ReferencePoint {
 
 /// The 3D model.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
 pub struct Model {
     /// Frame the descriptors were taken in.
     pub reference_frame: usize,
@@ -257,7 +264,8 @@ impl Scenario {
         k as f64 / self.fps
     }
 
-    /// Checks values a hand-edited file could get wrong.
+    /// Checks values a hand-edited file could get wrong, and bounds every size it sets
+    /// (the image: the renderer and the pipeline hold a few dozen bytes a pixel).
     ///
     /// # Errors
     /// [`SimError::Format`].
@@ -272,6 +280,12 @@ impl Scenario {
         if !(self.imu.rate_hz >= 1.0 && self.imu.rate_hz <= 1000.0) {
             return bad("imu.rate_hz must be in [1, 1000]");
         }
+        let [w, h] = self.camera.size;
+        if !(w <= MAX_SIDE_PX && h <= MAX_SIDE_PX) {
+            return Err(SimError::Format(format!(
+                "camera.size {w} x {h}: each side must be at most {MAX_SIDE_PX} pixels"
+            )));
+        }
         self.camera.camera()?;
         self.extrinsics.local_frame()?;
         for e in &self.events {
@@ -282,6 +296,9 @@ impl Scenario {
         Ok(())
     }
 }
+
+/// Largest image side a scenario may ask for, pixels (4096 × 4096 is 16.8 Mpixel).
+pub const MAX_SIDE_PX: u32 = 4096;
 
 /// The exact Lambert-93 → W map of the extrinsics (fitted on two points 100 m apart).
 fn lambert_to_world(ext: &Extrinsics) -> Result<GridToLocal, SimError> {

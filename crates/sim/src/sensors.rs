@@ -15,6 +15,7 @@ use crate::trajectory::Trajectory;
 
 /// The geometry linking the sensors (truth), W metres and degrees.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
 pub struct Extrinsics {
     /// R_CI (IMU case → camera) as a quaternion (w, x, y, z).
     pub r_ci: [f64; 4],
@@ -106,6 +107,7 @@ pub fn quat(q: [f64; 4]) -> UnitQuaternion<f64> {
 
 /// IMU error model.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
 pub struct ImuConfig {
     /// Output rate, Hz.
     pub rate_hz: f64,
@@ -143,6 +145,7 @@ impl Default for ImuConfig {
 
 /// GPS error model.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
 pub struct GpsConfig {
     /// Horizontal error σ per axis far from the building, m, and its correlation time, s.
     pub horizontal: [f64; 2],
@@ -313,6 +316,7 @@ fn nmea_angle(deg: f64, degree_digits: usize) -> String {
 
 /// One simulated fix: the true antenna position, its error and what was reported.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
 pub struct SimulatedFix {
     /// Time of the fix, s.
     pub t: f64,

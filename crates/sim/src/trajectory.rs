@@ -10,6 +10,7 @@ use crate::events::{Event, EventKind};
 
 /// Trajectory parameters (all deterministic; the seed moves the phases).
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
 pub struct TrajectoryConfig {
     /// Centre of the walk, W metres (x, y).
     pub centre: [f64; 2],

@@ -195,7 +195,7 @@ fn same(ours: &str, golden: &str) -> bool {
 #[test]
 fn einride_outputs_decode_to_their_golden_values_at_every_precision() {
     let Some(dir) = corpus() else {
-        eprintln!("corpus not found; skipped");
+        eprintln!("SKIPPED: ../shared/corpus/mti is absent on this machine");
         return;
     };
     let mut precisions_seen = std::collections::BTreeSet::new();
@@ -238,7 +238,7 @@ fn einride_outputs_decode_to_their_golden_values_at_every_precision() {
 #[test]
 fn einride_output_configurations_decode_to_their_golden_entries() {
     let Some(dir) = corpus() else {
-        eprintln!("corpus not found; skipped");
+        eprintln!("SKIPPED: ../shared/corpus/mti is absent on this machine");
         return;
     };
     for n in 1..=5 {
@@ -443,7 +443,7 @@ fn malformed_messages_and_packets_are_typed_errors() {
 #[test]
 fn imu_samples_of_a_capture_agree_between_quaternion_matrix_and_euler() {
     let Some(dir) = corpus() else {
-        eprintln!("corpus not found; skipped");
+        eprintln!("SKIPPED: ../shared/corpus/mti is absent on this machine");
         return;
     };
     let mut compared = 0;

@@ -174,6 +174,8 @@ pub struct Reconnecting {
     poll: Duration,
     retry: Duration,
     receiver: Option<Receiver<Box<dyn serialport::SerialPort>>>,
+    /// Whether the port was ever opened (a first failure is the caller's to see).
+    opened: bool,
     reconnections: u64,
 }
 
@@ -186,11 +188,12 @@ impl Reconnecting {
             poll,
             retry,
             receiver: None,
+            opened: false,
             reconnections: 0,
         }
     }
 
-    /// Times the port was reopened after it went away.
+    /// Times the port went away (and was, or is being, reopened).
     pub fn reconnections(&self) -> u64 {
         self.reconnections
     }
@@ -198,9 +201,29 @@ impl Reconnecting {
     /// The next fix, reopening the port as needed, waiting at most `timeout`.
     ///
     /// # Errors
-    /// [`ReceiverError::Timeout`] when no fix arrived (the last open error is dropped),
-    /// [`ReceiverError::Io`].
+    /// [`ReceiverError::Open`] when the port cannot be opened the first time (it does not
+    /// exist, or is not ours to open); [`ReceiverError::Timeout`] when no fix arrived
+    /// (reopening after the port went away is retried until then); [`ReceiverError::Io`].
     pub fn next_fix(&mut self, timeout: Duration) -> Result<GpsFix, ReceiverError> {
+        self.with_receiver(timeout, |r, left| r.next_fix(left))
+    }
+
+    /// The next accepted sentence, reopening the port as needed; as [`Reconnecting::next_fix`].
+    ///
+    /// # Errors
+    /// As [`Reconnecting::next_fix`].
+    pub fn next_sentence(&mut self, timeout: Duration) -> Result<ReceivedSentence, ReceiverError> {
+        self.with_receiver(timeout, |r, left| r.next_sentence(left))
+    }
+
+    fn with_receiver<T>(
+        &mut self,
+        timeout: Duration,
+        mut f: impl FnMut(
+            &mut Receiver<Box<dyn serialport::SerialPort>>,
+            Duration,
+        ) -> Result<T, ReceiverError>,
+    ) -> Result<T, ReceiverError> {
         let deadline = Instant::now() + timeout;
         loop {
             let left = deadline.saturating_duration_since(Instant::now());
@@ -210,14 +233,18 @@ impl Reconnecting {
             let receiver = match &mut self.receiver {
                 Some(r) => r,
                 None => match Receiver::open(&self.path, self.baud, self.poll) {
-                    Ok(r) => self.receiver.insert(r),
+                    Ok(r) => {
+                        self.opened = true;
+                        self.receiver.insert(r)
+                    }
+                    Err(e) if !self.opened => return Err(e),
                     Err(_) => {
                         std::thread::sleep(self.retry.min(left));
                         continue;
                     }
                 },
             };
-            match receiver.next_fix(left) {
+            match f(receiver, left) {
                 Err(ReceiverError::Ended) => {
                     self.receiver = None;
                     self.reconnections += 1;

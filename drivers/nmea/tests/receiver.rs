@@ -66,8 +66,10 @@ fn a_port_times_out_when_silent_and_ends_when_unplugged() {
     assert!(start.elapsed() < Duration::from_secs(2));
 }
 
+/// A port that never existed is an open error at once (not a silent wait until the
+/// timeout); only a port that went away after opening is waited for.
 #[test]
-fn reconnecting_to_a_missing_port_times_out() {
+fn reconnecting_to_a_port_that_never_existed_says_so() {
     let mut rx = relais_nmea::Reconnecting::new(
         "/dev/relais-no-such-port",
         4800,
@@ -77,8 +79,12 @@ fn reconnecting_to_a_missing_port_times_out() {
     let start = Instant::now();
     assert!(matches!(
         rx.next_fix(Duration::from_millis(200)),
-        Err(ReceiverError::Timeout)
+        Err(ReceiverError::Open(_))
     ));
-    assert!(start.elapsed() < Duration::from_secs(1));
+    assert!(matches!(
+        rx.next_sentence(Duration::from_millis(200)),
+        Err(ReceiverError::Open(_))
+    ));
+    assert!(start.elapsed() < Duration::from_millis(150));
     assert_eq!(rx.reconnections(), 0);
 }

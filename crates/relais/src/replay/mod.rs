@@ -139,6 +139,13 @@ pub fn run(files: ScenarioFiles, options: &ReplayOptions) -> Result<Replay, Stri
         Some(d) => ((d * s.fps).floor() as usize).min(s.frame_count()),
         None => s.frame_count(),
     };
+    if n == 0 {
+        return Err(format!(
+            "no frame to replay: {} s at {} fps holds none",
+            options.duration_s.unwrap_or(s.duration_s),
+            s.fps
+        ));
+    }
     let [w, h] = s.camera.size;
     let mut image = vec![0u8; w as usize * h as usize];
     let mut records = Vec::with_capacity(n);
