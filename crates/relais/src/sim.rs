@@ -46,6 +46,11 @@ pub(crate) struct GenerateArgs {
     /// faster): default 80,47; the system tests' faster walk is 44,31.
     #[arg(long, value_delimiter = ',', value_name = "ACROSS,ALONG")]
     periods: Option<Vec<f64>>,
+    /// A JSON file of any subset of scenario.json's keys, over the scenario the other
+    /// options make: objects merge key by key, other values (arrays included) replace;
+    /// an unknown key or a bad value is refused by name (docs/scenario.md).
+    #[arg(long, value_name = "FILE.json")]
+    config: Option<PathBuf>,
 }
 
 /// Arguments of `relais sim render`.
@@ -71,6 +76,12 @@ fn run_inner(command: &SimCommand) -> Result<(), String> {
                     }
                     _ => return Err(format!("--periods needs two positive seconds, got {p:?}")),
                 }
+            }
+            if let Some(path) = &a.config {
+                let text = std::fs::read_to_string(path)
+                    .map_err(|e| format!("{}: {e}", path.display()))?;
+                s = relais_sim::scenario_from_config(&s, &text)
+                    .map_err(|e| format!("{}: {e}", path.display()))?;
             }
             let w = generate(&s, &a.dir).map_err(|e| e.to_string())?;
             eprintln!(

@@ -16,6 +16,7 @@
 //! # Ok::<(), relais_sim::SimError>(())
 //! ```
 
+mod config;
 mod events;
 mod render;
 mod rng;
@@ -25,6 +26,7 @@ mod sensors;
 mod texture;
 mod trajectory;
 
+pub use config::scenario_from_config;
 pub use events::{effects_at, Event, EventKind};
 pub use render::{Effects, Occluder, Renderer};
 pub use rng::{GaussMarkov, Rng};
