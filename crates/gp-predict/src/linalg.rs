@@ -3,7 +3,7 @@
 
 /// Smallest pivot accepted, relative to its diagonal entry: below it the pivot is the
 /// rounding left of a zero (a duplicate input without noise or jitter), and dividing by it
-/// would give a mean of 1e45.
+/// would amplify rounding into the mean.
 const PIVOT_REL: f64 = 1e-13;
 
 /// Factorises the symmetric positive definite leading `n × n` block of `a` in place into

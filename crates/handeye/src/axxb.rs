@@ -137,9 +137,8 @@ const MIN_AXIS_SPREAD_DEG: f64 = 2.0;
 /// [`CalibError::Degenerate`] unless two relative gripper motions turn by at least
 /// [`MIN_MOTION_DEG`] about axes at least [`MIN_AXIS_SPREAD_DEG`] apart: with every axis
 /// parallel (or no rotation at all) the rotation of X about that axis and its translation
-/// along it are not observable, whatever the method (Tsai, Park, Horaud, Andreff and
-/// Daniilidis all need it; without the check they return a confident answer, e.g. a
-/// translation of 10¹⁶ m).
+/// along it are not observable, whatever the method: every one of them would return an
+/// arbitrary answer with a small residual.
 fn motions_constrain(gripper2base: &[Rigid], target2cam: &[Rigid]) -> Result<(), CalibError> {
     let min_angle = MIN_MOTION_DEG.to_radians();
     let min_sin = libm::sin(MIN_AXIS_SPREAD_DEG.to_radians());

@@ -395,7 +395,7 @@ fn geodesic_refinement_lowers_the_residual_and_keeps_exact_solutions() {
 }
 
 /// Motions that cannot determine X are refused by every hand-eye method: all poses the
-/// same, and every rotation about one axis (Daniilidis once answered 10¹⁶ m); collinear
+/// same, and every rotation about one axis; collinear
 /// points are refused by the thesis's GPS registration as by Umeyama's.
 #[test]
 fn unobservable_calibrations_are_refused_by_every_method() {

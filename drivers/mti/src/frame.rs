@@ -202,8 +202,7 @@ enum Mode {
 /// is decided (at most its announced length, bounded by [`Decoder::with_max_payload`], or
 /// until [`Decoder::idle`] when the line falls quiet). No decoder is right every time:
 /// the same bytes can be a frame holding a chance frame, or junk with a false preamble and
-/// then a frame; on junk of preambles and header bytes before nine frames in ten, 5 frames
-/// in 100 000 are lost to such a reading, none on a clean stream (docs/benchmarks.md).
+/// then a frame; the share lost to such readings is measured in docs/benchmarks.md.
 /// Memory: 4.2 KiB, no allocation.
 #[derive(Debug, Clone)]
 pub struct Decoder {

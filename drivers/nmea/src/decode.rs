@@ -2,9 +2,7 @@
 //! GST and HDT from any talker (GP, GL, GA, GB, BD, GQ, QZ, GI, GN, …). An empty field
 //! is absent and leaves the others as they are; a malformed or out-of-range field is
 //! absent and named in the sentence's `bad` fields; a sentence is refused only when it
-//! is not `$` + talker + type + fields (`relais-nmea` once went through the `nmea0183`
-//! crate, which drops a whole GGA for an empty field and refuses NMEA 2.0's VTG and an
-//! RMC without a time; gpsd and pynmea2 read field by field, as this does).
+//! is not `$` + talker + type + fields (as gpsd and pynmea2 read it).
 
 use crate::fields::BadFields;
 use crate::sentence::{parse_gst, parse_hdt, Gst, Hdt, ParseError, Sentence};
