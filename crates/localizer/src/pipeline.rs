@@ -4,12 +4,12 @@
 
 use std::time::Instant;
 
-use nalgebra::{Rotation3, Vector3};
+use nalgebra::{Matrix2, Rotation3, Vector2, Vector3};
 use relais_camera_model::Camera;
 use relais_handeye::ImuCamera;
 use relais_pose_oi::Pose;
 use relais_supply_fsm::{
-    GpsFix, Output, Source, State, Supervisor, SupervisorConfig, VisionResult,
+    GpsFix, Output, Source, State, Supervisor, SupervisorConfig, TransitionRecord, VisionResult,
 };
 
 use relais_features::ImageView;
@@ -17,6 +17,7 @@ use relais_features::ImageView;
 use crate::config::{Calibration, ModelPoint, Settings};
 use crate::ekf::{Ekf, EkfConfig};
 use crate::locate::{LocateError, Locator, NoPose};
+use crate::self_calibration::{Found, SelfCalibration, SelfCalibrationConfig, Unknowns};
 use crate::sensors::{ImuTrack, WorldFix};
 use crate::vision::Vision;
 
@@ -128,8 +129,18 @@ pub struct FrameRecord {
     pub reinit_attempted: bool,
     /// What the locator did, when it ran.
     pub relocation: Option<Relocation>,
+    /// The user's request for a new initialisation made before this frame
+    /// ([`Localizer::user_reinit`]).
+    pub user_request: Option<TransitionRecord>,
     /// Stage timings.
     pub timings: Timings,
+}
+
+impl FrameRecord {
+    /// The transitions of the frame in order: the user's request, then the supervisor's.
+    pub fn transitions(&self) -> impl Iterator<Item = TransitionRecord> {
+        self.user_request.into_iter().chain(self.output.transition)
+    }
 }
 
 /// The localizer.
@@ -149,6 +160,9 @@ pub struct Localizer {
     /// The supervisor's smallest point count and largest reprojection MSE, px².
     min_points: usize,
     max_reprojection_mse: f64,
+    /// Calibration in the loop, when something was not given.
+    self_cal: Option<SelfCalibration>,
+    user_request: Option<TransitionRecord>,
 }
 
 fn ms(since: Instant) -> f64 {
@@ -212,7 +226,70 @@ impl Localizer {
             settings,
             min_points,
             max_reprojection_mse,
+            self_cal: None,
+            user_request: None,
         })
+    }
+
+    /// The localizer estimating `unknowns` itself from its first seconds of vision
+    /// ([`crate::self_calibration`]): the corresponding values of the calibration it was
+    /// built with are ignored. With an unknown registration the GPS fixes it was given
+    /// must be in Lambert-93 (the identity registration); they are used once it is found.
+    #[must_use]
+    pub fn with_self_calibration(mut self, unknowns: Unknowns, config: SelfCalibrationConfig) -> Self {
+        if !unknowns.any() {
+            return self;
+        }
+        if unknowns.r_ci || unknowns.r_gw {
+            self.fsm.set_imu_camera(None);
+        }
+        self.self_cal = Some(SelfCalibration::new(unknowns, config, self.calibration.r_ci));
+        self
+    }
+
+    /// What the calibration in the loop found so far (`None` when nothing was estimated).
+    pub fn self_calibration(&self) -> Option<Found> {
+        self.self_cal.as_ref().map(|c| c.found)
+    }
+
+    /// Feeds the fixes available at `t` to the supervisor and the baseline, through the
+    /// estimated registration when it is estimated (and not before it is found).
+    fn feed_gps(&mut self, t: f64) {
+        while let Some(f) = self.gps.get(self.next_gps).filter(|f| f.available <= t) {
+            self.next_gps += 1;
+            let (xy, covariance) = match &mut self.self_cal {
+                Some(c) if c.estimates_registration() => {
+                    c.fix(f.t, f.xy);
+                    let Some(reg) = c.registration() else {
+                        continue;
+                    };
+                    let cov = f.covariance.map(|m| {
+                        let w = reg.rotate_covariance([[m[(0, 0)], m[(0, 1)]], [m[(1, 0)], m[(1, 1)]]]);
+                        Matrix2::new(w[0][0], w[0][1], w[1][0], w[1][1])
+                    });
+                    (Vector2::from(reg.apply(f.xy.x, f.xy.y)), cov)
+                }
+                _ => (f.xy, f.covariance),
+            };
+            self.fsm.gps(GpsFix {
+                t: f.t,
+                xy,
+                covariance,
+            });
+            self.ekf.update_gps(f.t, xy, covariance);
+        }
+    }
+
+    /// Calibration in the loop after a valid vision pose.
+    fn calibrate(&mut self, t: f64, pose: &Pose, r_ig: Option<Rotation3<f64>>) {
+        let Some(c) = &mut self.self_cal else {
+            return;
+        };
+        if let Some(found) = c.vision(t, pose, r_ig) {
+            self.calibration.r_ci = found.r_ci;
+            self.calibration.r_gw_deg = found.theta_gw_deg;
+            self.fsm.set_imu_camera(Some(&found));
+        }
     }
 
     /// The supervisor's state.
@@ -223,6 +300,17 @@ impl Localizer {
     /// The current R_GW estimate.
     pub fn r_gw(&self) -> Rotation3<f64> {
         self.fsm.r_gw()
+    }
+
+    /// The user asks for a new semi-automatic initialisation at `t` (thesis transitions
+    /// (5)/(6)): the supervisor goes to initialisation and the tracked points are
+    /// dropped; the next frames should come with the user's alignment.
+    pub fn user_reinit(&mut self, t: f64) -> TransitionRecord {
+        self.vision.clear();
+        self.last_pose = None;
+        let rec = self.fsm.user_reinit(t);
+        self.user_request = Some(rec);
+        rec
     }
 
     /// Whether the IMU turns faster than the re-initialisation allows (over the 50 ms
@@ -249,15 +337,7 @@ impl Localizer {
         if let Some(r) = r_ig {
             self.fsm.imu(t, r);
         }
-        while let Some(f) = self.gps.get(self.next_gps).filter(|f| f.available <= t) {
-            self.fsm.gps(GpsFix {
-                t: f.t,
-                xy: f.xy,
-                covariance: f.covariance,
-            });
-            self.ekf.update_gps(f.t, f.xy, f.covariance);
-            self.next_gps += 1;
-        }
+        self.feed_gps(t);
         timings.sensors_ms = ms(start);
 
         // The vision step the state asks for.
@@ -266,12 +346,25 @@ impl Localizer {
         let mut relocation = None;
         let vision: Option<VisionResult> = match state {
             State::Initialisation => {
-                let initial = alignment.map(|p| {
-                    let s = Instant::now();
-                    let r = self.vision.init(image, p);
-                    timings.init_ms = ms(s);
-                    r
-                });
+                // The user's alignment when there is one; otherwise (the system came back
+                // here after failing to re-initialise, and nobody aligned since) the
+                // automatic re-initialisation from the assistance pose keeps trying.
+                let initial = match alignment {
+                    Some(p) => {
+                        let s = Instant::now();
+                        let r = self.vision.init(image, p);
+                        timings.init_ms = ms(s);
+                        Some(r)
+                    }
+                    None if self.turning_fast(t) => None,
+                    None => self.fsm.assistance_pose(t).map(|al| {
+                        let s = Instant::now();
+                        reinit_attempted = true;
+                        let r = self.vision.reinit(image, &al);
+                        timings.reinit_ms = ms(s);
+                        r
+                    }),
+                };
                 match initial {
                     Some(r) if r.pose.is_some() => Some(r),
                     _ => self
@@ -328,6 +421,7 @@ impl Localizer {
 
         if output.source == Source::Vision {
             if let Some(p) = output.pose {
+                self.calibrate(t, &p, r_ig);
                 let s = Instant::now();
                 let sharp = !self.turning_fast(t);
                 self.vision.accept(image, &p, sharp);
@@ -343,7 +437,9 @@ impl Localizer {
         let s = Instant::now();
         let vision_pose = vision.and_then(|v| v.pose);
         self.ekf.predict(t);
-        let mut ekf_rotation = r_ig.map(|r| self.fsm.predict_r_cw(&r));
+        let mut ekf_rotation = r_ig
+            .filter(|_| self.fsm.imu_calibrated())
+            .map(|r| self.fsm.predict_r_cw(&r));
         // The filter's own measurement check: a pose from at least 10 points fitting to
         // 2 px RMS (it does not see the supervisor's decision).
         let measurable = vision.filter(|v| v.points >= 10 && v.reprojection_mse <= 4.0);
@@ -374,12 +470,14 @@ impl Localizer {
             ekf_pose,
             reinit_attempted,
             relocation,
+            user_request: self.user_request.take(),
             timings,
         }
     }
 
     /// The last pose turned by the IMU's rotation since the last frame.
     fn predicted(&self, r_ig: Option<Rotation3<f64>>) -> Option<Pose> {
+        let r_ig = r_ig.filter(|_| self.fsm.imu_calibrated());
         match (self.last_pose, self.last_r_ig, r_ig) {
             (Some(p), Some(r0), Some(r1)) => {
                 let r_ci = self.calibration.r_ci;

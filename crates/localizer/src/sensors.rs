@@ -34,6 +34,38 @@ impl ImuTrack {
         track
     }
 
+    /// The IMU clock offset of a stream whose frames carry both SampleTimeFine and
+    /// UtcTime: the median over the frames of SampleTimeFine / 10⁴ − (UTC seconds of the
+    /// day − `utc_start_s`), so that [`ImuTrack::from_bytes`] puts the samples on the
+    /// scenario clock. `None` when no frame carries both.
+    ///
+    /// Assumes the MTi's UTC comes from a GNSS-disciplined clock (the MTi-G, or UTC set by
+    /// the host): a free-running UTC gives its own offset, not the truth.
+    pub fn clock_offset_from_utc(bytes: &[u8], utc_start_s: f64) -> Option<f64> {
+        let mut offsets = Vec::new();
+        let mut d = Decoder::new();
+        let mut push = |f: relais_mti::Frame<'_>| {
+            let Ok(Message::MtData2(p)) = Message::decode(&f) else {
+                return;
+            };
+            if let Ok(s) = ImuSample::from_mtdata2(p) {
+                if let (Some(tf), Some(u)) = (s.sample_time_fine, s.utc) {
+                    let o = f64::from(tf) / 1e4 - (u.seconds_of_day() - utc_start_s);
+                    if o.is_finite() {
+                        offsets.push(o);
+                    }
+                }
+            }
+        };
+        d.feed(bytes, &mut push);
+        d.finish(&mut push);
+        if offsets.is_empty() {
+            return None;
+        }
+        offsets.sort_by(f64::total_cmp);
+        Some(offsets[offsets.len() / 2])
+    }
+
     /// Number of samples.
     pub fn len(&self) -> usize {
         self.samples.len()

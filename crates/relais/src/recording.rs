@@ -611,7 +611,7 @@ pub fn write_outputs(rec: &Recording, run: &Run, out: &Path) -> Result<(), Strin
     md += &why_no_vision(run);
     md += "## Transitions\n\n| t (s) | from | to | transition | reason |\n|---|---|---|---|---|\n";
     for r in &run.records {
-        if let Some(tr) = r.output.transition {
+        for tr in r.transitions() {
             let _ = writeln!(
                 md,
                 "| {:.2} | {} | {} | ({}) {} | {} |",
@@ -861,14 +861,27 @@ pub fn export(
     let init = files::pose_json(&s.init.apply(&files.truth[0]));
     let init = serde_json::json!({"R": init["R"], "t": init["t"]});
     let cal = &s.calibration;
-    let r_ci = relais_sim::quat(cal.r_ci).to_rotation_matrix();
+    let estimated = |name: &str| {
+        format!(
+            "scenario.json: calibration.{name} is \"estimate\"; a recording's calibration.json \
+             holds values (the calibration in the loop runs in `relais replay`)"
+        )
+    };
+    let given = |name: &str, v: Option<serde_json::Value>| v.ok_or_else(|| estimated(name));
+    let q = cal.r_ci.given().ok_or_else(|| estimated("r_ci"))?;
+    let r_ci = relais_sim::quat(*q).to_rotation_matrix();
     let rows: Vec<[f64; 3]> = (0..3)
         .map(|i| [r_ci[(i, 0)], r_ci[(i, 1)], r_ci[(i, 2)]])
         .collect();
+    let json = |v: &relais_sim::Estimable<_>| v.given().map(|x: &f64| serde_json::json!(x));
     let calibration = serde_json::json!({
-        "R_CI": rows, "r_gw_deg": cal.r_gw_deg, "lambert_to_w": cal.lambert_to_w,
-        "eye_height_m": cal.eye_height_m, "imu_clock_offset_s": cal.imu_clock_offset_s,
-        "gps_latency_s": cal.gps_latency_s, "utc_start_s": cal.utc_start_s,
+        "R_CI": rows,
+        "r_gw_deg": given("r_gw_deg", json(&cal.r_gw_deg))?,
+        "lambert_to_w": given("lambert_to_w", cal.lambert_to_w.given().map(|l| serde_json::json!(l)))?,
+        "eye_height_m": cal.eye_height_m,
+        "imu_clock_offset_s": given("imu_clock_offset_s", json(&cal.imu_clock_offset_s))?,
+        "gps_latency_s": given("gps_latency_s", json(&cal.gps_latency_s))?,
+        "utc_start_s": cal.utc_start_s,
     });
     let model = serde_json::to_string_pretty(&files.model).map_err(|e| e.to_string())?;
     for (name, text) in [

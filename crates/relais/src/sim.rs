@@ -82,6 +82,9 @@ fn run_inner(command: &SimCommand) -> Result<(), String> {
                     .map_err(|e| format!("{}: {e}", path.display()))?;
                 s = relais_sim::scenario_from_config(&s, &text)
                     .map_err(|e| format!("{}: {e}", path.display()))?;
+                // Photographs and traces named relative to the configuration file.
+                let base = path.parent().unwrap_or(std::path::Path::new("."));
+                s.resolve_paths(base);
             }
             let w = generate(&s, &a.dir).map_err(|e| e.to_string())?;
             eprintln!(

@@ -43,6 +43,11 @@ pub enum EventKind {
     },
     /// No GPS fix.
     GpsOutage,
+    /// No MTi data (the cable, the driver): the stream has a gap.
+    ImuOutage,
+    /// The user aligns the wireframe again at `start` (with the scenario's `init` error):
+    /// thesis transitions (5)/(6) to initialisation. `end` is not used.
+    UserReinit,
 }
 
 /// An event with its interval, seconds.
@@ -93,7 +98,13 @@ impl Event {
     /// Whether the event makes the image unusable for vision for most of its span
     /// (used by reports to shade the expected assistance periods).
     pub fn affects_vision(&self) -> bool {
-        !matches!(self.kind, EventKind::GpsJump { .. } | EventKind::GpsOutage)
+        !matches!(
+            self.kind,
+            EventKind::GpsJump { .. }
+                | EventKind::GpsOutage
+                | EventKind::ImuOutage
+                | EventKind::UserReinit
+        )
     }
 }
 
@@ -129,7 +140,11 @@ pub fn effects_at(events: &[Event], t: f64, width: f64, height: f64) -> Effects 
                 rx: width * size * 0.5,
                 ry: height * size * 0.6,
             }),
-            EventKind::AbruptMotion { .. } | EventKind::GpsJump { .. } | EventKind::GpsOutage => {}
+            EventKind::AbruptMotion { .. }
+            | EventKind::GpsJump { .. }
+            | EventKind::GpsOutage
+            | EventKind::ImuOutage
+            | EventKind::UserReinit => {}
         }
     }
     fx

@@ -8,16 +8,20 @@ use std::path::Path;
 use nalgebra::{Rotation3, UnitQuaternion, Vector2, Vector3};
 use relais_camera_model::{Camera, Distortion, Intrinsics};
 use relais_features::surf::{describe, Keypoint};
-use relais_features::{ImageView, IntegralImage};
+use relais_features::{
+    best_corners, harris_response, refine_corner, HarrisConfig, ImageView, IntegralImage,
+    RefineConfig,
+};
 use relais_geodesy::{Geodetic, GridToLocal, LambertProjection};
 use relais_pose_oi::Pose;
 use serde::{Deserialize, Serialize};
 
 use crate::events::{effects_at, Event, EventKind};
 use crate::render::{Effects, Renderer};
-use crate::scene::{ModelPoint, Scene};
+use crate::scene::{Building, ModelPoint, Scene, TextureSpec};
 use crate::sensors::{
-    gps_stream, imu_stream, quat, Extrinsics, GpsConfig, ImuConfig, SimulatedFix, SimulatedImu,
+    gps_stream, imu_stream, quat, Extrinsics, GpsConfig, GpsTrace, ImuConfig, SimulatedFix,
+    SimulatedImu,
 };
 use crate::trajectory::{Trajectory, TrajectoryConfig};
 
@@ -89,24 +93,67 @@ impl CameraSpec {
     }
 }
 
-/// What the localizer is given (estimates from a calibration session, with errors).
+/// A calibration value given to the localizer, or `"estimate"` (also `null`): the
+/// localizer finds it itself.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum Estimable<T> {
+    /// The value.
+    Given(T),
+    /// The localizer estimates it.
+    Estimate,
+}
+
+impl<T> Estimable<T> {
+    /// The value, if given.
+    pub fn given(&self) -> Option<&T> {
+        match self {
+            Estimable::Given(v) => Some(v),
+            Estimable::Estimate => None,
+        }
+    }
+}
+
+impl<T: Serialize> Serialize for Estimable<T> {
+    fn serialize<S: serde::Serializer>(&self, s: S) -> Result<S::Ok, S::Error> {
+        match self {
+            Estimable::Given(v) => v.serialize(s),
+            Estimable::Estimate => s.serialize_str("estimate"),
+        }
+    }
+}
+
+impl<'de, T: serde::de::DeserializeOwned> Deserialize<'de> for Estimable<T> {
+    fn deserialize<D: serde::Deserializer<'de>>(d: D) -> Result<Self, D::Error> {
+        let v = serde_json::Value::deserialize(d)?;
+        match &v {
+            serde_json::Value::Null => Ok(Estimable::Estimate),
+            serde_json::Value::String(s) if s == "estimate" => Ok(Estimable::Estimate),
+            _ => serde_json::from_value(v)
+                .map(Estimable::Given)
+                .map_err(|e| serde::de::Error::custom(format!("{e} (or \"estimate\")"))),
+        }
+    }
+}
+
+/// What the localizer is given (estimates from a calibration session, with errors), or
+/// `"estimate"` for what it must find out itself.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct Calibration {
     /// R_CI estimate (w, x, y, z).
-    pub r_ci: [f64; 4],
+    pub r_ci: Estimable<[f64; 4]>,
     /// R_GW estimate: rotation about z, degrees (refined online).
-    pub r_gw_deg: f64,
+    pub r_gw_deg: Estimable<f64>,
     /// GPS antenna in the camera frame, m.
     pub gps_lever_arm_c: [f64; 3],
     /// Lambert-93 → W registration.
-    pub lambert_to_w: GridToLocal,
+    pub lambert_to_w: Estimable<GridToLocal>,
     /// Eye height above the ground, m (GPS is used in 2D).
     pub eye_height_m: f64,
     /// Offset of the IMU clock: t = SampleTimeFine / 10⁴ − offset, s.
-    pub imu_clock_offset_s: f64,
+    pub imu_clock_offset_s: Estimable<f64>,
     /// GPS latency, s.
-    pub gps_latency_s: f64,
+    pub gps_latency_s: Estimable<f64>,
     /// UTC seconds of the day at t = 0.
     pub utc_start_s: f64,
 }
@@ -164,6 +211,9 @@ pub struct Scenario {
     pub image_noise: f64,
     /// Frames stored as PNG for tests.
     pub reference_frames: Vec<usize>,
+    /// The building (`null`: the default three façades of [`Scene::building`]).
+    #[serde(default)]
+    pub building: Option<Building>,
 }
 
 /// A model point with its reference descriptor (`model.json`).
@@ -221,13 +271,13 @@ impl Scenario {
         l2w.t[1] -= 0.15;
         let [h, m, s] = gps.utc_start;
         let calibration = Calibration {
-            r_ci: [r_ci.w, r_ci.i, r_ci.j, r_ci.k],
-            r_gw_deg: theta + 3.0,
+            r_ci: Estimable::Given([r_ci.w, r_ci.i, r_ci.j, r_ci.k]),
+            r_gw_deg: Estimable::Given(theta + 3.0),
             gps_lever_arm_c: extrinsics.gps_lever_arm_c,
-            lambert_to_w: l2w,
+            lambert_to_w: Estimable::Given(l2w),
             eye_height_m: 1.6,
-            imu_clock_offset_s: f64::from(imu.first_tick) / 1e4,
-            gps_latency_s: gps.latency_s,
+            imu_clock_offset_s: Estimable::Given(f64::from(imu.first_tick) / 1e4),
+            gps_latency_s: Estimable::Given(gps.latency_s),
             utc_start_s: f64::from(h * 3600 + m * 60 + s),
         };
         Ok(Scenario {
@@ -251,6 +301,7 @@ impl Scenario {
             },
             image_noise: 2.0,
             reference_frames: vec![0, 50],
+            building: None,
         })
     }
 
@@ -288,12 +339,57 @@ impl Scenario {
         }
         self.camera.camera()?;
         self.extrinsics.local_frame()?;
-        for e in &self.events {
-            if !(e.start < e.end) {
-                return bad("event with start >= end");
+        for (k, e) in self.events.iter().enumerate() {
+            let instant = matches!(e.kind, EventKind::UserReinit);
+            if !(e.start.is_finite() && e.end.is_finite())
+                || !(e.start < e.end || instant && e.start <= e.end)
+            {
+                return Err(SimError::Format(format!(
+                    "events[{k}]: start must be before end"
+                )));
+            }
+        }
+        self.imu.validate().map_err(SimError::Format)?;
+        if !(self.gps.gst_factor > 0.0 && self.gps.gst_factor <= 100.0) {
+            return bad("gps.gst_factor must be in (0, 100]");
+        }
+        if let Estimable::Given(l) = self.calibration.lambert_to_w {
+            if !(l.angle_deg.is_finite() && l.origin.iter().chain(&l.t).all(|v| v.is_finite())) {
+                return bad("calibration.lambert_to_w: finite values");
             }
         }
         Ok(())
+    }
+
+    /// Makes the relative paths of the scenario (façade photographs, the GPS trace)
+    /// relative to `dir` instead of the working directory.
+    pub fn resolve_paths(&mut self, dir: &Path) {
+        let fix = |p: &mut String| {
+            if Path::new(p.as_str()).is_relative() {
+                *p = dir.join(p.as_str()).to_string_lossy().into_owned();
+            }
+        };
+        if let Some(b) = &mut self.building {
+            for f in &mut b.facades {
+                if let TextureSpec::Photo { photo } = &mut f.texture {
+                    fix(photo);
+                }
+            }
+        }
+        if let Some(t) = &mut self.gps.trace {
+            fix(t);
+        }
+    }
+
+    /// The scene of the scenario.
+    ///
+    /// # Errors
+    /// [`SimError::Format`] naming the façade at fault.
+    pub fn scene(&self) -> Result<Scene, SimError> {
+        match &self.building {
+            None => Ok(Scene::building(self.seed)),
+            Some(b) => Scene::from_building(b, self.seed).map_err(SimError::Format),
+        }
     }
 }
 
@@ -301,7 +397,10 @@ impl Scenario {
 pub const MAX_SIDE_PX: u32 = 4096;
 
 /// The exact Lambert-93 → W map of the extrinsics (fitted on two points 100 m apart).
-fn lambert_to_world(ext: &Extrinsics) -> Result<GridToLocal, SimError> {
+///
+/// # Errors
+/// [`SimError::Geodesy`] for an invalid origin.
+pub fn lambert_to_world(ext: &Extrinsics) -> Result<GridToLocal, SimError> {
     let proj = LambertProjection::lambert93();
     let lam = |p: Vector3<f64>| -> Result<Vector2<f64>, SimError> {
         let g: Geodetic = ext.to_geodetic(&p)?;
@@ -340,7 +439,7 @@ impl World {
         scenario.validate()?;
         let camera = scenario.camera.camera()?;
         Ok(World {
-            scene: Scene::building(scenario.seed),
+            scene: scenario.scene()?,
             trajectory: Trajectory::new(scenario.trajectory.clone(), &scenario.events),
             renderer: Renderer::new(camera),
             scenario,
@@ -391,6 +490,7 @@ impl World {
             &s.extrinsics,
             &s.imu,
             &s.gps,
+            &s.events,
             s.duration_s,
             s.seed,
         )
@@ -402,11 +502,20 @@ impl World {
     /// [`SimError::Geodesy`] for an invalid origin.
     pub fn gps_stream(&self) -> Result<(String, Vec<SimulatedFix>), SimError> {
         let s = &self.scenario;
+        let trace = match &s.gps.trace {
+            None => None,
+            Some(path) => {
+                let text = std::fs::read_to_string(path)
+                    .map_err(|e| SimError::Io(path.into(), e))?;
+                Some(GpsTrace::parse(&text).map_err(|e| SimError::Format(format!("{path}: {e}")))?)
+            }
+        };
         Ok(gps_stream(
             &self.trajectory,
             &self.scene,
             &s.extrinsics,
             &s.gps,
+            trace.as_ref(),
             &s.events,
             s.duration_s,
             s.seed,
@@ -425,7 +534,10 @@ impl World {
         self.renderer.render(&self.scene, pose, effects, out);
     }
 
-    /// The model with reference descriptors taken in frame `reference` (noise-free).
+    /// The model with reference descriptors taken in frame `reference` (noise-free): the
+    /// window crosses, and on façades without windows (a photograph, a bare wall) the
+    /// strongest Harris corners of the reference frame, refined and cast back onto the
+    /// façade they were seen on, as a user's model would be made.
     pub fn model(&mut self, reference: usize) -> Model {
         let pose = self.pose(reference);
         let [w, h] = self.scenario.camera.size;
@@ -442,10 +554,12 @@ impl World {
             .ok()
             .and_then(|v| IntegralImage::compute(&v, &mut ii_buf).ok());
         let camera = *self.camera();
-        let points = self
-            .scene
-            .points
-            .iter()
+        let mut all: Vec<ModelPoint> = self.scene.points.clone();
+        if self.scene.facades.iter().any(|f| f.detect_points) {
+            all.extend(self.detected_points(&pose, &img));
+        }
+        let points = all
+            .into_iter()
             .map(|p| {
                 let pc = pose.transform(&Vector3::from(p.p_w));
                 let px = camera.project(&pc).ok().filter(|px| {
@@ -469,7 +583,7 @@ impl World {
                     _ => Vec::new(),
                 };
                 ReferencePoint {
-                    point: *p,
+                    point: p,
                     reference_px: px.map(|p| [p.x, p.y]),
                     descriptor,
                 }
@@ -481,7 +595,76 @@ impl World {
             wireframe: self.scene.wireframe.clone(),
         }
     }
+
+    /// Refined Harris corners of `image` (rendered from `pose`) that lie on a façade whose
+    /// points are detected, at least [`DETECTED_MARGIN_M`] inside its outline (an outline
+    /// corner's background changes with the viewpoint) and [`DETECTED_SPACING_PX`] apart,
+    /// at most [`DETECTED_PER_FACADE`] per façade, strongest first.
+    fn detected_points(&self, pose: &Pose, image: &[u8]) -> Vec<ModelPoint> {
+        let camera = self.camera();
+        let (w, h) = (camera.width() as usize, camera.height() as usize);
+        let Ok(view) = ImageView::new(image, w, h, w) else {
+            return Vec::new();
+        };
+        let mut scratch = vec![0.0f32; HarrisConfig::scratch_len(w, h)];
+        let mut response = vec![0.0f32; w * h];
+        if harris_response(&view, &HarrisConfig::default(), &mut scratch, &mut response).is_err() {
+            return Vec::new();
+        }
+        let Ok(rview) = ImageView::new(&response, w, h, w) else {
+            return Vec::new();
+        };
+        let Ok(corners) = best_corners::<800>(&rview, None, 1e3) else {
+            return Vec::new();
+        };
+        let (c, r_wc) = (pose.camera_centre(), pose.r_cw.inverse());
+        let mut kept: Vec<(nalgebra::Vector2<f64>, ModelPoint)> = Vec::new();
+        let mut per_facade = vec![0usize; self.scene.facades.len()];
+        for corner in corners.iter() {
+            let Ok(Some((x, y))) = refine_corner(&view, corner.x, corner.y, &RefineConfig::default())
+            else {
+                continue;
+            };
+            let px = nalgebra::Vector2::new(f64::from(x), f64::from(y));
+            if kept.iter().any(|(q, _)| (q - px).norm() < DETECTED_SPACING_PX) {
+                continue;
+            }
+            let Ok(n) = camera.undistort(&px) else {
+                continue;
+            };
+            let d = r_wc * Vector3::new(n.x, n.y, 1.0);
+            let Some((t, k)) = self.scene.hit(&c, &d) else {
+                continue;
+            };
+            let f = &self.scene.facades[k];
+            let p = c + d * t;
+            let uv = f.uv(&p);
+            let m = DETECTED_MARGIN_M;
+            let inside = uv.x > m && uv.x < f.width - m && uv.y > m && uv.y < f.height - m;
+            // Grazing views give corners whose 3D position the ray fixes badly.
+            let incidence = -f.normal.dot(&d.normalize());
+            if !(f.detect_points && inside && incidence > 0.26 && per_facade[k] < DETECTED_PER_FACADE) {
+                continue;
+            }
+            per_facade[k] += 1;
+            kept.push((
+                px,
+                ModelPoint {
+                    p_w: p.into(),
+                    facade: k,
+                },
+            ));
+        }
+        kept.into_iter().map(|(_, p)| p).collect()
+    }
 }
+
+/// Smallest distance of a detected model point from its façade's outline, m.
+pub const DETECTED_MARGIN_M: f64 = 0.3;
+/// Smallest distance between two detected model points in the reference frame, px.
+pub const DETECTED_SPACING_PX: f64 = 20.0;
+/// Most detected model points per façade.
+pub const DETECTED_PER_FACADE: usize = 60;
 
 fn write(dir: &Path, name: &str, bytes: &[u8]) -> Result<(), SimError> {
     let p = dir.join(name);
@@ -529,7 +712,7 @@ pub fn generate(scenario: &Scenario, dir: &Path) -> Result<World, SimError> {
     let mut world = World::new(scenario.clone())?;
     std::fs::create_dir_all(dir.join("frames")).map_err(|e| SimError::Io(dir.to_path_buf(), e))?;
     let s = &world.scenario;
-    write(dir, "scenario.json", &json(s))?;
+    write(dir, "scenario.json", &json(&self_contained(s, dir)?))?;
     write(dir, "truth.csv", truth_csv(&world).as_bytes())?;
     let (imu, _) = world.imu_stream();
     write(dir, "imu.mtb", &imu)?;
@@ -564,6 +747,39 @@ pub fn generate(scenario: &Scenario, dir: &Path) -> Result<World, SimError> {
         write(dir, &format!("frames/{k:04}.png"), &png)?;
     }
     Ok(world)
+}
+
+/// `scenario` with its photographs and GPS trace copied into `dir` (`textures/`,
+/// `gps_trace.csv`) and named relative to it, so the directory stands alone.
+fn self_contained(scenario: &Scenario, dir: &Path) -> Result<Scenario, SimError> {
+    let mut s = scenario.clone();
+    let copy = |from: &str, to: &str| -> Result<(), SimError> {
+        let bytes = std::fs::read(from).map_err(|e| SimError::Io(from.into(), e))?;
+        if let Some(parent) = Path::new(to).parent() {
+            std::fs::create_dir_all(dir.join(parent))
+                .map_err(|e| SimError::Io(dir.join(parent), e))?;
+        }
+        write(dir, to, &bytes)
+    };
+    if let Some(b) = &mut s.building {
+        for (k, f) in b.facades.iter_mut().enumerate() {
+            if let TextureSpec::Photo { photo } = &mut f.texture {
+                let ext = Path::new(photo.as_str())
+                    .extension()
+                    .and_then(|e| e.to_str())
+                    .unwrap_or("img")
+                    .to_ascii_lowercase();
+                let name = format!("textures/facade_{k}.{ext}");
+                copy(photo, &name)?;
+                *photo = name;
+            }
+        }
+    }
+    if let Some(t) = &mut s.gps.trace {
+        copy(t, "gps_trace.csv")?;
+        *t = "gps_trace.csv".into();
+    }
+    Ok(s)
 }
 
 /// A scenario directory read back.
@@ -626,14 +842,16 @@ impl ScenarioFiles {
             read(dir, "imu.mtb")?,
             read(dir, "gps.nmea")?,
         );
-        ScenarioFiles::parse(&ScenarioBytes {
+        let mut files = ScenarioFiles::parse(&ScenarioBytes {
             scenario: &scenario,
             model: &model,
             truth: &truth,
             gps_truth: &gps_truth,
             imu: &imu,
             gps: &gps,
-        })
+        })?;
+        files.scenario.resolve_paths(dir);
+        Ok(files)
     }
 
     /// Parses the files of a scenario given as bytes (an embedded scenario).

@@ -126,6 +126,116 @@ pub struct ImuConfig {
     pub accel_noise: f64,
     /// Sample time of the first sample, 10 kHz ticks (the IMU's own clock).
     pub first_tick: u32,
+    /// Constant tilt error of the orientation output: roll and pitch about G's x and y,
+    /// degrees (a misaligned case, an accelerometer offset).
+    #[serde(default)]
+    pub tilt_bias_deg: [f64; 2],
+    /// Slow tilt error, each axis a Gauss–Markov process: σ degrees, correlation time s
+    /// (σ 0: none).
+    #[serde(default = "default_tilt_drift")]
+    pub tilt_drift: [f64; 2],
+    /// The orientation output lags the motion through a first-order filter of this time
+    /// constant, s (an AHRS that trusts its gyro little; 0: none).
+    #[serde(default)]
+    pub ahrs_lag_s: f64,
+    /// Places where steel or cables turn the magnetometer: heading errors around points.
+    #[serde(default)]
+    pub magnetic_patches: Vec<MagneticPatch>,
+    /// Steps of the gyro bias. The AHRS integrates each as an orientation error that its
+    /// corrections pull back with the time constants of `ahrs_correction_s`.
+    #[serde(default)]
+    pub gyro_bias_steps: Vec<GyroBiasStep>,
+    /// Time constants with which the AHRS corrects a gyro error: tilt (by gravity) and
+    /// heading (by the magnetometer), s.
+    #[serde(default = "default_ahrs_correction")]
+    pub ahrs_correction_s: [f64; 2],
+}
+
+fn default_tilt_drift() -> [f64; 2] {
+    [0.0, 30.0]
+}
+
+fn default_ahrs_correction() -> [f64; 2] {
+    [10.0, 60.0]
+}
+
+/// A magnetic disturbance: a heading error of `heading_deg` at `centre` (W x, y, m),
+/// falling off as a Gaussian of σ `radius_m` with the horizontal distance.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct MagneticPatch {
+    /// Centre, W x, y, m.
+    pub centre: [f64; 2],
+    /// σ of the fall-off, m.
+    pub radius_m: f64,
+    /// Heading error at the centre, degrees.
+    pub heading_deg: f64,
+}
+
+/// From `t` on, the gyro bias grows by `rad_s` (sensor frame, rad/s).
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct GyroBiasStep {
+    /// Time of the step, s.
+    pub t: f64,
+    /// The bias change, rad/s, sensor frame.
+    pub rad_s: [f64; 3],
+}
+
+impl ImuConfig {
+    /// Checks the values a hand-written file could get wrong.
+    ///
+    /// # Errors
+    /// A message naming the field.
+    pub fn validate(&self) -> Result<(), String> {
+        let finite = |v: &[f64]| v.iter().all(|x| x.is_finite());
+        if !finite(&self.tilt_bias_deg) || self.tilt_bias_deg.iter().any(|a| a.abs() > 45.0) {
+            return Err("imu.tilt_bias_deg: each within ±45°".into());
+        }
+        if !(self.tilt_drift[0] >= 0.0 && self.tilt_drift[0] <= 45.0 && self.tilt_drift[1] > 0.0) {
+            return Err("imu.tilt_drift: [σ in [0, 45]°, τ > 0 s]".into());
+        }
+        if !(self.ahrs_lag_s >= 0.0 && self.ahrs_lag_s <= 10.0) {
+            return Err("imu.ahrs_lag_s must be in [0, 10] s".into());
+        }
+        if !(self.ahrs_correction_s.iter().all(|t| *t > 0.0 && t.is_finite())) {
+            return Err("imu.ahrs_correction_s: two positive time constants, s".into());
+        }
+        for (k, p) in self.magnetic_patches.iter().enumerate() {
+            if !(finite(&p.centre) && p.radius_m > 0.0 && p.heading_deg.abs() <= 180.0) {
+                return Err(format!(
+                    "imu.magnetic_patches[{k}]: a finite centre, radius_m > 0, |heading_deg| ≤ 180"
+                ));
+            }
+        }
+        for (k, b) in self.gyro_bias_steps.iter().enumerate() {
+            if !(b.t.is_finite() && finite(&b.rad_s) && b.rad_s.iter().all(|w| w.abs() <= 1.0)) {
+                return Err(format!(
+                    "imu.gyro_bias_steps[{k}]: a finite t and |rad_s| ≤ 1 per axis"
+                ));
+            }
+        }
+        Ok(())
+    }
+
+    /// The heading error of the magnetic patches at `p` (W), degrees.
+    fn patch_heading_deg(&self, p: &Vector3<f64>) -> f64 {
+        self.magnetic_patches
+            .iter()
+            .map(|m| {
+                let d2 = (p.x - m.centre[0]).powi(2) + (p.y - m.centre[1]).powi(2);
+                m.heading_deg * (-0.5 * d2 / (m.radius_m * m.radius_m)).exp()
+            })
+            .sum()
+    }
+
+    /// Whether any error beyond the thesis's heading model is configured.
+    fn has_extra_errors(&self) -> bool {
+        self.tilt_bias_deg != [0.0, 0.0]
+            || self.tilt_drift[0] > 0.0
+            || !self.magnetic_patches.is_empty()
+            || !self.gyro_bias_steps.is_empty()
+    }
 }
 
 impl Default for ImuConfig {
@@ -139,6 +249,12 @@ impl Default for ImuConfig {
             gyro: [0.005, 0.004],
             accel_noise: 0.03,
             first_tick: 1_234_500,
+            tilt_bias_deg: [0.0, 0.0],
+            tilt_drift: default_tilt_drift(),
+            ahrs_lag_s: 0.0,
+            magnetic_patches: Vec::new(),
+            gyro_bias_steps: Vec::new(),
+            ahrs_correction_s: default_ahrs_correction(),
         }
     }
 }
@@ -159,6 +275,84 @@ pub struct GpsConfig {
     pub date: [u32; 3],
     /// Delay between a fix's time and its arrival, s.
     pub latency_s: f64,
+    /// A recorded error trace replacing the Gauss–Markov model: a CSV file of `t, dE, dN,
+    /// dU` (s from the start; east, north, up metres), interpolated linearly and held at
+    /// its ends. A relative path is relative to the configuration file. Jumps and outages
+    /// still apply; multipath does not (the trace has its own).
+    #[serde(default)]
+    pub trace: Option<String>,
+    /// The GST σ the receiver reports, as a multiple of the σ of the error model (below 1:
+    /// an optimistic receiver, as most are).
+    #[serde(default = "one")]
+    pub gst_factor: f64,
+}
+
+fn one() -> f64 {
+    1.0
+}
+
+/// A GPS error trace: times (s) and errors (east, north, up, m), in time order.
+#[derive(Debug, Clone, PartialEq, Default)]
+pub struct GpsTrace {
+    samples: Vec<(f64, [f64; 3])>,
+}
+
+/// Most samples a trace file may hold.
+pub const MAX_TRACE_SAMPLES: usize = 10_000_000;
+
+impl GpsTrace {
+    /// Parses `t, dE, dN, dU` lines (a header line, blank lines and `#` comments skipped).
+    ///
+    /// # Errors
+    /// A message naming the line: not four numbers, a time not after the previous one, an
+    /// error beyond 10 km, no sample.
+    pub fn parse(text: &str) -> Result<GpsTrace, String> {
+        let mut samples: Vec<(f64, [f64; 3])> = Vec::new();
+        for (n, line) in text.lines().enumerate() {
+            let line = line.trim();
+            if line.is_empty() || line.starts_with('#') {
+                continue;
+            }
+            let v: Result<Vec<f64>, _> = line.split(',').map(|x| x.trim().parse::<f64>()).collect();
+            let Ok(v) = v else {
+                if samples.is_empty() && n == 0 {
+                    continue; // a header
+                }
+                return Err(format!("line {}: not numbers: {line:?}", n + 1));
+            };
+            if v.len() != 4 || !v.iter().all(|x| x.is_finite()) {
+                return Err(format!("line {}: expected t, dE, dN, dU", n + 1));
+            }
+            if v[1..].iter().any(|x| x.abs() > 1e4) {
+                return Err(format!("line {}: an error beyond 10 km", n + 1));
+            }
+            if samples.last().is_some_and(|(t, _)| v[0] <= *t) {
+                return Err(format!("line {}: time {} is not after the previous", n + 1, v[0]));
+            }
+            if samples.len() == MAX_TRACE_SAMPLES {
+                return Err(format!("more than {MAX_TRACE_SAMPLES} samples"));
+            }
+            samples.push((v[0], [v[1], v[2], v[3]]));
+        }
+        if samples.is_empty() {
+            return Err("no sample".into());
+        }
+        Ok(GpsTrace { samples })
+    }
+
+    /// The error at `t` (east, north, up, m).
+    pub fn at(&self, t: f64) -> [f64; 3] {
+        let i = self.samples.partition_point(|(s, _)| *s <= t);
+        match (i.checked_sub(1).map(|j| self.samples[j]), self.samples.get(i)) {
+            (Some((t0, a)), Some(&(t1, b))) => {
+                let s = (t - t0) / (t1 - t0);
+                [0, 1, 2].map(|k| a[k] + (b[k] - a[k]) * s)
+            }
+            (Some((_, a)), None) => a,
+            (None, Some(&(_, b))) => b,
+            (None, None) => [0.0; 3],
+        }
+    }
 }
 
 impl Default for GpsConfig {
@@ -170,6 +364,8 @@ impl Default for GpsConfig {
             utc_start: [10, 0, 0],
             date: [2010, 5, 21],
             latency_s: 0.2,
+            trace: None,
+            gst_factor: 1.0,
         }
     }
 }
@@ -193,19 +389,77 @@ pub struct SimulatedImu {
     pub mag: Vector3<f64>,
 }
 
+/// The orientation errors beyond the thesis's heading model: tilt bias and drift,
+/// magnetic patches, the AHRS's response to gyro bias steps.
+struct ExtraErrors<'a> {
+    imu: &'a ImuConfig,
+    rng: Rng,
+    roll: GaussMarkov,
+    pitch: GaussMarkov,
+    /// Orientation error integrated from the bias steps, G, rad.
+    transient: Vector3<f64>,
+}
+
+impl<'a> ExtraErrors<'a> {
+    fn new(imu: &'a ImuConfig, seed: u64) -> Self {
+        let mut rng = Rng::new(seed, 11);
+        let [sigma, tau] = imu.tilt_drift;
+        let roll = GaussMarkov::new(tau, sigma, &mut rng);
+        let pitch = GaussMarkov::new(tau, sigma, &mut rng);
+        ExtraErrors {
+            imu,
+            rng,
+            roll,
+            pitch,
+            transient: Vector3::zeros(),
+        }
+    }
+
+    /// The bias of the steps before `t`, sensor frame, rad/s.
+    fn bias_steps(&self, t: f64) -> Vector3<f64> {
+        self.imu
+            .gyro_bias_steps
+            .iter()
+            .filter(|b| b.t <= t)
+            .map(|b| Vector3::from(b.rad_s))
+            .sum()
+    }
+
+    /// The error rotation (in G) at `t` for a device at `p` whose true R_IG is `truth`.
+    fn step(&mut self, t: f64, dt: f64, p: &Vector3<f64>, truth: &Rotation3<f64>) -> Rotation3<f64> {
+        let i = self.imu;
+        let roll = i.tilt_bias_deg[0] + self.roll.step(dt, 1.0, &mut self.rng);
+        let pitch = i.tilt_bias_deg[1] + self.pitch.step(dt, 1.0, &mut self.rng);
+        // The AHRS integrates the extra bias (rotated into G) and pulls the error back.
+        let b_g = truth.inverse() * self.bias_steps(t);
+        let [tau_tilt, tau_heading] = i.ahrs_correction_s;
+        let e = &mut self.transient;
+        e.x += (b_g.x - e.x / tau_tilt) * dt;
+        e.y += (b_g.y - e.y / tau_tilt) * dt;
+        e.z += (b_g.z - e.z / tau_heading) * dt;
+        Rotation3::from_axis_angle(&Vector3::z_axis(), i.patch_heading_deg(p).to_radians())
+            * Rotation3::from_scaled_axis(*e)
+            * Rotation3::from_scaled_axis(Vector3::new(roll.to_radians(), pitch.to_radians(), 0.0))
+    }
+}
+
 /// Writes the MTi stream: one MTData2 frame per sample (PacketCounter, SampleTimeFine,
-/// UtcTime, Quaternion in G, Acceleration, RateOfTurn, MagneticField, StatusWord).
-/// Returns the bytes and the values written.
+/// UtcTime, Quaternion in G, Acceleration, RateOfTurn, MagneticField, StatusWord), none
+/// during an [`EventKind::ImuOutage`]. Returns the bytes and the values written.
+#[allow(clippy::too_many_arguments)]
 pub fn imu_stream(
     trajectory: &Trajectory,
     scene: &Scene,
     ext: &Extrinsics,
     imu: &ImuConfig,
     gps: &GpsConfig,
+    events: &[Event],
     duration_s: f64,
     seed: u64,
 ) -> (Vec<u8>, Vec<SimulatedImu>) {
     let mut rng = Rng::new(seed, 10);
+    let mut extra = imu.has_extra_errors().then(|| ExtraErrors::new(imu, seed));
+    let mut lagged: Option<Rotation3<f64>> = None;
     let mut values = Vec::new();
     let mut drift = GaussMarkov::new(imu.heading_drift[1], imu.heading_drift[0], &mut rng);
     let r_ci = ext.r_ci();
@@ -233,11 +487,25 @@ pub fn imu_stream(
                 0.0,
             ));
         // The device believes G is turned by err_g.
-        let measured = truth * err_g;
+        let mut measured = truth * err_g;
+        if let Some(x) = extra.as_mut() {
+            measured = measured * x.step(t, dt, &trajectory.position(t), &truth);
+        }
+        if imu.ahrs_lag_s > 0.0 {
+            let a = dt / (imu.ahrs_lag_s + dt);
+            let out = match lagged {
+                Some(prev) => prev.try_slerp(&measured, a, 1e-12).unwrap_or(measured),
+                None => measured,
+            };
+            lagged = Some(out);
+            measured = out;
+        }
         let r_gs = UnitQuaternion::from_rotation_matrix(&measured.inverse());
         // ω in the sensor frame: R_GI(t)ᵀ R_GI(t + dt) = R_IG(t) R_IG(t + dt)ᵀ = exp([ω] dt).
+        let steps = extra.as_ref().map_or_else(Vector3::zeros, |x| x.bias_steps(t));
         let omega = (truth * r_ig(t + dt).inverse()).scaled_axis() / dt
             + bias
+            + steps
             + Vector3::new(rng.normal(), rng.normal(), rng.normal()) * imu.gyro[0];
         let p = |s: f64| trajectory.position(s);
         let acc_w = (p(t + dt) - 2.0 * p(t) + p(t - dt)) / (dt * dt);
@@ -268,6 +536,12 @@ pub fn imu_stream(
         debug_assert!(ok);
         let len = w.len();
         let mut frame = [0u8; 200];
+        let silent = events
+            .iter()
+            .any(|e| e.active(t) && matches!(e.kind, EventKind::ImuOutage));
+        if silent {
+            continue;
+        }
         if let Ok(m) = Message::MtData2(&payload[..len]).encode(relais_mti::BID_MASTER, &mut frame)
         {
             out.extend_from_slice(&frame[..m]);
@@ -329,15 +603,18 @@ pub struct SimulatedFix {
 }
 
 /// Writes the GPS stream (1 Hz): GGA, GSA, GST, RMC per epoch; during an outage GGA has
-/// quality 0 and empty positions. Returns the text and the fixes' ground truth.
+/// quality 0 and empty positions. The error is `trace`'s when there is one, else the
+/// Gauss–Markov model's. Returns the text and the fixes' ground truth.
 ///
 /// # Errors
 /// [`relais_geodesy::Error`] for an invalid origin.
+#[allow(clippy::too_many_arguments)]
 pub fn gps_stream(
     trajectory: &Trajectory,
     scene: &Scene,
     ext: &Extrinsics,
     gps: &GpsConfig,
+    trace: Option<&GpsTrace>,
     events: &[Event],
     duration_s: f64,
     seed: u64,
@@ -362,6 +639,10 @@ pub fn gps_stream(
             ey.step(1.0, scale, &mut rng),
             ez.step(1.0, 1.0, &mut rng),
         );
+        if let Some(tr) = trace {
+            // East, north, up → W.
+            err = ext.r_ew().inverse() * Vector3::from(tr.at(t));
+        }
         let mut outage = false;
         for e in events.iter().filter(|e| e.active(t)) {
             match e.kind {
@@ -375,7 +656,7 @@ pub fn gps_stream(
         let reported = antenna + err;
         let utc = utc_at(gps, t);
         let hms = format!("{:02}{:02}{:02}.00", utc.hour, utc.minute, utc.second);
-        let sigma_h = sigma * scale;
+        let sigma_h = sigma * if trace.is_some() { 1.0 } else { scale } * gps.gst_factor;
         let date = format!("{:02}{:02}{:02}", d, mo, y % 100);
         if outage {
             text += &sentence(&format!("GPGGA,{hms},,,,,0,00,99.9,,M,,M,,"));
@@ -410,7 +691,7 @@ pub fn gps_stream(
                 sigma_h * 1.4,
                 sigma_h,
                 sigma_h,
-                gps.vertical_sigma
+                gps.vertical_sigma * gps.gst_factor
             ));
             text += &sentence(&format!(
                 "GPRMC,{hms},A,{latf},{ns},{lonf},{ew},0.5,0.0,{date},,,D"

@@ -250,6 +250,105 @@ pub(crate) fn facade(
     Texture::new(w, h, t, texel_m, Wrap::Clamp)
 }
 
+/// A façade of `material` with its windows (brick is [`facade`]).
+pub(crate) fn material(
+    material: crate::scene::Material,
+    width_m: f64,
+    height_m: f64,
+    texel_m: f64,
+    windows: &[Window],
+    seed: u64,
+) -> Texture {
+    use crate::scene::Material;
+    let shade: fn(f64, f64, f64, u64) -> f64 = match material {
+        Material::Brick => return facade(width_m, height_m, texel_m, windows, seed),
+        Material::Stone => stone,
+        Material::Plaster => plaster,
+    };
+    let w = (width_m / texel_m).round() as usize;
+    let h = (height_m / texel_m).round() as usize;
+    let tone = Rng::new(seed, 1).range(135.0, 175.0);
+    let mut t = vec![0.0f32; w * h];
+    for y in 0..h {
+        let v = (y as f64 + 0.5) * texel_m;
+        for x in 0..w {
+            let u = (x as f64 + 0.5) * texel_m;
+            t[y * w + x] = shade(u, v, tone, seed) as f32;
+        }
+    }
+    for win in windows {
+        paint_window(&mut t, w, h, texel_m, win, seed);
+    }
+    Texture::new(w, h, t, texel_m, Wrap::Clamp)
+}
+
+/// Ashlar at (u, v) m: courses 0.35–0.6 m high (by value noise per course), blocks
+/// 0.6–1.3 m long, 1 cm joints, a tone per block and a fine grain.
+fn stone(u: f64, v: f64, tone: f64, seed: u64) -> f64 {
+    // Course boundaries: cumulative heights from a hash per course, found by stepping.
+    let course_h = |i: f64| 0.35 + 0.25 * value_noise(i * 3.1, 0.5, seed ^ 0x57);
+    let (mut top, mut i) = (0.0, 0.0);
+    while top + course_h(i) <= v && i < 1e4 {
+        top += course_h(i);
+        i += 1.0;
+    }
+    let dv = v - top;
+    let block_l = |j: f64| 0.6 + 0.7 * value_noise(j * 2.7, i * 1.9, seed ^ 0xA5);
+    let shift = value_noise(i * 5.3, 0.0, seed ^ 0x3C) * 0.6;
+    let (mut left, mut j) = (-shift, 0.0);
+    while left + block_l(j) <= u && j < 1e4 {
+        left += block_l(j);
+        j += 1.0;
+    }
+    let du = u - left;
+    let grain = fractal_noise(u, v, 0.25, 4, seed ^ 0x6A) - 0.5;
+    if dv < 0.01 || du < 0.01 {
+        return tone - 55.0 + 10.0 * grain;
+    }
+    let block = value_noise(j * 1.3 + 0.5, i * 2.1 + 0.5, seed ^ 0xB2) - 0.5;
+    tone + 45.0 * block + 28.0 * grain
+}
+
+/// Render at (u, v) m: a broad mottling and a faint grain, no joints.
+fn plaster(u: f64, v: f64, tone: f64, seed: u64) -> f64 {
+    let broad = fractal_noise(u, v, 3.0, 3, seed ^ 0x1F) - 0.5;
+    let grain = fractal_noise(u, v, 0.1, 2, seed ^ 0x2E) - 0.5;
+    tone + 25.0 + 22.0 * broad + 6.0 * grain
+}
+
+/// Largest side of a photograph texture, texels.
+const MAX_PHOTO_SIDE: usize = 8192;
+
+/// A photograph stretched over a `width_m` × `height_m` wall, resampled bilinearly to a
+/// texel of 2 cm or the photograph's own pixel size on the wall, whichever is larger.
+pub(crate) fn photo(path: &std::path::Path, width_m: f64, height_m: f64) -> Result<Texture, String> {
+    let img = relais_features::io::read_image_8bit(path).map_err(|e| format!("{}: {e}", path.display()))?;
+    let (pw, ph) = (img.width, img.height);
+    if pw < 2 || ph < 2 {
+        return Err(format!("{}: {pw} x {ph} is too small", path.display()));
+    }
+    let texel_m = (width_m / pw as f64).max(height_m / ph as f64).max(0.02);
+    let w = ((width_m / texel_m).round() as usize).clamp(2, MAX_PHOTO_SIDE);
+    let h = ((height_m / texel_m).round() as usize).clamp(2, MAX_PHOTO_SIDE);
+    let texel_m = width_m / w as f64;
+    let at = |x: usize, y: usize| f64::from(img.pixels[y.min(ph - 1) * pw + x.min(pw - 1)]);
+    let mut t = vec![0.0f32; w * h];
+    for y in 0..h {
+        let sy = ((y as f64 + 0.5) * ph as f64 / h as f64 - 0.5).max(0.0);
+        let (y0, fy) = (sy.floor() as usize, sy.fract());
+        for x in 0..w {
+            let sx = ((x as f64 + 0.5) * pw as f64 / w as f64 - 0.5).max(0.0);
+            let (x0, fx) = (sx.floor() as usize, sx.fract());
+            let a = at(x0, y0) * (1.0 - fx) + at(x0 + 1, y0) * fx;
+            let b = at(x0, y0 + 1) * (1.0 - fx) + at(x0 + 1, y0 + 1) * fx;
+            t[y * w + x] = (a * (1.0 - fy) + b * fy) as f32;
+        }
+    }
+    // Square texels: the photograph is stretched to the wall's aspect, and the rounding
+    // of `h` (under a texel) is absorbed by the clamp at the bottom edge.
+    Ok(Texture::new(w, h, t, texel_m, Wrap::Clamp))
+}
+
 fn paint_window(t: &mut [f32], w: usize, h: usize, texel_m: f64, win: &Window, seed: u64) {
     let f = Window::FRAME_M;
     let x0 = ((win.u - f) / texel_m).floor().max(0.0) as usize;

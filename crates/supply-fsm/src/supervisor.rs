@@ -153,6 +153,9 @@ pub struct Supervisor {
     state: State,
     since: f64,
     rgw: OnlineRgw,
+    /// Whether R_CI and R_GW are known: until then the IMU is neither a check nor a
+    /// source of assistance.
+    imu_calibrated: bool,
     imu: Option<(f64, Rotation3<f64>)>,
     gps: Option<GpsFix>,
     gp: GaussianProcess<GP_WINDOW, GP_INPUTS, GP_OUTPUTS>,
@@ -214,6 +217,7 @@ impl Supervisor {
             state: State::Initialisation,
             since: f64::NEG_INFINITY,
             rgw: OnlineRgw::new(calibration),
+            imu_calibrated: true,
             imu: None,
             gps: None,
             gp,
@@ -234,6 +238,23 @@ impl Supervisor {
     /// The current R_GW (refined online).
     pub fn r_gw(&self) -> Rotation3<f64> {
         self.rgw.r_gw()
+    }
+
+    /// A new IMU ↔ camera calibration (found while running), or `None`: not known yet,
+    /// so the IMU checks no vision pose and gives no assistance pose until one is set.
+    pub fn set_imu_camera(&mut self, calibration: Option<&ImuCamera>) {
+        match calibration {
+            Some(c) => {
+                self.rgw = OnlineRgw::new(c);
+                self.imu_calibrated = true;
+            }
+            None => self.imu_calibrated = false,
+        }
+    }
+
+    /// Whether the IMU ↔ camera calibration is known ([`Supervisor::set_imu_camera`]).
+    pub fn imu_calibrated(&self) -> bool {
+        self.imu_calibrated
     }
 
     /// The corrected assistance pose at `t` (GPS + IMU + GP), if both sensors are recent.
@@ -278,6 +299,7 @@ impl Supervisor {
 
     fn imu_at(&self, t: f64) -> Option<Rotation3<f64>> {
         self.imu
+            .filter(|_| self.imu_calibrated)
             .filter(|(ti, _)| (t - ti).abs() <= self.config.imu_max_age_s)
             .map(|(_, r)| r)
     }

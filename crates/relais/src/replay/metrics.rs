@@ -268,7 +268,7 @@ impl Summary {
             recoveries,
             transitions: records
                 .iter()
-                .filter_map(|r| r.output.transition)
+                .flat_map(|r| r.transitions())
                 .map(|t| {
                     (
                         t.t,

@@ -7,14 +7,15 @@ mod report;
 
 use std::path::Path;
 
-use nalgebra::Vector3;
+use nalgebra::{Rotation3, Vector3};
 use relais_features::surf::Descriptor;
 use relais_localizer::{
-    gps_fixes, Calibration, FrameRecord, ImuTrack, Localizer, ModelPoint, Settings,
+    gps_fixes, Calibration, Found, FrameRecord, ImuTrack, Localizer, ModelPoint,
+    SelfCalibrationConfig, Settings, Unknowns,
 };
 use relais_pose_oi::Pose;
-use relais_sim::{ScenarioBytes, ScenarioFiles, World};
-use relais_supply_fsm::SupervisorConfig;
+use relais_sim::{Estimable, EventKind, ScenarioBytes, ScenarioFiles, World};
+use relais_supply_fsm::{State, SupervisorConfig};
 
 pub use metrics::{FrameMetrics, Summary};
 pub use report::write_outputs;
@@ -79,19 +80,105 @@ pub struct Replay {
     pub summary: Summary,
     /// Milliseconds spent rendering the frames (not part of the pipeline).
     pub render_ms: f64,
+    /// What the localizer calibrated itself, against the truth (when it had to).
+    pub self_calibration: Option<SelfCalibrationRow>,
 }
 
-fn calibration(files: &ScenarioFiles) -> Calibration {
-    let c = &files.scenario.calibration;
-    Calibration {
-        r_ci: relais_sim::quat(c.r_ci).to_rotation_matrix(),
-        r_gw_deg: c.r_gw_deg,
-        lambert_to_w: c.lambert_to_w,
-        eye_height_m: c.eye_height_m,
-        imu_clock_offset_s: c.imu_clock_offset_s,
-        gps_latency_s: c.gps_latency_s,
-        utc_start_s: c.utc_start_s,
+/// The calibration in the loop against the scenario's truth: for each estimated
+/// quantity, when it was found and its error (`None`: not found by the end).
+#[derive(Debug, Clone, PartialEq)]
+pub struct SelfCalibrationRow {
+    /// R_CI: time found, angle to the truth (degrees), RMS residual over the pairs.
+    pub r_ci: Option<(f64, f64, f64)>,
+    /// R_GW: time found, angle to the truth (degrees).
+    pub r_gw: Option<(f64, f64)>,
+    /// Lambert → W: time found, angle error (degrees), position error at the W origin
+    /// and 30 m from it (m), RMS residual (m), fixes used.
+    pub lambert_to_w: Option<(f64, f64, f64, f64, f64, usize)>,
+    /// Which were estimated: R_CI, R_GW, Lambert → W.
+    pub estimated: [bool; 3],
+}
+
+impl SelfCalibrationRow {
+    fn new(files: &ScenarioFiles, found: &Found) -> Self {
+        let s = &files.scenario;
+        let c = &s.calibration;
+        let ext = &s.extrinsics;
+        let estimated = [
+            c.r_ci.given().is_none(),
+            c.r_gw_deg.given().is_none(),
+            c.lambert_to_w.given().is_none(),
+        ];
+        let angle = |a: &Rotation3<f64>, b: &Rotation3<f64>| (a * b.inverse()).angle().to_degrees();
+        let imu = found.imu_camera;
+        let truth_l2w = relais_sim::lambert_to_world(ext).ok();
+        let lambert = found.lambert_to_w.zip(truth_l2w).map(|((t, est, rms, n), truth)| {
+            // Compare the two maps at the Lambert coordinates of W points.
+            let at = |p: [f64; 2]| {
+                let inv = inverse_apply(&truth, p);
+                let e = est.apply(inv[0], inv[1]);
+                ((e[0] - p[0]).powi(2) + (e[1] - p[1]).powi(2)).sqrt()
+            };
+            let da = (est.angle_deg - truth.angle_deg + 540.0).rem_euclid(360.0) - 180.0;
+            (t, da, at([0.0, 0.0]), at([15.0, -30.0]), rms, n)
+        });
+        SelfCalibrationRow {
+            r_ci: imu
+                .filter(|_| estimated[0])
+                .map(|(t, f)| (t, angle(&f.r_ci, &ext.r_ci()), f.residual_deg)),
+            r_gw: imu
+                .filter(|_| estimated[0] || estimated[1])
+                .map(|(t, f)| (t, angle(&f.r_gw, &ext.r_gw()))),
+            lambert_to_w: lambert.filter(|_| estimated[2]),
+            estimated,
+        }
     }
+}
+
+/// The Lambert-93 point that `g` maps to `p`.
+fn inverse_apply(g: &relais_localizer::GridToLocal, p: [f64; 2]) -> [f64; 2] {
+    let a = g.angle_deg.to_radians();
+    let (x, y) = (p[0] - g.t[0], p[1] - g.t[1]);
+    let (s, c) = a.sin_cos();
+    [c * x + s * y + g.origin[0], -s * x + c * y + g.origin[1]]
+}
+
+/// The localizer's calibration for a scenario and what it must estimate itself: a value
+/// the scenario says `"estimate"` takes a placeholder (identity rotations and
+/// registration) that the localizer replaces.
+fn calibration(files: &ScenarioFiles) -> (Calibration, Unknowns) {
+    let c = &files.scenario.calibration;
+    let unknowns = Unknowns {
+        r_ci: c.r_ci.given().is_none(),
+        r_gw: c.r_gw_deg.given().is_none(),
+        lambert_to_w: c.lambert_to_w.given().is_none(),
+    };
+    let identity = Calibration::identity();
+    let imu_clock_offset_s = match c.imu_clock_offset_s {
+        Estimable::Given(o) => o,
+        // From the MTi's UtcTime; a stream without it starts the IMU clock at 0.
+        Estimable::Estimate => ImuTrack::clock_offset_from_utc(&files.imu, c.utc_start_s)
+            .unwrap_or(0.0),
+    };
+    let cal = Calibration {
+        r_ci: c
+            .r_ci
+            .given()
+            .map_or(identity.r_ci, |q| relais_sim::quat(*q).to_rotation_matrix()),
+        r_gw_deg: c.r_gw_deg.given().copied().unwrap_or(0.0),
+        lambert_to_w: c.lambert_to_w.given().copied().unwrap_or(identity.lambert_to_w),
+        eye_height_m: c.eye_height_m,
+        imu_clock_offset_s,
+        // The fixes carry their own time tags; without a latency they are used when they
+        // arrive, which in the replay is the world's latency after the tag.
+        gps_latency_s: c
+            .gps_latency_s
+            .given()
+            .copied()
+            .unwrap_or(files.scenario.gps.latency_s),
+        utc_start_s: c.utc_start_s,
+    };
+    (cal, unknowns)
 }
 
 fn model(files: &ScenarioFiles) -> Vec<ModelPoint> {
@@ -116,7 +203,7 @@ fn model(files: &ScenarioFiles) -> Vec<ModelPoint> {
 pub fn run(files: ScenarioFiles, options: &ReplayOptions) -> Result<Replay, String> {
     let s = &files.scenario;
     let camera = s.camera.camera().map_err(|e| e.to_string())?;
-    let cal = calibration(&files);
+    let (cal, unknowns) = calibration(&files);
     let imu = ImuTrack::from_bytes(&files.imu, cal.imu_clock_offset_s);
     let gps = gps_fixes(
         &files.gps,
@@ -133,7 +220,8 @@ pub fn run(files: ScenarioFiles, options: &ReplayOptions) -> Result<Replay, Stri
         options.settings,
         options.fsm,
     )
-    .map_err(|e| e.to_string())?;
+    .map_err(|e| e.to_string())?
+    .with_self_calibration(unknowns, SelfCalibrationConfig::default());
     let mut world = World::new(s.clone()).map_err(|e| e.to_string())?;
     let n = match options.duration_s {
         Some(d) => ((d * s.fps).floor() as usize).min(s.frame_count()),
@@ -157,15 +245,36 @@ pub fn run(files: ScenarioFiles, options: &ReplayOptions) -> Result<Replay, Stri
         .map(|p| Vector3::from(p.point.p_w))
         .collect();
     let mut metrics = Vec::with_capacity(n);
+    // The scripted user aligns the wireframe at the start and at each `user_reinit`
+    // event, with the scenario's alignment error, and holds that alignment until the
+    // system leaves initialisation; never otherwise.
+    let mut alignment = Some(s.init.apply(&files.truth[0]));
+    let requests: Vec<f64> = s
+        .events
+        .iter()
+        .filter(|e| matches!(e.kind, EventKind::UserReinit))
+        .map(|e| e.start)
+        .collect();
+    let mut next_request = 0;
     for k in 0..n {
         let t = s.frame_time(k);
         let start = std::time::Instant::now();
         world.render(k, &mut image);
         render_ms += start.elapsed().as_secs_f64() * 1e3;
         let truth: Pose = files.truth[k];
-        // The scripted user keeps the wireframe aligned while the system initialises.
-        let alignment = s.init.apply(&truth);
-        let rec = localizer.process(t, &image, Some(&alignment));
+        let mut requested = false;
+        while requests.get(next_request).is_some_and(|r| *r <= t + 1e-9) {
+            requested = true;
+            next_request += 1;
+        }
+        if requested {
+            localizer.user_reinit(t);
+            alignment = Some(s.init.apply(&truth));
+        }
+        let rec = localizer.process(t, &image, alignment.as_ref());
+        if rec.output.state != State::Initialisation {
+            alignment = None;
+        }
         metrics.push(FrameMetrics::new(&camera, &points, &truth, &rec));
         records.push(rec);
         if options.progress && (k % 10 == 9 || k + 1 == n) {
@@ -183,11 +292,15 @@ pub fn run(files: ScenarioFiles, options: &ReplayOptions) -> Result<Replay, Stri
         eprintln!();
     }
     let summary = Summary::new(&files, &records, &metrics);
+    let self_calibration = localizer
+        .self_calibration()
+        .map(|found| SelfCalibrationRow::new(&files, &found));
     Ok(Replay {
         files,
         records,
         metrics,
         summary,
         render_ms,
+        self_calibration,
     })
 }

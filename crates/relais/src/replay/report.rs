@@ -331,19 +331,21 @@ pub(crate) fn timings_row(t: f64, rec: &relais_localizer::FrameRecord) -> String
     )
 }
 
-/// An events.csv line when the frame made a transition, else empty.
+/// The events.csv lines of the frame's transitions (none: empty).
 pub(crate) fn event_row(rec: &relais_localizer::FrameRecord) -> String {
-    rec.output.transition.map_or_else(String::new, |tr| {
-        format!(
-            "{:.3},{},{},({}) {},{}\n",
-            tr.t,
-            tr.from.name(),
-            tr.to.name(),
-            tr.transition.number(),
-            tr.transition.name(),
-            tr.rejection.map_or("", |x| x.name())
-        )
-    })
+    rec.transitions()
+        .map(|tr| {
+            format!(
+                "{:.3},{},{},({}) {},{}\n",
+                tr.t,
+                tr.from.name(),
+                tr.to.name(),
+                tr.transition.number(),
+                tr.transition.name(),
+                tr.rejection.map_or("", |x| x.name())
+            )
+        })
+        .collect()
 }
 
 /// Writes every output file of a replay into `out`.
