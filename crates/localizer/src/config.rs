@@ -127,7 +127,21 @@ pub struct Settings {
     pub relocate_below_points: usize,
     /// Seed of the RANSAC generators.
     pub seed: u64,
+    /// The output pose when vision is not valid (default: [`Fallback::Coast`]).
+    pub fallback: Fallback,
 }
+
+/// What the localizer shows while vision is not valid.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum Fallback {
+    /// The thesis's supplementation: the assistance pose (GPS + IMU + GP) as it is.
+    Thesis,
+    /// The last vision pose carried by the IMU's rotation, its position by a filter that
+    /// hands over from the vision velocity to the GPS corrected by its learned error
+    /// ([`crate::coast`]); the re-initialisation starts from it too.
+    Coast(crate::coast::CoastConfig),
+}
+
 
 impl Default for Settings {
     fn default() -> Self {
@@ -148,6 +162,7 @@ impl Default for Settings {
             reinit_min_support: 0.75,
             reinit_max_rate_deg_s: 20.0,
             relocate_below_points: 20,
+            fallback: Fallback::Coast(crate::coast::CoastConfig::default()),
             seed: 0x5EED,
         }
     }

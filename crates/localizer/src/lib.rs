@@ -7,6 +7,7 @@
 //! Frames: W world, C camera (x right, y down, z forward), I IMU, G IMU global;
 //! R_CW = R_CI R_IG R_GW; metres, pixels, seconds.
 
+pub mod coast;
 mod config;
 mod ekf;
 pub mod image_homography;
@@ -20,7 +21,7 @@ pub mod surf_features;
 pub mod triangulate;
 mod vision;
 
-pub use config::{Calibration, ModelPoint, Settings};
+pub use config::{Calibration, Fallback, ModelPoint, Settings};
 pub use ekf::{Ekf, EkfConfig};
 pub use pipeline::{FrameRecord, Localizer, LocalizerError, Relocation, Timings, VisionModel};
 pub use relais_geodesy::GridToLocal;

@@ -200,6 +200,12 @@ pub enum NoPose {
         /// RMS, pixels.
         rms_px: f64,
     },
+    /// The located pose did not find the tracker's own points again (a locator over
+    /// other points than the tracker's, [`crate::VisionModel::shared_points`]).
+    NotConfirmed {
+        /// Tracker points confirmed around their projections.
+        confirmed: usize,
+    },
     /// The pose is outside the prior's bounds.
     OutsidePrior {
         /// Position difference, metres.
@@ -234,6 +240,10 @@ impl fmt::Display for NoPose {
             NoPose::WeakSupport { inliers, visible } => write!(
                 f,
                 "weak support: {inliers} inliers among the {visible} model points the pose puts in view"
+            ),
+            NoPose::NotConfirmed { confirmed } => write!(
+                f,
+                "the located pose confirms only {confirmed} of the tracked model's points"
             ),
             NoPose::Inaccurate { rms_px } => {
                 write!(f, "the inliers' reprojection RMS is {rms_px:.2} px")

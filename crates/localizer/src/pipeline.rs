@@ -14,7 +14,8 @@ use relais_supply_fsm::{
 
 use relais_features::ImageView;
 
-use crate::config::{Calibration, ModelPoint, Settings};
+use crate::coast::Coast;
+use crate::config::{Calibration, Fallback, ModelPoint, Settings};
 use crate::ekf::{Ekf, EkfConfig};
 use crate::locate::{LocateError, Locator, NoPose};
 use crate::self_calibration::{Found, SelfCalibration, SelfCalibrationConfig, Unknowns};
@@ -33,8 +34,12 @@ use crate::vision::Vision;
 pub struct VisionModel {
     /// The model points (W, metres).
     pub points: Vec<ModelPoint>,
-    /// Localisation from the image alone, over `points`.
+    /// Localisation from the image alone.
     pub locator: Option<Locator>,
+    /// Whether the locator's points are `points`, index for index (its inliers are then
+    /// tracked as they are); otherwise the located pose is only the start from which the
+    /// tracker's points are found again ([`Vision::acquire`]), and validated as they are.
+    pub shared_points: bool,
 }
 
 impl From<Vec<ModelPoint>> for VisionModel {
@@ -42,6 +47,7 @@ impl From<Vec<ModelPoint>> for VisionModel {
         VisionModel {
             points,
             locator: None,
+            shared_points: true,
         }
     }
 }
@@ -148,6 +154,7 @@ impl FrameRecord {
 pub struct Localizer {
     vision: Vision,
     locator: Option<Locator>,
+    shared_points: bool,
     fsm: Supervisor,
     calibration: Calibration,
     imu: ImuTrack,
@@ -163,6 +170,8 @@ pub struct Localizer {
     /// Calibration in the loop, when something was not given.
     self_cal: Option<SelfCalibration>,
     user_request: Option<TransitionRecord>,
+    /// The output through gaps ([`Fallback::Coast`]); `None` for the thesis's.
+    coast: Option<Coast>,
 }
 
 fn ms(since: Instant) -> f64 {
@@ -186,8 +195,9 @@ impl Localizer {
         let VisionModel {
             points: model,
             locator,
+            shared_points,
         } = model.into();
-        if let Some(l) = &locator {
+        if let Some(l) = locator.as_ref().filter(|_| shared_points) {
             if l.model().points.len() != model.len() {
                 return Err(LocalizerError::LocatorMismatch {
                     points: model.len(),
@@ -215,6 +225,7 @@ impl Localizer {
         Ok(Localizer {
             vision: Vision::new(camera, model, settings),
             locator,
+            shared_points,
             fsm,
             calibration,
             imu,
@@ -228,6 +239,10 @@ impl Localizer {
             max_reprojection_mse,
             self_cal: None,
             user_request: None,
+            coast: match settings.fallback {
+                Fallback::Coast(c) => Some(Coast::new(c)),
+                Fallback::Thesis => None,
+            },
         })
     }
 
@@ -277,6 +292,10 @@ impl Localizer {
                 covariance,
             });
             self.ekf.update_gps(f.t, xy, covariance);
+            let tracking = self.fsm.state() == State::VisionDominant;
+            if let Some(c) = &mut self.coast {
+                c.gps(t, f.t, xy, covariance, tracking);
+            }
         }
     }
 
@@ -357,13 +376,11 @@ impl Localizer {
                         Some(r)
                     }
                     None if self.turning_fast(t) => None,
-                    None => self.fsm.assistance_pose(t).map(|al| {
-                        let s = Instant::now();
-                        reinit_attempted = true;
-                        let r = self.vision.reinit(image, &al);
-                        timings.reinit_ms = ms(s);
+                    None => {
+                        let r = self.guided_reinit(t, r_ig, image, &mut timings);
+                        reinit_attempted |= r.is_some();
                         r
-                    }),
+                    }
                 };
                 match initial {
                     Some(r) if r.pose.is_some() => Some(r),
@@ -377,7 +394,11 @@ impl Localizer {
                 let predicted = self.predicted(r_ig);
                 let r = self.vision.track(image, predicted.as_ref());
                 timings.track_ms = ms(s);
-                let weak = self.locator.is_some() && r.points < self.settings.relocate_below_points;
+                // A locator over the tracker's own points can add points; one over other points
+        // only finds the same ones again, so it is tried when the track is unusable.
+        let weak = self.locator.is_some()
+            && self.shared_points
+            && r.points < self.settings.relocate_below_points;
                 if self.usable(&r) && !weak {
                     Some(r)
                 } else {
@@ -392,13 +413,8 @@ impl Localizer {
             }
             State::Reinitialisation if self.turning_fast(t) => None,
             State::Reinitialisation => {
-                let guided = self.fsm.assistance_pose(t).map(|al| {
-                    let s = Instant::now();
-                    reinit_attempted = true;
-                    let r = self.vision.reinit(image, &al);
-                    timings.reinit_ms = ms(s);
-                    r
-                });
+                let guided = self.guided_reinit(t, r_ig, image, &mut timings);
+                reinit_attempted |= guided.is_some();
                 match guided {
                     Some(r) if r.pose.is_some() => Some(r),
                     _ => self
@@ -411,17 +427,31 @@ impl Localizer {
 
         let s = Instant::now();
         let output = match (&self.locator, relocation) {
-            (Some(l), Some(Relocation::Located { .. })) => {
+            (Some(l), Some(Relocation::Located { .. })) if self.shared_points => {
                 let rms = l.config().max_rms_px;
                 self.fsm.frame_with_bound(t, vision, rms * rms)
             }
             _ => self.fsm.frame(t, vision),
         };
         timings.fsm_ms = ms(s);
+        if std::env::var_os("RELAIS_DEBUG_LOCATE").is_some() {
+            if let Some(r) = output.rejection {
+                eprintln!("t {t:.1}: rejected {r:?}");
+            }
+        }
 
+        let mut output = output;
+        if output.source == Source::Assistance {
+            if let Some((p, _)) = self.coast_pose(t, r_ig) {
+                output.pose = Some(p);
+            }
+        }
         if output.source == Source::Vision {
             if let Some(p) = output.pose {
                 self.calibrate(t, &p, r_ig);
+                if let Some(c) = &mut self.coast {
+                    c.vision(t, &p, r_ig);
+                }
                 let s = Instant::now();
                 let sharp = !self.turning_fast(t);
                 self.vision.accept(image, &p, sharp);
@@ -475,6 +505,35 @@ impl Localizer {
         }
     }
 
+    /// The coast pose at `t` and its position σ (m), when the fallback is the coast and
+    /// vision has been valid once.
+    fn coast_pose(&mut self, t: f64, r_ig: Option<Rotation3<f64>>) -> Option<(Pose, f64)> {
+        let r_ci = self.fsm.imu_calibrated().then_some(self.calibration.r_ci);
+        self.coast.as_mut()?.pose(t, r_ig, r_ci.as_ref())
+    }
+
+    /// The automatic re-initialisation from the coast pose, then (when that finds
+    /// nothing) from the thesis's assistance pose (GPS + IMU + GP): either may be the
+    /// one off by more than the search zones (a coast that took a jumped fix, a GPS in a
+    /// multipath jump). `None` without an assistance pose (no recent GPS or IMU).
+    fn guided_reinit(
+        &mut self,
+        t: f64,
+        r_ig: Option<Rotation3<f64>>,
+        image: &[u8],
+        timings: &mut Timings,
+    ) -> Option<VisionResult> {
+        let thesis = self.fsm.assistance_pose(t)?;
+        let coast = self.coast_pose(t, r_ig).map(|(p, _)| p);
+        let s = Instant::now();
+        let mut r = self.vision.reinit(image, coast.as_ref().unwrap_or(&thesis));
+        if r.pose.is_none() && coast.is_some() {
+            r = self.vision.reinit(image, &thesis);
+        }
+        timings.reinit_ms = ms(s);
+        Some(r)
+    }
+
     /// The last pose turned by the IMU's rotation since the last frame.
     fn predicted(&self, r_ig: Option<Rotation3<f64>>) -> Option<Pose> {
         let r_ig = r_ig.filter(|_| self.fsm.imu_calibrated());
@@ -512,6 +571,21 @@ impl Localizer {
         let found = locator.locate(&view, None);
         timings.locate_ms += ms(s);
         match found {
+            Ok(l) if !self.shared_points => {
+                let found = self.vision.acquire(image, &l.pose);
+                if std::env::var_os("RELAIS_DEBUG_LOCATE").is_some() {
+                    eprintln!("located {} inliers; acquired {} points, pose {}", l.inliers.len(), found.points, found.pose.is_some());
+                }
+                *relocation = Some(match found.pose {
+                    Some(_) => Relocation::Located {
+                        inliers: l.inliers.len(),
+                    },
+                    None => Relocation::NoPose(NoPose::NotConfirmed {
+                        confirmed: found.points,
+                    }),
+                });
+                Some(found)
+            }
             Ok(l) => {
                 *relocation = Some(Relocation::Located {
                     inliers: l.inliers.len(),
@@ -524,6 +598,9 @@ impl Localizer {
                 })
             }
             Err(LocateError::NoPose(why)) => {
+                if std::env::var_os("RELAIS_DEBUG_LOCATE").is_some() {
+                    eprintln!("locate: {why}");
+                }
                 *relocation = Some(Relocation::NoPose(why));
                 Some(VisionResult {
                     pose: None,

@@ -255,7 +255,11 @@ fn vision_comes_back_after_a_total_occlusion_without_sensors() {
         Localizer::new(
             *w.camera(),
             Calibration::identity(),
-            VisionModel { points, locator },
+            VisionModel {
+                points,
+                locator,
+                shared_points: true,
+            },
             ImuTrack::default(),
             Vec::new(),
             Settings::default(),

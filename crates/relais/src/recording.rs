@@ -284,6 +284,7 @@ pub fn vision_model(rec: &Recording, first: &ImageView<'_, u8>) -> Result<Vision
         return Ok(VisionModel {
             points: own,
             locator,
+            shared_points: true,
         });
     }
     model_points_on_faces(rec, first).map(VisionModel::from)

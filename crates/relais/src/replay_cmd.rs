@@ -17,6 +17,24 @@ pub(crate) struct ReplayArgs {
     /// Replay only the first S seconds.
     #[arg(long)]
     duration: Option<f64>,
+    /// The output pose while vision is not valid: `coast` (the last vision pose carried
+    /// by the IMU's rotation and a filter handing over to the GPS) or `thesis` (the
+    /// assistance pose, GPS + IMU + GP).
+    #[arg(long, value_enum, default_value_t = FallbackArg::Coast)]
+    fallback: FallbackArg,
+    /// Without localisation from the image alone (the thesis's pipeline: vision comes back
+    /// only through the assistance-guided re-initialisation).
+    #[arg(long)]
+    no_locator: bool,
+}
+
+/// `--fallback`.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, clap::ValueEnum)]
+pub(crate) enum FallbackArg {
+    /// The thesis's assistance pose.
+    Thesis,
+    /// The coast filter.
+    Coast,
 }
 
 pub(crate) fn run_cmd(args: &ReplayArgs) -> ExitCode {
@@ -31,11 +49,15 @@ pub(crate) fn run_cmd(args: &ReplayArgs) -> ExitCode {
             Some(dir) => load(dir)?,
             None => default_scenario()?,
         };
-        let options = ReplayOptions {
+        let mut options = ReplayOptions {
             duration_s: args.duration,
             progress: true,
+            locator: !args.no_locator,
             ..ReplayOptions::default()
         };
+        if args.fallback == FallbackArg::Thesis {
+            options.settings.fallback = relais_localizer::Fallback::Thesis;
+        }
         let start = std::time::Instant::now();
         let replay = run(files, &options)?;
         write_outputs(&replay, &args.out)?;

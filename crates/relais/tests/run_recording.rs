@@ -26,8 +26,11 @@ fn an_exported_scenario_runs_as_it_replays() {
     let rec = recording::load(&dir).unwrap();
     assert_eq!(rec.present, [true; 4]);
     let run = recording::run(&rec, Settings::default(), SupervisorConfig::default()).unwrap();
+    // The recording's model has no SURF features, so `run` has no locator: neither has
+    // the replay compared with it.
     let options = ReplayOptions {
         duration_s: Some(seconds),
+        locator: false,
         ..ReplayOptions::default()
     };
     let replayed = replay::run(files, &options).unwrap();

@@ -156,7 +156,7 @@ fn default_tilt_drift() -> [f64; 2] {
 }
 
 fn default_ahrs_correction() -> [f64; 2] {
-    [10.0, 60.0]
+    [10.0, 30.0]
 }
 
 /// A magnetic disturbance: a heading error of `heading_deg` at `centre` (W x, y, m),

@@ -78,6 +78,46 @@ impl Vision {
         support
     }
 
+    /// The tracker's points found again around their projections under `pose` (a pose
+    /// from elsewhere: a locator over other points): the model points confirmed by a
+    /// Harris corner that looks like them, solved (RANSAC + OI) and kept as the tracked
+    /// points. No pose (and the tracked points unchanged) when fewer than
+    /// [`Settings::reinit_min_support`](crate::Settings) of the points in view are
+    /// confirmed or they do not solve.
+    pub fn acquire(&mut self, image: &[u8], pose: &Pose) -> VisionResult {
+        let none = VisionResult {
+            pose: None,
+            points: 0,
+            reprojection_mse: f64::INFINITY,
+        };
+        let Some(img) = view(image, self.width, self.height) else {
+            return none;
+        };
+        let mut buf = core::mem::take(&mut self.ii);
+        let found = IntegralImage::compute(&img, &mut buf)
+            .ok()
+            .map(|ii| self.confirm(&img, &ii, pose));
+        self.ii = buf;
+        let Some((support, confirmed)) = found else {
+            return none;
+        };
+        if support.share() < self.settings.reinit_min_support {
+            return VisionResult {
+                points: support.confirmed,
+                ..none
+            };
+        }
+        // The points being tracked stay as they were unless the acquired ones solve.
+        let kept = (self.tracked.clone(), self.inliers.clone());
+        match self.solved(confirmed) {
+            Some((_, result, _)) => result,
+            None => {
+                (self.tracked, self.inliers) = kept;
+                none
+            }
+        }
+    }
+
     /// [`Vision::model_support`] on a view and its integral image.
     pub(super) fn support_in(
         &mut self,

@@ -9,9 +9,12 @@ use std::path::Path;
 
 use nalgebra::{Rotation3, Vector3};
 use relais_features::surf::Descriptor;
+use relais_features::ImageView;
+use relais_localizer::locate::{LocateConfig, LocateModel, Locator, ModelFeature};
+use relais_localizer::surf_features::view_features;
 use relais_localizer::{
     gps_fixes, Calibration, Found, FrameRecord, ImuTrack, Localizer, ModelPoint,
-    SelfCalibrationConfig, Settings, Unknowns,
+    SelfCalibrationConfig, Settings, Unknowns, VisionModel,
 };
 use relais_pose_oi::Pose;
 use relais_sim::{Estimable, EventKind, ScenarioBytes, ScenarioFiles, World};
@@ -55,7 +58,7 @@ pub fn load(dir: &Path) -> Result<ScenarioFiles, String> {
 }
 
 /// Replay options.
-#[derive(Debug, Clone, Copy, PartialEq, Default)]
+#[derive(Debug, Clone, Copy, PartialEq)]
 pub struct ReplayOptions {
     /// Replay only the first this many seconds.
     pub duration_s: Option<f64>,
@@ -65,6 +68,21 @@ pub struct ReplayOptions {
     pub fsm: SupervisorConfig,
     /// Print a progress bar on stderr.
     pub progress: bool,
+    /// Localise from the image alone when tracking has nothing to start from (a locator
+    /// over the reference frames' SURF features, [`scenario_locator`]).
+    pub locator: bool,
+}
+
+impl Default for ReplayOptions {
+    fn default() -> Self {
+        ReplayOptions {
+            duration_s: None,
+            settings: Settings::default(),
+            fsm: SupervisorConfig::default(),
+            progress: false,
+            locator: true,
+        }
+    }
 }
 
 /// Everything a replay produced.
@@ -196,6 +214,68 @@ fn model(files: &ScenarioFiles) -> Vec<ModelPoint> {
         .collect()
 }
 
+/// A locator for the scenario, as a user's model from photographs would give: the SURF
+/// features of the scenario's reference frames (rendered without noise from their true
+/// poses) cast onto the façade each was seen on, at least 0.3 m inside its outline and
+/// at less than 75° of incidence. Its points are its own, not the tracker's
+/// ([`VisionModel::shared_points`] false): a located pose is the start from which the
+/// tracker's points are found again. `None` when the views give fewer than 20 features.
+fn scenario_locator(files: &ScenarioFiles, world: &mut World) -> Result<Option<Locator>, String> {
+    let s = &files.scenario;
+    let camera = *world.camera();
+    let (w, h) = (camera.width() as usize, camera.height() as usize);
+    let config = LocateConfig::default();
+    let clean = relais_sim::Effects {
+        noise_sigma: 0.0,
+        ..relais_sim::Effects::default()
+    };
+    let mut image = vec![0u8; w * h];
+    let mut model = LocateModel::default();
+    let mut views: Vec<usize> = s.reference_frames.clone();
+    views.retain(|k| *k < files.truth.len());
+    if views.is_empty() {
+        views.push(0);
+    }
+    for k in views {
+        let pose = files.truth[k];
+        world.render_pose(&pose, &clean, &mut image);
+        let view = ImageView::new(&image, w, h, w).map_err(|e| e.to_string())?;
+        let features = view_features(&view, &config.features).map_err(|e| e.to_string())?;
+        let (c, r_wc) = (pose.camera_centre(), pose.r_cw.inverse());
+        for f in features {
+            let px = nalgebra::Vector2::new(f64::from(f.px[0]), f64::from(f.px[1]));
+            let Ok(n) = camera.undistort(&px) else {
+                continue;
+            };
+            let d = r_wc * Vector3::new(n.x, n.y, 1.0);
+            let Some((t, i)) = world.scene.hit(&c, &d) else {
+                continue;
+            };
+            let facade = &world.scene.facades[i];
+            let p = c + d * t;
+            let uv = facade.uv(&p);
+            let m = relais_sim::DETECTED_MARGIN_M;
+            let inside =
+                uv.x > m && uv.x < facade.width - m && uv.y > m && uv.y < facade.height - m;
+            if !(inside && -facade.normal.dot(&d.normalize()) > 0.26) {
+                continue;
+            }
+            model.features.push(ModelFeature {
+                point: model.points.len(),
+                descriptor: f.descriptor,
+                dark_blob: f.dark_blob,
+            });
+            model.points.push(p);
+        }
+    }
+    if model.points.len() < 20 {
+        return Ok(None);
+    }
+    Locator::new(camera, model, config)
+        .map(Some)
+        .map_err(|e| e.to_string())
+}
+
 /// Runs the localizer over the scenario.
 ///
 /// # Errors
@@ -211,10 +291,21 @@ pub fn run(files: ScenarioFiles, options: &ReplayOptions) -> Result<Replay, Stri
         cal.utc_start_s,
         cal.gps_latency_s,
     );
+    let mut world = World::new(s.clone()).map_err(|e| e.to_string())?;
+    let locator = if options.locator {
+        scenario_locator(&files, &mut world)?
+    } else {
+        None
+    };
+    let vision_model = VisionModel {
+        points: model(&files),
+        locator,
+        shared_points: false,
+    };
     let mut localizer = Localizer::new(
         camera,
         cal,
-        model(&files),
+        vision_model,
         imu,
         gps,
         options.settings,
@@ -222,7 +313,6 @@ pub fn run(files: ScenarioFiles, options: &ReplayOptions) -> Result<Replay, Stri
     )
     .map_err(|e| e.to_string())?
     .with_self_calibration(unknowns, SelfCalibrationConfig::default());
-    let mut world = World::new(s.clone()).map_err(|e| e.to_string())?;
     let n = match options.duration_s {
         Some(d) => ((d * s.fps).floor() as usize).min(s.frame_count()),
         None => s.frame_count(),

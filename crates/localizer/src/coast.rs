@@ -1,0 +1,268 @@
+//! The output pose through a gap in vision: the last vision pose carried forward.
+//!
+//! Orientation: the last vision R_CW turned by the IMU's rotation since then,
+//! R_CW(t) = R_CI R_IG(t) R_IG(t₀)ᵀ R_CIᵀ R_CW(t₀), so the IMU's heading bias, its
+//! magnetic disturbance and a misestimated R_GW cancel; only the AHRS's drift since t₀
+//! remains.
+//!
+//! Position: a Kalman filter on W x, y with velocity and the GPS error as states,
+//! [x, y, vx, vy, bx, by]. Vision positions pin x, y (and so learn the GPS error b from
+//! the fixes while vision is valid); a fix measures x + b, at its own time
+//! (z = x − vx δ + b for a fix δ seconds old). Through a gap the filter coasts on its
+//! velocity while the GPS, corrected by the learned error, takes over as the
+//! uncertainty of the coast grows past that of the error's drift: a hand-over, not a
+//! switch. A fix whose innovation is beyond the gate (a multipath jump) is refused.
+//!
+//! Assumptions, and what happens when they fail:
+//! - The user walks: accelerations of a few tenths of m/s² ([`CoastConfig::accel_noise`]).
+//!   A run or a car: the coast's σ is too small, and the GPS takes over later than it
+//!   should (the gate then refuses fixes until the σ catches up).
+//! - The GPS error drifts by about [`CoastConfig::gps_drift`] m/√s (a Gauss–Markov error
+//!   of a metre or two with a correlation time of tens of seconds). A faster drift is
+//!   followed late, a slower one early; either way the fixes still bound the error.
+//! - The AHRS's relative rotation over a gap of seconds is good to a degree or so; a
+//!   gyro whose bias jumps during the gap turns the carried orientation with it.
+
+use nalgebra::{Matrix2, Matrix6, Rotation3, SMatrix, Vector2, Vector6};
+use relais_pose_oi::Pose;
+
+/// Settings of the coast filter.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct CoastConfig {
+    /// White-acceleration noise density of the walk, m/s^(3/2) (default 0.5).
+    pub accel_noise: f64,
+    /// Random-walk density of the GPS error, m/√s (default 0.3).
+    pub gps_drift: f64,
+    /// σ of a vision position, m (default 0.05).
+    pub vision_sigma_m: f64,
+    /// σ of the part of a fix's error that is new at each fix, m: the larger of this and
+    /// [`CoastConfig::gps_white_share`] of the receiver's σ (default 0.5).
+    pub gps_white_sigma_m: f64,
+    /// Share of the receiver's σ taken as new at each fix (default 0.3).
+    pub gps_white_share: f64,
+    /// Innovation gate, σ (default 4).
+    pub gate_sigma: f64,
+    /// Largest speed, m/s (default 2.5): a fix that drags the velocity beyond it (a jump
+    /// the gate let through as the coast's σ grew) is bounded to it.
+    pub max_speed_m_s: f64,
+}
+
+impl Default for CoastConfig {
+    fn default() -> Self {
+        CoastConfig {
+            accel_noise: 0.5,
+            gps_drift: 0.3,
+            vision_sigma_m: 0.05,
+            gps_white_sigma_m: 0.5,
+            gps_white_share: 0.3,
+            gate_sigma: 4.0,
+            max_speed_m_s: 2.5,
+        }
+    }
+}
+
+/// The coast filter and the last vision pose.
+#[derive(Debug, Clone)]
+pub struct Coast {
+    config: CoastConfig,
+    x: Vector6<f64>,
+    p: Matrix6<f64>,
+    t: Option<f64>,
+    /// The last vision pose, its time, and the IMU orientation then.
+    anchor: Option<(f64, Pose, Option<Rotation3<f64>>)>,
+    /// Whether the GPS error has been learned from a fix while vision was valid.
+    bias_known: bool,
+    /// Noise densities learned while vision is valid: acceleration², GPS drift² (per s).
+    q_accel: f64,
+    q_drift: f64,
+    /// The last samples they were learned from: (t, velocity) and (t, GPS error).
+    last_velocity: Option<(f64, Vector2<f64>)>,
+    last_gps_error: Option<(f64, Vector2<f64>)>,
+}
+
+/// Weight of a new observation in the learned noise densities.
+const LEARN_RATE: f64 = 0.1;
+
+type H = SMatrix<f64, 2, 6>;
+
+impl Coast {
+    /// An empty filter (started by the first vision pose).
+    pub fn new(config: CoastConfig) -> Coast {
+        Coast {
+            config,
+            x: Vector6::zeros(),
+            p: Matrix6::identity(),
+            t: None,
+            anchor: None,
+            bias_known: false,
+            q_accel: config.accel_noise.powi(2),
+            q_drift: config.gps_drift.powi(2),
+            last_velocity: None,
+            last_gps_error: None,
+        }
+    }
+
+    /// The acceleration and GPS-drift densities in use (learned while vision is valid,
+    /// starting from the configuration's), m/s^(3/2) and m/√s.
+    pub fn noise(&self) -> (f64, f64) {
+        (self.q_accel.sqrt(), self.q_drift.sqrt())
+    }
+
+    /// Folds an observed density² into `q`, within [lo², hi²].
+    fn learn(q: &mut f64, observed: f64, lo: f64, hi: f64) {
+        if observed.is_finite() {
+            *q = ((1.0 - LEARN_RATE) * *q + LEARN_RATE * observed).clamp(lo * lo, hi * hi);
+        }
+    }
+
+    fn predict(&mut self, t: f64) {
+        let Some(t0) = self.t else {
+            return;
+        };
+        let dt = t - t0;
+        if !(dt > 0.0) {
+            return;
+        }
+        let mut f = Matrix6::identity();
+        f[(0, 2)] = dt;
+        f[(1, 3)] = dt;
+        let q = self.q_accel;
+        let mut qm = Matrix6::zeros();
+        for i in 0..2 {
+            qm[(i, i)] = q * dt.powi(3) / 3.0;
+            qm[(i, i + 2)] = q * dt * dt / 2.0;
+            qm[(i + 2, i)] = q * dt * dt / 2.0;
+            qm[(i + 2, i + 2)] = q * dt;
+            qm[(i + 4, i + 4)] = self.q_drift * dt;
+        }
+        self.x = f * self.x;
+        self.p = f * self.p * f.transpose() + qm;
+        self.t = Some(t);
+    }
+
+    fn update(&mut self, h: &H, z: Vector2<f64>, r: Matrix2<f64>, gate: bool) -> bool {
+        let y = z - h * self.x;
+        let s = h * self.p * h.transpose() + r;
+        let Some(si) = s.try_inverse() else {
+            return false;
+        };
+        if gate && !((y.transpose() * si * y)[(0, 0)] <= self.config.gate_sigma.powi(2)) {
+            return false;
+        }
+        let k = self.p * h.transpose() * si;
+        self.x += k * y;
+        // Joseph form: stays symmetric positive through many updates.
+        let ikh = Matrix6::identity() - k * h;
+        self.p = ikh * self.p * ikh.transpose() + k * r * k.transpose();
+        let speed = self.x[2].hypot(self.x[3]);
+        if speed > self.config.max_speed_m_s {
+            let s = self.config.max_speed_m_s / speed;
+            self.x[2] *= s;
+            self.x[3] *= s;
+        }
+        true
+    }
+
+    /// A valid vision pose at `t`, with the IMU orientation R_IG then.
+    pub fn vision(&mut self, t: f64, pose: &Pose, r_ig: Option<Rotation3<f64>>) {
+        let c = pose.camera_centre();
+        if !c.iter().all(|v| v.is_finite()) {
+            return;
+        }
+        let s2 = self.config.vision_sigma_m.powi(2);
+        if self.t.is_none() {
+            self.x = Vector6::new(c.x, c.y, 0.0, 0.0, 0.0, 0.0);
+            self.p = Matrix6::from_diagonal(&Vector6::new(s2, s2, 1.0, 1.0, 25.0, 25.0));
+            self.t = Some(t);
+        } else {
+            self.predict(t);
+            let h = H::new(1.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 1.0, 0.0, 0.0, 0.0, 0.0);
+            // Vision is the reference: never gated here (the supervisor validated it).
+            self.update(&h, c.xy(), Matrix2::identity() * s2, false);
+            // The walk's acceleration: the velocity change over a second or more, per axis
+            // E|Δv|² / 2 = q Δt.
+            let v = Vector2::new(self.x[2], self.x[3]);
+            match self.last_velocity {
+                Some((t0, v0)) if t - t0 >= 1.0 => {
+                    if t - t0 <= 3.0 {
+                        let obs = (v - v0).norm_squared() / (2.0 * (t - t0));
+                        Self::learn(&mut self.q_accel, obs, 0.05, 3.0);
+                    }
+                    self.last_velocity = Some((t, v));
+                }
+                None => self.last_velocity = Some((t, v)),
+                _ => {}
+            }
+        }
+        self.anchor = Some((t, *pose, r_ig));
+    }
+
+    /// A GPS fix of time `t_fix` (W x, y; receiver covariance if any), used at `now`.
+    /// Returns whether it passed the gate.
+    pub fn gps(
+        &mut self,
+        now: f64,
+        t_fix: f64,
+        xy: Vector2<f64>,
+        cov: Option<Matrix2<f64>>,
+        vision_valid: bool,
+    ) -> bool {
+        if self.t.is_none() || !xy.iter().all(|v| v.is_finite()) {
+            return false;
+        }
+        self.predict(now);
+        let delta = (self.t.unwrap_or(now) - t_fix).max(0.0);
+        let h = H::new(
+            1.0, 0.0, -delta, 0.0, 1.0, 0.0, 0.0, 1.0, 0.0, -delta, 0.0, 1.0,
+        );
+        let receiver = cov.map_or(0.0, |c| c[(0, 0)].max(c[(1, 1)]).max(0.0).sqrt());
+        let sigma = self
+            .config
+            .gps_white_sigma_m
+            .max(self.config.gps_white_share * receiver);
+        if vision_valid {
+            // The GPS error's change between fixes while vision pins the position.
+            let pos = Vector2::new(self.x[0] - delta * self.x[2], self.x[1] - delta * self.x[3]);
+            let e = xy - pos;
+            if let Some((t0, e0)) = self.last_gps_error {
+                let dt = t_fix - t0;
+                if dt > 0.5 && dt <= 3.0 {
+                    let obs = (e - e0).norm_squared() / (2.0 * dt);
+                    Self::learn(&mut self.q_drift, obs, 0.05, 5.0);
+                }
+            }
+            self.last_gps_error = Some((t_fix, e));
+        } else {
+            self.last_gps_error = None;
+        }
+        // The first fix seen with vision valid sets the error: ungated.
+        let gate = self.bias_known;
+        let ok = self.update(&h, xy, Matrix2::identity() * sigma * sigma, gate);
+        if ok && vision_valid {
+            self.bias_known = true;
+        }
+        ok
+    }
+
+    /// The carried pose at `t` with the IMU orientation `r_ig` now (`None` before the
+    /// first vision pose), given R_CI; and σ of its position, m.
+    pub fn pose(
+        &mut self,
+        t: f64,
+        r_ig: Option<Rotation3<f64>>,
+        r_ci: Option<&Rotation3<f64>>,
+    ) -> Option<(Pose, f64)> {
+        let (_, anchor, r_ig0) = self.anchor?;
+        self.predict(t);
+        let r_cw = match (r_ig0, r_ig, r_ci) {
+            (Some(a), Some(b), Some(r_ci)) => {
+                let turn = r_ci * b * a.inverse() * r_ci.inverse();
+                turn * anchor.r_cw
+            }
+            _ => anchor.r_cw,
+        };
+        let c = nalgebra::Vector3::new(self.x[0], self.x[1], anchor.camera_centre().z);
+        let sigma = (self.p[(0, 0)].max(self.p[(1, 1)])).sqrt();
+        Some((Pose::new(r_cw, -(r_cw * c)), sigma))
+    }
+}
