@@ -1,9 +1,11 @@
 //! The output pose through a gap in vision: the last vision pose carried forward.
 //!
 //! Orientation: the last vision R_CW turned by the IMU's rotation since then,
-//! R_CW(t) = R_CI R_IG(t) R_IG(t₀)ᵀ R_CIᵀ R_CW(t₀), so the IMU's heading bias, its
-//! magnetic disturbance and a misestimated R_GW cancel; only the AHRS's drift since t₀
-//! remains.
+//! R_CW(t) = R_CI ΔR_I R_CIᵀ R_CW(t₀), ΔR_I = R_IG(t) R_IG(t₀)ᵀ, with ΔR_I from the gyro's
+//! rate of turn (bias learned while vision is valid) when the stream has it, else from
+//! the AHRS's orientations: the IMU's heading bias and a misestimated R_GW cancel, and
+//! with the gyro its magnetic disturbances too; what remains is the gyro's drift since
+//! t₀ (the AHRS's, without rates).
 //!
 //! Position: a Kalman filter on W x, y with velocity and the GPS error as states,
 //! [x, y, vx, vy, bx, by]. Vision positions pin x, y (and so learn the GPS error b from
@@ -29,7 +31,7 @@ use relais_pose_oi::Pose;
 /// Settings of the coast filter.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct CoastConfig {
-    /// White-acceleration noise density of the walk, m/s^(3/2) (default 0.5).
+    /// White-acceleration noise density of the walk before it is learned, m/s^(3/2) (default 0.3).
     pub accel_noise: f64,
     /// Random-walk density of the GPS error, m/√s (default 0.3).
     pub gps_drift: f64,
@@ -50,7 +52,7 @@ pub struct CoastConfig {
 impl Default for CoastConfig {
     fn default() -> Self {
         CoastConfig {
-            accel_noise: 0.5,
+            accel_noise: 0.3,
             gps_drift: 0.3,
             vision_sigma_m: 0.05,
             gps_white_sigma_m: 0.5,
@@ -75,13 +77,17 @@ pub struct Coast {
     /// Noise densities learned while vision is valid: acceleration², GPS drift² (per s).
     q_accel: f64,
     q_drift: f64,
-    /// The last samples they were learned from: (t, velocity) and (t, GPS error).
-    last_velocity: Option<(f64, Vector2<f64>)>,
+    /// The filter's (t, position, velocity) of the last two seconds of vision, and the
+    /// last GPS error (t, error) the densities are learned from; when the filter started.
+    snapshots: std::collections::VecDeque<(f64, Vector2<f64>, Vector2<f64>)>,
+    started: Option<f64>,
     last_gps_error: Option<(f64, Vector2<f64>)>,
 }
 
 /// Weight of a new observation in the learned noise densities.
 const LEARN_RATE: f64 = 0.1;
+/// The coast horizon the acceleration density is learned at, s (a typical gap).
+const COAST_HORIZON_S: f64 = 2.0;
 
 type H = SMatrix<f64, 2, 6>;
 
@@ -97,7 +103,8 @@ impl Coast {
             bias_known: false,
             q_accel: config.accel_noise.powi(2),
             q_drift: config.gps_drift.powi(2),
-            last_velocity: None,
+            snapshots: std::collections::VecDeque::with_capacity(8),
+            started: None,
             last_gps_error: None,
         }
     }
@@ -174,24 +181,41 @@ impl Coast {
             self.x = Vector6::new(c.x, c.y, 0.0, 0.0, 0.0, 0.0);
             self.p = Matrix6::from_diagonal(&Vector6::new(s2, s2, 1.0, 1.0, 25.0, 25.0));
             self.t = Some(t);
+            self.started = Some(t);
         } else {
             self.predict(t);
             let h = H::new(1.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 1.0, 0.0, 0.0, 0.0, 0.0);
             // Vision is the reference: never gated here (the supervisor validated it).
             self.update(&h, c.xy(), Matrix2::identity() * s2, false);
-            // The walk's acceleration: the velocity change over a second or more, per axis
-            // E|Δv|² / 2 = q Δt.
+            // The walk's acceleration, at the horizon of a gap: where a coast started
+            // COAST_HORIZON_S ago would be now against where vision is; for white
+            // acceleration of density² q, per axis E|e|² / 2 = q T³ / 3. Snapshots every
+            // half second, none from the filter's first second (its velocity is not
+            // known yet).
+            let p = Vector2::new(self.x[0], self.x[1]);
             let v = Vector2::new(self.x[2], self.x[3]);
-            match self.last_velocity {
-                Some((t0, v0)) if t - t0 >= 1.0 => {
-                    if t - t0 <= 3.0 {
-                        let obs = (v - v0).norm_squared() / (2.0 * (t - t0));
-                        Self::learn(&mut self.q_accel, obs, 0.05, 3.0);
-                    }
-                    self.last_velocity = Some((t, v));
+            let started = self.started.unwrap_or(t);
+            if t - started >= 1.0 && self.snapshots.back().is_none_or(|(ts, _, _)| t - ts >= 0.5) {
+                if self.snapshots.len() == self.snapshots.capacity().max(8) {
+                    self.snapshots.pop_front();
                 }
-                None => self.last_velocity = Some((t, v)),
-                _ => {}
+                self.snapshots.push_back((t, p, v));
+            }
+            while self
+                .snapshots
+                .front()
+                .is_some_and(|(ts, _, _)| t - ts > COAST_HORIZON_S + 0.25)
+            {
+                self.snapshots.pop_front();
+            }
+            if let Some(&(t0, p0, v0)) = self.snapshots.front() {
+                let horizon = t - t0;
+                if horizon >= COAST_HORIZON_S - 0.25 {
+                    let e = p - (p0 + v0 * horizon);
+                    let obs = 3.0 * e.norm_squared() / (2.0 * horizon.powi(3));
+                    Self::learn(&mut self.q_accel, obs, 0.02, 3.0);
+                    self.snapshots.pop_front();
+                }
             }
         }
         self.anchor = Some((t, *pose, r_ig));
@@ -244,23 +268,18 @@ impl Coast {
         ok
     }
 
-    /// The carried pose at `t` with the IMU orientation `r_ig` now (`None` before the
-    /// first vision pose), given R_CI; and σ of its position, m.
-    pub fn pose(
-        &mut self,
-        t: f64,
-        r_ig: Option<Rotation3<f64>>,
-        r_ci: Option<&Rotation3<f64>>,
-    ) -> Option<(Pose, f64)> {
-        let (_, anchor, r_ig0) = self.anchor?;
+    /// The last vision pose: its time, the pose, and the IMU orientation R_IG then.
+    pub fn anchor(&self) -> Option<(f64, Pose, Option<Rotation3<f64>>)> {
+        self.anchor
+    }
+
+    /// The carried pose at `t` (`None` before the first vision pose): the last vision
+    /// pose turned by `turn`, the camera's rotation since it (R_CW(t) R_CW(t₀)ᵀ; `None`:
+    /// held); and σ of its position, m.
+    pub fn pose(&mut self, t: f64, turn: Option<Rotation3<f64>>) -> Option<(Pose, f64)> {
+        let (_, anchor, _) = self.anchor?;
         self.predict(t);
-        let r_cw = match (r_ig0, r_ig, r_ci) {
-            (Some(a), Some(b), Some(r_ci)) => {
-                let turn = r_ci * b * a.inverse() * r_ci.inverse();
-                turn * anchor.r_cw
-            }
-            _ => anchor.r_cw,
-        };
+        let r_cw = turn.map_or(anchor.r_cw, |turn| turn * anchor.r_cw);
         let c = nalgebra::Vector3::new(self.x[0], self.x[1], anchor.camera_centre().z);
         let sigma = (self.p[(0, 0)].max(self.p[(1, 1)])).sqrt();
         Some((Pose::new(r_cw, -(r_cw * c)), sigma))

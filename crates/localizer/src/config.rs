@@ -142,7 +142,6 @@ pub enum Fallback {
     Coast(crate::coast::CoastConfig),
 }
 
-
 impl Default for Settings {
     fn default() -> Self {
         Settings {

@@ -172,7 +172,16 @@ pub struct Localizer {
     user_request: Option<TransitionRecord>,
     /// The output through gaps ([`Fallback::Coast`]); `None` for the thesis's.
     coast: Option<Coast>,
+    /// The gyro's bias learned while vision is valid (sensor frame, rad/s), and the
+    /// vision pose it is next learned from (time, R_CW).
+    gyro_bias: Vector3<f64>,
+    bias_anchor: Option<(f64, Rotation3<f64>)>,
 }
+
+/// Smallest and largest span over which the gyro bias is compared with vision, s.
+const BIAS_SPAN_S: (f64, f64) = (1.0, 3.0);
+/// Weight of a new comparison in the learned gyro bias.
+const BIAS_RATE: f64 = 0.2;
 
 fn ms(since: Instant) -> f64 {
     since.elapsed().as_secs_f64() * 1e3
@@ -243,6 +252,8 @@ impl Localizer {
                 Fallback::Coast(c) => Some(Coast::new(c)),
                 Fallback::Thesis => None,
             },
+            gyro_bias: Vector3::zeros(),
+            bias_anchor: None,
         })
     }
 
@@ -251,14 +262,22 @@ impl Localizer {
     /// built with are ignored. With an unknown registration the GPS fixes it was given
     /// must be in Lambert-93 (the identity registration); they are used once it is found.
     #[must_use]
-    pub fn with_self_calibration(mut self, unknowns: Unknowns, config: SelfCalibrationConfig) -> Self {
+    pub fn with_self_calibration(
+        mut self,
+        unknowns: Unknowns,
+        config: SelfCalibrationConfig,
+    ) -> Self {
         if !unknowns.any() {
             return self;
         }
         if unknowns.r_ci || unknowns.r_gw {
             self.fsm.set_imu_camera(None);
         }
-        self.self_cal = Some(SelfCalibration::new(unknowns, config, self.calibration.r_ci));
+        self.self_cal = Some(SelfCalibration::new(
+            unknowns,
+            config,
+            self.calibration.r_ci,
+        ));
         self
     }
 
@@ -279,7 +298,8 @@ impl Localizer {
                         continue;
                     };
                     let cov = f.covariance.map(|m| {
-                        let w = reg.rotate_covariance([[m[(0, 0)], m[(0, 1)]], [m[(1, 0)], m[(1, 1)]]]);
+                        let w =
+                            reg.rotate_covariance([[m[(0, 0)], m[(0, 1)]], [m[(1, 0)], m[(1, 1)]]]);
                         Matrix2::new(w[0][0], w[0][1], w[1][0], w[1][1])
                     });
                     (Vector2::from(reg.apply(f.xy.x, f.xy.y)), cov)
@@ -395,10 +415,10 @@ impl Localizer {
                 let r = self.vision.track(image, predicted.as_ref());
                 timings.track_ms = ms(s);
                 // A locator over the tracker's own points can add points; one over other points
-        // only finds the same ones again, so it is tried when the track is unusable.
-        let weak = self.locator.is_some()
-            && self.shared_points
-            && r.points < self.settings.relocate_below_points;
+                // only finds the same ones again, so it is tried when the track is unusable.
+                let weak = self.locator.is_some()
+                    && self.shared_points
+                    && r.points < self.settings.relocate_below_points;
                 if self.usable(&r) && !weak {
                     Some(r)
                 } else {
@@ -434,11 +454,6 @@ impl Localizer {
             _ => self.fsm.frame(t, vision),
         };
         timings.fsm_ms = ms(s);
-        if std::env::var_os("RELAIS_DEBUG_LOCATE").is_some() {
-            if let Some(r) = output.rejection {
-                eprintln!("t {t:.1}: rejected {r:?}");
-            }
-        }
 
         let mut output = output;
         if output.source == Source::Assistance {
@@ -446,9 +461,13 @@ impl Localizer {
                 output.pose = Some(p);
             }
         }
+        if output.source != Source::Vision {
+            self.bias_anchor = None;
+        }
         if output.source == Source::Vision {
             if let Some(p) = output.pose {
                 self.calibrate(t, &p, r_ig);
+                self.learn_gyro_bias(t, &p);
                 if let Some(c) = &mut self.coast {
                     c.vision(t, &p, r_ig);
                 }
@@ -508,8 +527,45 @@ impl Localizer {
     /// The coast pose at `t` and its position σ (m), when the fallback is the coast and
     /// vision has been valid once.
     fn coast_pose(&mut self, t: f64, r_ig: Option<Rotation3<f64>>) -> Option<(Pose, f64)> {
-        let r_ci = self.fsm.imu_calibrated().then_some(self.calibration.r_ci);
-        self.coast.as_mut()?.pose(t, r_ig, r_ci.as_ref())
+        let (t0, _, r_ig0) = self.coast.as_ref()?.anchor()?;
+        let turn = self.fsm.imu_calibrated().then_some(()).and_then(|()| {
+            let d_i = self
+                .imu
+                .gyro_rotation(t0, t, &self.gyro_bias, 0.05)
+                .or_else(|| Some(r_ig? * r_ig0?.inverse()))?;
+            let r_ci = self.calibration.r_ci;
+            Some(r_ci * d_i * r_ci.inverse())
+        });
+        self.coast.as_mut()?.pose(t, turn)
+    }
+
+    /// The gyro's bias from the rotation vision measured since the last comparison (at
+    /// least [`BIAS_SPAN_S`] ago, vision valid throughout): for a bias b̂ in use,
+    /// b − b̂ ≈ log(ΔR_vision ΔR_gyro(b̂)ᵀ) / Δt.
+    fn learn_gyro_bias(&mut self, t: f64, pose: &Pose) {
+        if !self.fsm.imu_calibrated() {
+            return;
+        }
+        let Some((ta, r_a)) = self.bias_anchor else {
+            self.bias_anchor = Some((t, pose.r_cw));
+            return;
+        };
+        let dt = t - ta;
+        if dt < BIAS_SPAN_S.0 {
+            return;
+        }
+        self.bias_anchor = Some((t, pose.r_cw));
+        if dt > BIAS_SPAN_S.1 {
+            return;
+        }
+        let r_ci = self.calibration.r_ci;
+        let vision = r_ci.inverse() * pose.r_cw * r_a.inverse() * r_ci;
+        if let Some(gyro) = self.imu.gyro_rotation(ta, t, &self.gyro_bias, 0.05) {
+            let err = (vision * gyro.inverse()).scaled_axis() / dt;
+            if err.iter().all(|v| v.is_finite()) {
+                self.gyro_bias += err * BIAS_RATE;
+            }
+        }
     }
 
     /// The automatic re-initialisation from the coast pose, then (when that finds
@@ -573,9 +629,6 @@ impl Localizer {
         match found {
             Ok(l) if !self.shared_points => {
                 let found = self.vision.acquire(image, &l.pose);
-                if std::env::var_os("RELAIS_DEBUG_LOCATE").is_some() {
-                    eprintln!("located {} inliers; acquired {} points, pose {}", l.inliers.len(), found.points, found.pose.is_some());
-                }
                 *relocation = Some(match found.pose {
                     Some(_) => Relocation::Located {
                         inliers: l.inliers.len(),
@@ -598,9 +651,6 @@ impl Localizer {
                 })
             }
             Err(LocateError::NoPose(why)) => {
-                if std::env::var_os("RELAIS_DEBUG_LOCATE").is_some() {
-                    eprintln!("locate: {why}");
-                }
                 *relocation = Some(Relocation::NoPose(why));
                 Some(VisionResult {
                     pose: None,

@@ -1,7 +1,7 @@
 //! Sensor time alignment: the MTi stream as orientations interpolated to frame times, the
 //! GPS stream as fixes in W available after their latency.
 
-use nalgebra::{Matrix2, Rotation3, UnitQuaternion, Vector2};
+use nalgebra::{Matrix2, Rotation3, UnitQuaternion, Vector2, Vector3};
 use relais_geodesy::{Geodetic, GridToLocal, LambertProjection};
 use relais_mti::{Decoder, ImuSample, Message};
 use relais_nmea::{decode, FixAssembler, Framed, Framer};
@@ -10,6 +10,8 @@ use relais_nmea::{decode, FixAssembler, Framed, Framer};
 #[derive(Debug, Clone, Default)]
 pub struct ImuTrack {
     samples: Vec<(f64, UnitQuaternion<f64>)>,
+    /// Rate of turn (sensor frame, rad/s) by time, from the frames that carry it.
+    rates: Vec<(f64, Vector3<f64>)>,
     /// Frames that were not valid measurements.
     pub rejected: usize,
 }
@@ -23,15 +25,81 @@ impl ImuTrack {
             let Ok(Message::MtData2(p)) = Message::decode(&f) else {
                 return;
             };
-            match ImuSample::from_mtdata2(p).map(|s| (s.orientation, s.time_s())) {
-                Ok((Some(o), Some(t))) => track.samples.push((t - clock_offset_s, o.r_ig)),
-                _ => track.rejected += 1,
+            let Ok(s) = ImuSample::from_mtdata2(p) else {
+                track.rejected += 1;
+                return;
+            };
+            let Some(t) = s.time_s().map(|t| t - clock_offset_s) else {
+                track.rejected += 1;
+                return;
+            };
+            if let Some(w) = s.rate_of_turn.filter(|w| w.iter().all(|v| v.is_finite())) {
+                track.rates.push((t, w));
+            }
+            match s.orientation {
+                Some(o) => track.samples.push((t, o.r_ig)),
+                None => track.rejected += 1,
             }
         };
         d.feed(bytes, &mut push);
         d.finish(&mut push);
         track.samples.sort_by(|a, b| a.0.total_cmp(&b.0));
+        track.rates.sort_by(|a, b| a.0.total_cmp(&b.0));
         track
+    }
+
+    /// The rotation the gyro measured from `t0` to `t1`, as R_IG(t1) R_IG(t0)ᵀ (the MTi's
+    /// rate of turn ω in the sensor frame, R_IG(t + dt) = exp(−[ω − bias] dt) R_IG(t)),
+    /// integrated sample by sample; `None` without rate samples over the span or across a
+    /// gap longer than `max_gap_s`.
+    pub fn gyro_rotation(
+        &self,
+        t0: f64,
+        t1: f64,
+        bias: &Vector3<f64>,
+        max_gap_s: f64,
+    ) -> Option<Rotation3<f64>> {
+        if !(t1 >= t0) {
+            return None;
+        }
+        let i0 = self.rates.partition_point(|(t, _)| *t <= t0);
+        let first = self.rates.get(i0)?;
+        if i0 == 0 || first.0 - t0 > max_gap_s {
+            return None;
+        }
+        let mut r = Rotation3::identity();
+        let mut t = t0;
+        // Each rate holds from its sample to the next (the MTi's rate is the mean over
+        // the sample period ending at its time).
+        for (ts, w) in &self.rates[i0..] {
+            let end = ts.min(t1);
+            let dt = end - t;
+            if dt > max_gap_s {
+                return None;
+            }
+            if dt > 0.0 {
+                r = Rotation3::from_scaled_axis(-(w - bias) * dt) * r;
+            }
+            t = end;
+            if *ts >= t1 {
+                return Some(r);
+            }
+        }
+        None
+    }
+
+    /// The mean rate of turn over [`t0`, `t1`] (sensor frame, rad/s).
+    pub fn mean_rate(&self, t0: f64, t1: f64) -> Option<Vector3<f64>> {
+        let i0 = self.rates.partition_point(|(t, _)| *t <= t0);
+        let i1 = self.rates.partition_point(|(t, _)| *t <= t1);
+        let n = i1.checked_sub(i0).filter(|n| *n > 0)?;
+        Some(
+            self.rates[i0..i1]
+                .iter()
+                .map(|(_, w)| w)
+                .sum::<Vector3<f64>>()
+                / n as f64,
+        )
     }
 
     /// The IMU clock offset of a stream whose frames carry both SampleTimeFine and

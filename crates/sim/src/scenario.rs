@@ -505,8 +505,8 @@ impl World {
         let trace = match &s.gps.trace {
             None => None,
             Some(path) => {
-                let text = std::fs::read_to_string(path)
-                    .map_err(|e| SimError::Io(path.into(), e))?;
+                let text =
+                    std::fs::read_to_string(path).map_err(|e| SimError::Io(path.into(), e))?;
                 Some(GpsTrace::parse(&text).map_err(|e| SimError::Format(format!("{path}: {e}")))?)
             }
         };
@@ -621,12 +621,16 @@ impl World {
         let mut kept: Vec<(nalgebra::Vector2<f64>, ModelPoint)> = Vec::new();
         let mut per_facade = vec![0usize; self.scene.facades.len()];
         for corner in corners.iter() {
-            let Ok(Some((x, y))) = refine_corner(&view, corner.x, corner.y, &RefineConfig::default())
+            let Ok(Some((x, y))) =
+                refine_corner(&view, corner.x, corner.y, &RefineConfig::default())
             else {
                 continue;
             };
             let px = nalgebra::Vector2::new(f64::from(x), f64::from(y));
-            if kept.iter().any(|(q, _)| (q - px).norm() < DETECTED_SPACING_PX) {
+            if kept
+                .iter()
+                .any(|(q, _)| (q - px).norm() < DETECTED_SPACING_PX)
+            {
                 continue;
             }
             let Ok(n) = camera.undistort(&px) else {
@@ -643,7 +647,11 @@ impl World {
             let inside = uv.x > m && uv.x < f.width - m && uv.y > m && uv.y < f.height - m;
             // Grazing views give corners whose 3D position the ray fixes badly.
             let incidence = -f.normal.dot(&d.normalize());
-            if !(f.detect_points && inside && incidence > 0.26 && per_facade[k] < DETECTED_PER_FACADE) {
+            if !(f.detect_points
+                && inside
+                && incidence > 0.26
+                && per_facade[k] < DETECTED_PER_FACADE)
+            {
                 continue;
             }
             per_facade[k] += 1;

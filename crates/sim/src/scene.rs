@@ -143,7 +143,11 @@ const TEXEL_M: f64 = 0.02;
 fn footprint(a: [f64; 2], b: [f64; 2]) -> (Vector3<f64>, Vector3<f64>, f64) {
     let d = Vector3::new(b[0] - a[0], b[1] - a[1], 0.0);
     let width = d.norm();
-    (Vector3::new(a[0], a[1], 0.0), d / width.max(f64::MIN_POSITIVE), width)
+    (
+        Vector3::new(a[0], a[1], 0.0),
+        d / width.max(f64::MIN_POSITIVE),
+        width,
+    )
 }
 
 fn wall(
@@ -249,7 +253,9 @@ impl Scene {
             let at = format!("building.facades[{k}]");
             let (origin, u_axis, width) = footprint(spec.from, spec.to);
             if !(width >= 0.5 && width <= 500.0) {
-                return Err(format!("{at}: from → to must be 0.5 to 500 m long, not {width:.3} m"));
+                return Err(format!(
+                    "{at}: from → to must be 0.5 to 500 m long, not {width:.3} m"
+                ));
             }
             if !(spec.height > 0.0 && spec.height <= 200.0) {
                 return Err(format!("{at}.height must be in (0, 200] m"));
@@ -279,7 +285,9 @@ impl Scene {
                 ),
             };
             let detect = windows.is_empty();
-            walls.push(wall(origin, u_axis, width, height, texture, windows, detect));
+            walls.push(wall(
+                origin, u_axis, width, height, texture, windows, detect,
+            ));
         }
         Ok(Scene::with_facades(walls, seed))
     }

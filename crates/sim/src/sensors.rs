@@ -198,7 +198,11 @@ impl ImuConfig {
         if !(self.ahrs_lag_s >= 0.0 && self.ahrs_lag_s <= 10.0) {
             return Err("imu.ahrs_lag_s must be in [0, 10] s".into());
         }
-        if !(self.ahrs_correction_s.iter().all(|t| *t > 0.0 && t.is_finite())) {
+        if !(self
+            .ahrs_correction_s
+            .iter()
+            .all(|t| *t > 0.0 && t.is_finite()))
+        {
             return Err("imu.ahrs_correction_s: two positive time constants, s".into());
         }
         for (k, p) in self.magnetic_patches.iter().enumerate() {
@@ -327,7 +331,11 @@ impl GpsTrace {
                 return Err(format!("line {}: an error beyond 10 km", n + 1));
             }
             if samples.last().is_some_and(|(t, _)| v[0] <= *t) {
-                return Err(format!("line {}: time {} is not after the previous", n + 1, v[0]));
+                return Err(format!(
+                    "line {}: time {} is not after the previous",
+                    n + 1,
+                    v[0]
+                ));
             }
             if samples.len() == MAX_TRACE_SAMPLES {
                 return Err(format!("more than {MAX_TRACE_SAMPLES} samples"));
@@ -343,7 +351,10 @@ impl GpsTrace {
     /// The error at `t` (east, north, up, m).
     pub fn at(&self, t: f64) -> [f64; 3] {
         let i = self.samples.partition_point(|(s, _)| *s <= t);
-        match (i.checked_sub(1).map(|j| self.samples[j]), self.samples.get(i)) {
+        match (
+            i.checked_sub(1).map(|j| self.samples[j]),
+            self.samples.get(i),
+        ) {
             (Some((t0, a)), Some(&(t1, b))) => {
                 let s = (t - t0) / (t1 - t0);
                 [0, 1, 2].map(|k| a[k] + (b[k] - a[k]) * s)
@@ -426,7 +437,13 @@ impl<'a> ExtraErrors<'a> {
     }
 
     /// The error rotation (in G) at `t` for a device at `p` whose true R_IG is `truth`.
-    fn step(&mut self, t: f64, dt: f64, p: &Vector3<f64>, truth: &Rotation3<f64>) -> Rotation3<f64> {
+    fn step(
+        &mut self,
+        t: f64,
+        dt: f64,
+        p: &Vector3<f64>,
+        truth: &Rotation3<f64>,
+    ) -> Rotation3<f64> {
         let i = self.imu;
         let roll = i.tilt_bias_deg[0] + self.roll.step(dt, 1.0, &mut self.rng);
         let pitch = i.tilt_bias_deg[1] + self.pitch.step(dt, 1.0, &mut self.rng);
@@ -502,7 +519,9 @@ pub fn imu_stream(
         }
         let r_gs = UnitQuaternion::from_rotation_matrix(&measured.inverse());
         // ω in the sensor frame: R_GI(t)ᵀ R_GI(t + dt) = R_IG(t) R_IG(t + dt)ᵀ = exp([ω] dt).
-        let steps = extra.as_ref().map_or_else(Vector3::zeros, |x| x.bias_steps(t));
+        let steps = extra
+            .as_ref()
+            .map_or_else(Vector3::zeros, |x| x.bias_steps(t));
         let omega = (truth * r_ig(t + dt).inverse()).scaled_axis() / dt
             + bias
             + steps

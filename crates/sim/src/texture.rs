@@ -321,8 +321,13 @@ const MAX_PHOTO_SIDE: usize = 8192;
 
 /// A photograph stretched over a `width_m` × `height_m` wall, resampled bilinearly to a
 /// texel of 2 cm or the photograph's own pixel size on the wall, whichever is larger.
-pub(crate) fn photo(path: &std::path::Path, width_m: f64, height_m: f64) -> Result<Texture, String> {
-    let img = relais_features::io::read_image_8bit(path).map_err(|e| format!("{}: {e}", path.display()))?;
+pub(crate) fn photo(
+    path: &std::path::Path,
+    width_m: f64,
+    height_m: f64,
+) -> Result<Texture, String> {
+    let img = relais_features::io::read_image_8bit(path)
+        .map_err(|e| format!("{}: {e}", path.display()))?;
     let (pw, ph) = (img.width, img.height);
     if pw < 2 || ph < 2 {
         return Err(format!("{}: {pw} x {ph} is too small", path.display()));

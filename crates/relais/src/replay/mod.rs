@@ -130,16 +130,19 @@ impl SelfCalibrationRow {
         let angle = |a: &Rotation3<f64>, b: &Rotation3<f64>| (a * b.inverse()).angle().to_degrees();
         let imu = found.imu_camera;
         let truth_l2w = relais_sim::lambert_to_world(ext).ok();
-        let lambert = found.lambert_to_w.zip(truth_l2w).map(|((t, est, rms, n), truth)| {
-            // Compare the two maps at the Lambert coordinates of W points.
-            let at = |p: [f64; 2]| {
-                let inv = inverse_apply(&truth, p);
-                let e = est.apply(inv[0], inv[1]);
-                ((e[0] - p[0]).powi(2) + (e[1] - p[1]).powi(2)).sqrt()
-            };
-            let da = (est.angle_deg - truth.angle_deg + 540.0).rem_euclid(360.0) - 180.0;
-            (t, da, at([0.0, 0.0]), at([15.0, -30.0]), rms, n)
-        });
+        let lambert = found
+            .lambert_to_w
+            .zip(truth_l2w)
+            .map(|((t, est, rms, n), truth)| {
+                // Compare the two maps at the Lambert coordinates of W points.
+                let at = |p: [f64; 2]| {
+                    let inv = inverse_apply(&truth, p);
+                    let e = est.apply(inv[0], inv[1]);
+                    ((e[0] - p[0]).powi(2) + (e[1] - p[1]).powi(2)).sqrt()
+                };
+                let da = (est.angle_deg - truth.angle_deg + 540.0).rem_euclid(360.0) - 180.0;
+                (t, da, at([0.0, 0.0]), at([15.0, -30.0]), rms, n)
+            });
         SelfCalibrationRow {
             r_ci: imu
                 .filter(|_| estimated[0])
@@ -175,8 +178,9 @@ fn calibration(files: &ScenarioFiles) -> (Calibration, Unknowns) {
     let imu_clock_offset_s = match c.imu_clock_offset_s {
         Estimable::Given(o) => o,
         // From the MTi's UtcTime; a stream without it starts the IMU clock at 0.
-        Estimable::Estimate => ImuTrack::clock_offset_from_utc(&files.imu, c.utc_start_s)
-            .unwrap_or(0.0),
+        Estimable::Estimate => {
+            ImuTrack::clock_offset_from_utc(&files.imu, c.utc_start_s).unwrap_or(0.0)
+        }
     };
     let cal = Calibration {
         r_ci: c
@@ -184,7 +188,11 @@ fn calibration(files: &ScenarioFiles) -> (Calibration, Unknowns) {
             .given()
             .map_or(identity.r_ci, |q| relais_sim::quat(*q).to_rotation_matrix()),
         r_gw_deg: c.r_gw_deg.given().copied().unwrap_or(0.0),
-        lambert_to_w: c.lambert_to_w.given().copied().unwrap_or(identity.lambert_to_w),
+        lambert_to_w: c
+            .lambert_to_w
+            .given()
+            .copied()
+            .unwrap_or(identity.lambert_to_w),
         eye_height_m: c.eye_height_m,
         imu_clock_offset_s,
         // The fixes carry their own time tags; without a latency they are used when they
