@@ -83,3 +83,73 @@ fn generate_takes_a_partial_scenario_file_and_names_a_bad_key() {
     }
     let _ = std::fs::remove_dir_all(&dir);
 }
+
+/// A world whose calibration is left to the localizer, with a `user_reinit` event: the
+/// user's request appears as transition (5), the system initialises again from the
+/// fresh alignment, and the report says what the calibration in the loop found.
+#[test]
+fn a_user_reinit_event_and_calibration_in_the_loop_reach_the_replay() {
+    let dir = std::env::temp_dir().join(format!("relais-sim-reinit-{}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&dir);
+    std::fs::create_dir_all(&dir).unwrap();
+    let config = dir.join("world.json");
+    std::fs::write(
+        &config,
+        r#"{"seed": 8, "events": [{"start": 7.0, "end": 7.0, "kind": {"type": "user_reinit"}}],
+            "calibration": {"r_ci": "estimate", "r_gw_deg": "estimate", "imu_clock_offset_s": null}}"#,
+    )
+    .unwrap();
+    let scenario = dir.join("scenario");
+    let out = dir.join("out");
+    let (code, _, stderr) = relais(&[
+        "sim",
+        "generate",
+        "--duration",
+        "10",
+        "--config",
+        config.to_str().unwrap(),
+        scenario.to_str().unwrap(),
+    ]);
+    assert_eq!(code, Some(0), "{stderr}");
+    let (code, _, stderr) = relais(&[
+        "replay",
+        scenario.to_str().unwrap(),
+        "--out",
+        out.to_str().unwrap(),
+    ]);
+    assert_eq!(code, Some(0), "{stderr}");
+    let events = std::fs::read_to_string(out.join("events.csv")).unwrap();
+    let lines: Vec<&str> = events.lines().collect();
+    let request = lines
+        .iter()
+        .position(|l| l.contains("(5) user_request"))
+        .unwrap_or_else(|| panic!("no user request in\n{events}"));
+    assert!(
+        lines[request].starts_with("7.000,vision,initialisation"),
+        "{events}"
+    );
+    assert!(
+        lines[request + 1..]
+            .iter()
+            .any(|l| l.contains("(1) init_validated")),
+        "initialised again after the request:\n{events}"
+    );
+    let report = std::fs::read_to_string(out.join("report.md")).unwrap();
+    let row = report
+        .lines()
+        .find(|l| l.starts_with("| R_CI |"))
+        .unwrap_or_else(|| panic!("no R_CI row in the report"));
+    // "| R_CI | 3.0 | 0.72° (residual ...) |": found, and within 2° of the truth.
+    let error: f64 = row
+        .split('|')
+        .nth(3)
+        .unwrap()
+        .trim()
+        .split('°')
+        .next()
+        .unwrap()
+        .parse()
+        .unwrap();
+    assert!(error < 2.0, "{row}");
+    let _ = std::fs::remove_dir_all(&dir);
+}

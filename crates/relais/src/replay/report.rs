@@ -331,6 +331,37 @@ pub(crate) fn timings_row(t: f64, rec: &relais_localizer::FrameRecord) -> String
     )
 }
 
+/// The calibration in the loop against the truth.
+fn self_calibration_md(c: &crate::replay::SelfCalibrationRow) -> String {
+    let mut md = String::from(
+        "\n## Calibration in the loop\n\n| quantity | found at (s) | error against the truth |\n|---|---|---|\n",
+    );
+    let none = |what: &str| format!("| {what} | not found by the end | |\n");
+    if c.estimated[0] {
+        md += &c.r_ci.map_or_else(
+            || none("R_CI"),
+            |(t, e, r)| format!("| R_CI | {t:.1} | {e:.2}° (residual {r:.2}° over the pairs) |\n"),
+        );
+    }
+    if c.estimated[0] || c.estimated[1] {
+        md += &c.r_gw.map_or_else(
+            || none("R_GW"),
+            |(t, e)| format!("| R_GW (initial; refined online after) | {t:.1} | {e:.2}° |\n"),
+        );
+    }
+    if c.estimated[2] {
+        md += &c.lambert_to_w.map_or_else(
+            || none("Lambert-93 → W"),
+            |(t, a, e0, e30, rms, n)| {
+                format!(
+                    "| Lambert-93 → W (last fit, {n} fixes, RMS {rms:.2} m) | {t:.1} | {a:.2}°; {e0:.2} m at the W origin, {e30:.2} m 30 m from it |\n"
+                )
+            },
+        );
+    }
+    md
+}
+
 /// The events.csv lines of the frame's transitions (none: empty).
 pub(crate) fn event_row(rec: &relais_localizer::FrameRecord) -> String {
     rec.transitions()
@@ -570,6 +601,9 @@ pub fn write_outputs(r: &Replay, out: &Path) -> Result<(), String> {
     );
     md += "## Quality bars\n\n";
     md += &summary_md(sm, r);
+    if let Some(c) = &r.self_calibration {
+        md += &self_calibration_md(c);
+    }
     md +=
         "\n## Transitions\n\n| t (s) | from | to | transition | reason |\n|---|---|---|---|---|\n";
     for (t, a, b, name, reason) in &sm.transitions {
