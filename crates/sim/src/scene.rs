@@ -252,7 +252,7 @@ impl Scene {
         for (k, spec) in building.facades.iter().enumerate() {
             let at = format!("building.facades[{k}]");
             let (origin, u_axis, width) = footprint(spec.from, spec.to);
-            if !(width >= 0.5 && width <= 500.0) {
+            if !(0.5..=500.0).contains(&width) {
                 return Err(format!(
                     "{at}: from → to must be 0.5 to 500 m long, not {width:.3} m"
                 ));
@@ -343,7 +343,7 @@ impl Scene {
                 continue;
             }
             let t = offset / cos;
-            if !(t > 0.0 && best.map_or(true, |(b, _)| t < b)) {
+            if !(t > 0.0 && best.is_none_or(|(b, _)| t < b)) {
                 continue;
             }
             let uv = f.uv(&(c + d * t));

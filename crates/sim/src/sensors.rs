@@ -506,7 +506,7 @@ pub fn imu_stream(
         // The device believes G is turned by err_g.
         let mut measured = truth * err_g;
         if let Some(x) = extra.as_mut() {
-            measured = measured * x.step(t, dt, &trajectory.position(t), &truth);
+            measured *= x.step(t, dt, &trajectory.position(t), &truth);
         }
         if imu.ahrs_lag_s > 0.0 {
             let a = dt / (imu.ahrs_lag_s + dt);
