@@ -69,7 +69,7 @@ pub struct ReplayOptions {
     /// Print a progress bar on stderr.
     pub progress: bool,
     /// Localise from the image alone when tracking has nothing to start from (a locator
-    /// over the reference frames' SURF features, [`scenario_locator`]).
+    /// over the reference frames' SURF features: its features cast onto the façades).
     pub locator: bool,
 }
 
