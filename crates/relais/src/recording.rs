@@ -374,6 +374,21 @@ pub struct Run {
 /// # Errors
 /// A message naming the frame at fault.
 pub fn run(rec: &Recording, settings: Settings, fsm: SupervisorConfig) -> Result<Run, String> {
+    run_with_requests(rec, settings, fsm, &[])
+}
+
+/// [`run`] with the user's requests for a new initialisation: at the first frame at or
+/// after each time, the supervisor goes to initialisation (transitions (5)/(6)) and the
+/// alignment given is offered until it leaves initialisation again.
+///
+/// # Errors
+/// A message naming the frame at fault.
+pub fn run_with_requests(
+    rec: &Recording,
+    settings: Settings,
+    fsm: SupervisorConfig,
+    requests: &[(f64, Pose)],
+) -> Result<Run, String> {
     let first = files::read_frame_for(&rec.frames[0].0, &rec.camera).map_err(|e| e.to_string())?;
     let model = vision_model(rec, &first.view().map_err(|e| e.to_string())?)?;
     let points = model.points.clone();
@@ -390,12 +405,21 @@ pub fn run(rec: &Recording, settings: Settings, fsm: SupervisorConfig) -> Result
     let mut records: Vec<FrameRecord> = Vec::with_capacity(rec.frames.len());
     let mut times = Vec::with_capacity(rec.frames.len());
     // init.json is the pose of the start: offered until the supervisor first leaves
-    // initialisation, never again (the camera has moved since).
-    let mut started = false;
+    // initialisation, never again (the camera has moved since); a request's alignment
+    // likewise.
+    let mut alignment = Some(rec.init);
+    let mut next = 0;
     for (path, t) in &rec.frames {
         let image = files::read_frame_for(path, &rec.camera).map_err(|e| e.to_string())?;
-        let record = localizer.process(*t, &image.pixels, (!started).then_some(&rec.init));
-        started |= record.output.state != relais_supply_fsm::State::Initialisation;
+        while let Some((_, pose)) = requests.get(next).filter(|(tr, _)| *tr <= *t + 1e-9) {
+            localizer.user_reinit(*t);
+            alignment = Some(*pose);
+            next += 1;
+        }
+        let record = localizer.process(*t, &image.pixels, alignment.as_ref());
+        if record.output.state != relais_supply_fsm::State::Initialisation {
+            alignment = None;
+        }
         records.push(record);
         times.push(*t);
     }

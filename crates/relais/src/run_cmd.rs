@@ -21,6 +21,35 @@ pub(crate) struct RunArgs {
     /// Output folder.
     #[arg(long, default_value = "run-out")]
     out: PathBuf,
+    /// The user asks for a new initialisation at T seconds (thesis transitions (5)/(6))
+    /// with their alignment of that frame in ALIGNMENT.json (init.json's format, relative
+    /// to DIR unless absolute); may be repeated.
+    #[arg(long, value_name = "T=ALIGNMENT.json")]
+    user_reinit: Vec<String>,
+}
+
+/// The `--user-reinit` requests: times and alignments, in time order.
+fn user_requests(
+    args: &RunArgs,
+    camera: &relais_camera_model::Camera,
+) -> Result<Vec<(f64, relais_pose_oi::Pose)>, String> {
+    let mut out = Vec::new();
+    for a in &args.user_reinit {
+        let (t, file) = a
+            .split_once('=')
+            .ok_or_else(|| format!("--user-reinit {a:?}: expected T=ALIGNMENT.json"))?;
+        let t: f64 = t
+            .trim()
+            .parse()
+            .ok()
+            .filter(|t: &f64| t.is_finite())
+            .ok_or_else(|| format!("--user-reinit {a:?}: {t:?} is not a time in seconds"))?;
+        let path = args.dir.join(file);
+        let pose = relais::files::read_init(&path, camera).map_err(|e| e.to_string())?;
+        out.push((t, pose));
+    }
+    out.sort_by(|a, b| a.0.total_cmp(&b.0));
+    Ok(out)
 }
 
 pub(crate) fn run_cmd(args: &RunArgs) -> ExitCode {
@@ -28,8 +57,14 @@ pub(crate) fn run_cmd(args: &RunArgs) -> ExitCode {
         // The output folder must be writable before the work starts.
         relais::files::writable_dir(&args.out)?;
         let rec = recording::load(&args.dir)?;
+        let requests = user_requests(args, &rec.camera)?;
         let start = std::time::Instant::now();
-        let run = recording::run(&rec, Settings::default(), SupervisorConfig::default())?;
+        let run = recording::run_with_requests(
+            &rec,
+            Settings::default(),
+            SupervisorConfig::default(),
+            &requests,
+        )?;
         recording::write_outputs(&rec, &run, &args.out)?;
         let vision = run
             .records

@@ -180,3 +180,48 @@ fn bad_recordings_are_refused_by_name() {
     assert!(err.contains("a.png"), "{err}");
     let _ = std::fs::remove_dir_all(&dir);
 }
+
+/// `relais run --user-reinit T=ALIGNMENT.json`: at T the user asks for a new
+/// initialisation (transition (5)) with their alignment of that frame, and the system
+/// initialises again from it; a malformed request is refused by name.
+#[test]
+fn a_user_request_for_a_new_initialisation_reaches_run() {
+    let dir = scratch("user-reinit");
+    let files = replay::default_scenario().unwrap();
+    recording::export(&files, &dir, Some(4.0)).unwrap();
+    let later = files.scenario.init.apply(&files.truth[25]);
+    let pose = relais::files::pose_json(&later);
+    let json = serde_json::json!({"R": pose["R"], "t": pose["t"]});
+    std::fs::write(dir.join("align_25.json"), json.to_string()).unwrap();
+    let out = dir.join("out");
+    let bin = env!("CARGO_BIN_EXE_relais");
+    let run = |extra: &[&str]| {
+        let mut args = vec!["run", dir.to_str().unwrap(), "--out", out.to_str().unwrap()];
+        args.extend_from_slice(extra);
+        relais_test_support::run_with_stdin(bin, &args, b"")
+    };
+    let (code, _, stderr) = run(&["--user-reinit", "2.5=align_25.json"]);
+    assert_eq!(code, Some(0), "{stderr}");
+    let events = std::fs::read_to_string(out.join("events.csv")).unwrap();
+    let lines: Vec<&str> = events.lines().collect();
+    let k = lines
+        .iter()
+        .position(|l| l.contains("(5) user_request"))
+        .unwrap_or_else(|| panic!("no request in\n{events}"));
+    assert!(lines[k].starts_with("2.500,"), "{events}");
+    assert!(
+        lines[k + 1..]
+            .iter()
+            .any(|l| l.contains("(1) init_validated")),
+        "{events}"
+    );
+    for bad in ["2.5", "x=align_25.json", "2.5=missing.json"] {
+        let (code, _, stderr) = run(&["--user-reinit", bad]);
+        assert_ne!(code, Some(0), "{bad}");
+        assert!(
+            stderr.contains("user-reinit") || stderr.contains("missing.json"),
+            "{bad}: {stderr}"
+        );
+    }
+    let _ = std::fs::remove_dir_all(&dir);
+}
