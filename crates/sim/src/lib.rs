@@ -37,6 +37,7 @@ pub use scenario::{
 };
 pub use scene::{
     Building, Facade, FacadeSpec, Material, ModelPoint, Scene, TextureSpec, MAX_FACADES,
+    MAX_WALL_AREA_M2,
 };
 pub use sensors::{
     gps_stream, imu_stream, quat, Extrinsics, GpsConfig, GpsTrace, GyroBiasStep, ImuConfig,

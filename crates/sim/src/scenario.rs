@@ -393,6 +393,9 @@ impl Scenario {
     }
 }
 
+/// Largest GPS trace file, bytes.
+const MAX_TRACE_BYTES: u64 = 512 << 20;
+
 /// Largest image side a scenario may ask for, pixels (4096 × 4096 is 16.8 Mpixel).
 pub const MAX_SIDE_PX: u32 = 4096;
 
@@ -505,6 +508,13 @@ impl World {
         let trace = match &s.gps.trace {
             None => None,
             Some(path) => {
+                let meta = std::fs::metadata(path).map_err(|e| SimError::Io(path.into(), e))?;
+                if !meta.is_file() || meta.len() > MAX_TRACE_BYTES {
+                    return Err(SimError::Format(format!(
+                        "{path}: not a regular file of at most {} MiB",
+                        MAX_TRACE_BYTES >> 20
+                    )));
+                }
                 let text =
                     std::fs::read_to_string(path).map_err(|e| SimError::Io(path.into(), e))?;
                 Some(GpsTrace::parse(&text).map_err(|e| SimError::Format(format!("{path}: {e}")))?)

@@ -72,6 +72,10 @@ pub struct Building {
 /// Largest number of façades a building may have.
 pub const MAX_FACADES: usize = 32;
 
+/// Largest total wall area of a building, m² (its textures hold a byte per 2 cm texel,
+/// and twice that in floats while they are made: 20 000 m² is 50 million texels).
+pub const MAX_WALL_AREA_M2: f64 = 20_000.0;
+
 /// A vertical rectangular façade.
 #[derive(Debug, Clone)]
 pub struct Facade {
@@ -245,6 +249,16 @@ impl Scene {
             return Err(format!(
                 "building.facades: between 1 and {MAX_FACADES} façades, not {}",
                 building.facades.len()
+            ));
+        }
+        let area: f64 = building
+            .facades
+            .iter()
+            .map(|f| footprint(f.from, f.to).2 * f.height)
+            .sum();
+        if !(area <= MAX_WALL_AREA_M2) {
+            return Err(format!(
+                "building.facades: {area:.0} m² of walls, at most {MAX_WALL_AREA_M2:.0} m²"
             ));
         }
         let mut rng = Rng::new(seed, 2);

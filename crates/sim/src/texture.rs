@@ -316,6 +316,9 @@ fn plaster(u: f64, v: f64, tone: f64, seed: u64) -> f64 {
     tone + 25.0 + 22.0 * broad + 6.0 * grain
 }
 
+/// Largest photograph file, bytes.
+const MAX_PHOTO_BYTES: u64 = 256 << 20;
+
 /// Largest side of a photograph texture, texels.
 const MAX_PHOTO_SIDE: usize = 8192;
 
@@ -326,6 +329,14 @@ pub(crate) fn photo(
     width_m: f64,
     height_m: f64,
 ) -> Result<Texture, String> {
+    let meta = std::fs::metadata(path).map_err(|e| format!("{}: {e}", path.display()))?;
+    if !meta.is_file() || meta.len() > MAX_PHOTO_BYTES {
+        return Err(format!(
+            "{}: not a regular file of at most {} MiB",
+            path.display(),
+            MAX_PHOTO_BYTES >> 20
+        ));
+    }
     let img = relais_features::io::read_image_8bit(path)
         .map_err(|e| format!("{}: {e}", path.display()))?;
     let (pw, ph) = (img.width, img.height);
