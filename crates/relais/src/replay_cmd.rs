@@ -62,14 +62,20 @@ pub(crate) fn run_cmd(args: &ReplayArgs) -> ExitCode {
         let replay = run(files, &options)?;
         write_outputs(&replay, &args.out)?;
         let s = &replay.summary;
+        let assistance = if s.assistance_px.n == 0 {
+            "none".to_string()
+        } else {
+            format!(
+                "{:.1} px ({:.2} m)",
+                s.assistance_px.mean, s.assistance_m.mean
+            )
+        };
         eprintln!(
-            "relais replay: {} frames in {:.1} s; availability {:.1} %; registration error: vision {:.2} px, assistance {:.1} px ({:.2} m); {} transitions; report in {}",
+            "relais replay: {} frames in {:.1} s; availability {:.1} %; registration error: vision {:.2} px, assistance {assistance}; {} transitions; report in {}",
             s.frames,
             start.elapsed().as_secs_f64(),
             100.0 * s.availability,
             s.vision_px.mean,
-            s.assistance_px.mean,
-            s.assistance_m.mean,
             s.transitions.len(),
             args.out.join("report.md").display()
         );

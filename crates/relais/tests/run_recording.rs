@@ -225,3 +225,30 @@ fn a_user_request_for_a_new_initialisation_reaches_run() {
     }
     let _ = std::fs::remove_dir_all(&dir);
 }
+
+/// Without the MTi and the GPS, vision still comes back after the total occlusion (the
+/// locator over the reference frames), and the frames between are held poses, counted
+/// apart from the available ones.
+#[test]
+fn vision_comes_back_in_the_replay_without_sensors_and_held_poses_are_not_available() {
+    let mut files = replay::default_scenario().unwrap();
+    files.imu.clear();
+    files.gps.clear();
+    let options = ReplayOptions {
+        duration_s: Some(25.0),
+        ..ReplayOptions::default()
+    };
+    let r = replay::run(files, &options).unwrap();
+    let s = &r.summary;
+    let total = s
+        .recoveries
+        .iter()
+        .find(|e| e.event == "TotalOcclusion")
+        .expect("the total occlusion");
+    assert!(total.lost, "vision lost in the total occlusion");
+    let back = total.back_after_s.expect("vision back");
+    assert!(back <= 1.0, "vision back {back} s after the occlusion");
+    assert!(s.by_source[2] > 0, "held frames: {:?}", s.by_source);
+    assert!(s.availability < 1.0, "held poses counted as available");
+    assert_eq!(s.by_source[1], 0, "no assistance without sensors");
+}

@@ -140,7 +140,8 @@ pub struct Summary {
     pub frames: usize,
     /// First frame with a pose.
     pub first_pose: Option<usize>,
-    /// Share of frames from the first pose on that have a pose.
+    /// Share of frames from the first pose on that have a pose from vision or the
+    /// assistance (a held pose is not an available one).
     pub availability: f64,
     /// Frames by source: vision, assistance, hold.
     pub by_source: [usize; 3],
@@ -181,7 +182,7 @@ impl Summary {
         let with_pose = first_pose.map_or(0, |f| {
             records[f..]
                 .iter()
-                .filter(|r| r.output.pose.is_some())
+                .filter(|r| r.output.pose.is_some() && r.output.source != Source::Hold)
                 .count()
         });
         let availability =

@@ -284,7 +284,7 @@ fn summary_md(s: &Summary, r: &Replay) -> String {
     m += &stats_row("re-initialisation attempt (ms)", &s.reinit_ms, "ms");
     let _ = writeln!(
         m,
-        "\nFrames: {} (vision {}, assistance {}, hold {}); first pose at frame {:?}; availability after it {:.1} %; vision poses accepted with a registration error above 10 px: {}. Rendering the frames took {:.0} ms ({:.1} ms per frame, not part of the pipeline).",
+        "\nFrames: {} (vision {}, assistance {}, hold {}); first pose at frame {:?}; availability after it (held poses not counted) {:.1} %; vision poses accepted with a registration error above 10 px: {}. Rendering the frames took {:.0} ms ({:.1} ms per frame, not part of the pipeline).",
         s.frames, s.by_source[0], s.by_source[1], s.by_source[2], s.first_pose, 100.0 * s.availability, s.false_acceptances, r.render_ms, r.render_ms / s.frames.max(1) as f64
     );
     let _ = writeln!(
