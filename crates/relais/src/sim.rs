@@ -87,10 +87,14 @@ fn run_inner(command: &SimCommand) -> Result<(), String> {
                 s.resolve_paths(base);
             }
             let w = generate(&s, &a.dir).map_err(|e| e.to_string())?;
+            // The model's points: the window crosses and those found on the reference frame.
+            let points = std::fs::read(a.dir.join("model.json"))
+                .ok()
+                .and_then(|b| serde_json::from_slice::<relais_sim::Model>(&b).ok())
+                .map_or(w.scene.points.len(), |m| m.points.len());
             eprintln!(
-                "relais sim generate: {} frames, {} model points, written to {}",
+                "relais sim generate: {} frames, {points} model points, written to {}",
                 w.scenario.frame_count(),
-                w.scene.points.len(),
                 a.dir.display()
             );
             Ok(())
