@@ -19,6 +19,9 @@
 //!   shrinks as the path grows: the fit is redone as pairs arrive, up to
 //!   [`SelfCalibrationConfig::max_fixes`].
 //! - The GPS antenna is near the camera (the lever arm, centimetres, is ignored).
+//!
+//! Memory: the pairs (at most 1000), the last 64–128 vision positions and the fixes of
+//! the last second are kept in vectors that stop growing at those sizes.
 
 use nalgebra::{Rotation3, Vector2, Vector3};
 use relais_geodesy::GridToLocal;
@@ -27,6 +30,11 @@ use relais_handeye::{
     OrientationPair,
 };
 use relais_pose_oi::Pose;
+
+/// Vision positions kept for pairing with GPS fixes (at 10 fps, 6 s).
+const TRACK_KEPT: usize = 64;
+/// Most orientation pairs kept while R_CI is not found (at 10 fps, 100 s).
+const MAX_PAIRS: usize = 1000;
 
 /// What the localizer must estimate instead of being given.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
@@ -153,9 +161,17 @@ impl SelfCalibration {
         r_ig: Option<Rotation3<f64>>,
     ) -> Option<ImuCamera> {
         let c = pose.camera_centre();
+        // Fixes pair with the last second or so of vision: the track is kept short.
+        if self.track.len() >= 2 * TRACK_KEPT {
+            self.track.drain(..TRACK_KEPT);
+        }
         self.track.push((t, c.xy()));
         self.pair_fixes(t);
         let r_ig = r_ig.filter(|_| !self.imu_done)?;
+        // A device that never tilts enough never gives R_CI: the oldest pairs make room.
+        if self.pairs.len() >= MAX_PAIRS {
+            self.pairs.drain(..MAX_PAIRS / 2);
+        }
         self.pairs.push(OrientationPair {
             r_cw: pose.r_cw,
             r_ig,
@@ -225,7 +241,7 @@ impl SelfCalibration {
                 .track
                 .iter()
                 .rev()
-                .take(64)
+                .take(TRACK_KEPT)
                 .min_by(|a, b| (a.0 - tf).abs().total_cmp(&(b.0 - tf).abs()))
                 .filter(|(tv, _)| (tv - tf).abs() <= dt);
             match near {
