@@ -606,6 +606,26 @@ impl World {
         }
     }
 
+    /// The W point (and façade index) that pixel `px` of a view from `pose` sees, when it
+    /// lies at least [`DETECTED_MARGIN_M`] inside a façade's outline and is seen at less
+    /// than 75° of incidence (a grazing ray fixes the point badly); `None` otherwise.
+    pub fn facade_point(
+        &self,
+        pose: &Pose,
+        px: &nalgebra::Vector2<f64>,
+    ) -> Option<(Vector3<f64>, usize)> {
+        let n = self.camera().undistort(px).ok()?;
+        let (c, r_wc) = (pose.camera_centre(), pose.r_cw.inverse());
+        let d = r_wc * Vector3::new(n.x, n.y, 1.0);
+        let (t, k) = self.scene.hit(&c, &d)?;
+        let f = &self.scene.facades[k];
+        let p = c + d * t;
+        let uv = f.uv(&p);
+        let m = DETECTED_MARGIN_M;
+        let inside = uv.x > m && uv.x < f.width - m && uv.y > m && uv.y < f.height - m;
+        (inside && -f.normal.dot(&d.normalize()) > 0.26).then_some((p, k))
+    }
+
     /// Refined Harris corners of `image` (rendered from `pose`) that lie on a façade whose
     /// points are detected, at least [`DETECTED_MARGIN_M`] inside its outline (an outline
     /// corner's background changes with the viewpoint) and [`DETECTED_SPACING_PX`] apart,
@@ -627,7 +647,6 @@ impl World {
         let Ok(corners) = best_corners::<800>(&rview, None, 1e3) else {
             return Vec::new();
         };
-        let (c, r_wc) = (pose.camera_centre(), pose.r_cw.inverse());
         let mut kept: Vec<(nalgebra::Vector2<f64>, ModelPoint)> = Vec::new();
         let mut per_facade = vec![0usize; self.scene.facades.len()];
         for corner in corners.iter() {
@@ -643,25 +662,10 @@ impl World {
             {
                 continue;
             }
-            let Ok(n) = camera.undistort(&px) else {
+            let Some((p, k)) = self.facade_point(pose, &px) else {
                 continue;
             };
-            let d = r_wc * Vector3::new(n.x, n.y, 1.0);
-            let Some((t, k)) = self.scene.hit(&c, &d) else {
-                continue;
-            };
-            let f = &self.scene.facades[k];
-            let p = c + d * t;
-            let uv = f.uv(&p);
-            let m = DETECTED_MARGIN_M;
-            let inside = uv.x > m && uv.x < f.width - m && uv.y > m && uv.y < f.height - m;
-            // Grazing views give corners whose 3D position the ray fixes badly.
-            let incidence = -f.normal.dot(&d.normalize());
-            if !(f.detect_points
-                && inside
-                && incidence > 0.26
-                && per_facade[k] < DETECTED_PER_FACADE)
-            {
+            if !(self.scene.facades[k].detect_points && per_facade[k] < DETECTED_PER_FACADE) {
                 continue;
             }
             per_facade[k] += 1;

@@ -249,25 +249,11 @@ fn scenario_locator(files: &ScenarioFiles, world: &mut World) -> Result<Option<L
         world.render_pose(&pose, &clean, &mut image);
         let view = ImageView::new(&image, w, h, w).map_err(|e| e.to_string())?;
         let features = view_features(&view, &config.features).map_err(|e| e.to_string())?;
-        let (c, r_wc) = (pose.camera_centre(), pose.r_cw.inverse());
         for f in features {
             let px = nalgebra::Vector2::new(f64::from(f.px[0]), f64::from(f.px[1]));
-            let Ok(n) = camera.undistort(&px) else {
+            let Some((p, _)) = world.facade_point(&pose, &px) else {
                 continue;
             };
-            let d = r_wc * Vector3::new(n.x, n.y, 1.0);
-            let Some((t, i)) = world.scene.hit(&c, &d) else {
-                continue;
-            };
-            let facade = &world.scene.facades[i];
-            let p = c + d * t;
-            let uv = facade.uv(&p);
-            let m = relais_sim::DETECTED_MARGIN_M;
-            let inside =
-                uv.x > m && uv.x < facade.width - m && uv.y > m && uv.y < facade.height - m;
-            if !(inside && -facade.normal.dot(&d.normalize()) > 0.26) {
-                continue;
-            }
             model.features.push(ModelFeature {
                 point: model.points.len(),
                 descriptor: f.descriptor,
