@@ -7,13 +7,24 @@
 //! with the gyro its magnetic disturbances too; what remains is the gyro's drift since
 //! t₀ (the AHRS's, without rates).
 //!
-//! Position: a Kalman filter on W x, y with velocity and the GPS error as states,
-//! [x, y, vx, vy, bx, by]. Vision positions pin x, y (and so learn the GPS error b from
-//! the fixes while vision is valid); a fix measures x + b, at its own time
-//! (z = x − vx δ + b for a fix δ seconds old). Through a gap the filter coasts on its
-//! velocity while the GPS, corrected by the learned error, takes over as the
-//! uncertainty of the coast grows past that of the error's drift: a hand-over, not a
-//! switch. A fix whose innovation is beyond the gate (a multipath jump) is refused.
+//! Position: a Kalman filter on W x, y with velocity, the GPS error and the
+//! accelerometer's bias as states, [x, y, vx, vy, gx, gy, b_I (3)]. Vision positions pin
+//! x, y (and so learn the GPS error g from the fixes while vision is valid); a fix
+//! measures x + g, at its own time (z = x − vx δ + g for a fix δ seconds old).
+//!
+//! Between two filter times the motion is the accelerometer's when the IMU stream has
+//! one and R_CI is known ([`Coast::imu`]): a = [R_WI (f_I − b_I)]_xy, with f_I the
+//! specific force (sensor frame, m/s²), R_WI carried from the last vision pose by the
+//! gyro, and b_I the bias learned against vision. b_I also takes the gravity that a
+//! misestimated R_CI leaks into the horizontal: that leak is fixed in the sensor frame
+//! while the device's tilt changes little, whatever its heading. Without those
+//! samples (an IMU outage, no accelerometer), the motion is white acceleration on a
+//! constant velocity, its density learned while vision is valid.
+//!
+//! Through a gap the filter coasts on that motion while the GPS, corrected by the
+//! learned error, takes over as the uncertainty of the coast grows past that of the
+//! error's drift: a hand-over, not a switch. A fix whose innovation is beyond the gate (a
+//! multipath jump) is refused.
 //!
 //! Assumptions, and what happens when they fail:
 //! - The user walks: accelerations of a few tenths of m/s² ([`CoastConfig::accel_noise`]).
@@ -22,10 +33,15 @@
 //! - The GPS error drifts by about [`CoastConfig::gps_drift`] m/√s (a Gauss–Markov error
 //!   of a metre or two with a correlation time of tens of seconds). A faster drift is
 //!   followed late, a slower one early; either way the fixes still bound the error.
+//! - W's z axis is vertical (the model is levelled), so gravity has no horizontal part in
+//!   W. A model tilted by ε leaks g sin ε into the horizontal in W; b_I takes it only while
+//!   the heading stays as it was when it was learned.
+//! - The accelerometer's bias (with the R_CI leak) drifts by less than
+//!   [`CoastConfig::accel_bias_walk`] m/s²/√s.
 //! - The AHRS's relative rotation over a gap of seconds is good to a degree or so; a
 //!   gyro whose bias jumps during the gap turns the carried orientation with it.
 
-use nalgebra::{Matrix2, Matrix6, Rotation3, SMatrix, Vector2, Vector6};
+use nalgebra::{Matrix2, Rotation3, SMatrix, SVector, Vector2, Vector3};
 use relais_pose_oi::Pose;
 
 /// Settings of the coast filter.
@@ -47,6 +63,17 @@ pub struct CoastConfig {
     /// Largest speed, m/s (default 2.5): a fix that drags the velocity beyond it (a jump
     /// the gate let through as the coast's σ grew) is bounded to it.
     pub max_speed_m_s: f64,
+    /// White-noise density of the accelerometer-driven motion, m/s^(3/2) (default 0.05):
+    /// the accelerometer's noise and what the carried orientation gets wrong.
+    pub imu_accel_noise: f64,
+    /// σ of the accelerometer's bias before it is learned, per axis, m/s² (default 0.3:
+    /// a 1.7° error of R_CI's tilt).
+    pub accel_bias_sigma: f64,
+    /// Random-walk density of the accelerometer's bias, m/s²/√s (default 0.005).
+    pub accel_bias_walk: f64,
+    /// Longest interval between two IMU samples integrated as one step, s (default 0.05);
+    /// a longer one is a gap in the stream, crossed by the constant-velocity motion.
+    pub imu_max_gap_s: f64,
 }
 
 impl Default for CoastConfig {
@@ -59,6 +86,10 @@ impl Default for CoastConfig {
             gps_white_share: 0.3,
             gate_sigma: 4.0,
             max_speed_m_s: 2.5,
+            imu_accel_noise: 0.05,
+            accel_bias_sigma: 0.3,
+            accel_bias_walk: 0.005,
+            imu_max_gap_s: 0.05,
         }
     }
 }
@@ -67,9 +98,14 @@ impl Default for CoastConfig {
 #[derive(Debug, Clone)]
 pub struct Coast {
     config: CoastConfig,
-    x: Vector6<f64>,
-    p: Matrix6<f64>,
+    x: State,
+    p: Covariance,
     t: Option<f64>,
+    /// R_CI when the IMU is calibrated to the camera (the accelerometer is used then).
+    r_ci: Option<Rotation3<f64>>,
+    /// R_WI carried by the gyro from the last vision pose, its time, and R_WI at that
+    /// vision pose.
+    r_wi: Option<(f64, Rotation3<f64>, Rotation3<f64>)>,
     /// The last vision pose, its time, and the IMU orientation then.
     anchor: Option<(f64, Pose, Option<Rotation3<f64>>)>,
     /// Whether the GPS error has been learned from a fix while vision was valid.
@@ -81,6 +117,8 @@ pub struct Coast {
     /// last GPS error (t, error) the densities are learned from; when the filter started.
     snapshots: std::collections::VecDeque<(f64, Vector2<f64>, Vector2<f64>)>,
     started: Option<f64>,
+    /// The last time the motion was measured (a vision pose or an accelerometer step).
+    motion_seen: f64,
     last_gps_error: Option<(f64, Vector2<f64>)>,
 }
 
@@ -89,22 +127,42 @@ const LEARN_RATE: f64 = 0.1;
 /// The coast horizon the acceleration density is learned at, s (a typical gap).
 const COAST_HORIZON_S: f64 = 2.0;
 
-type H = SMatrix<f64, 2, 6>;
+/// Number of states: x, y, vx, vy, gx, gy, b_I.
+const N: usize = 9;
+type State = SVector<f64, N>;
+type Covariance = SMatrix<f64, N, N>;
+type H = SMatrix<f64, 2, N>;
+
+/// The rows of H that read the position (x, y) and, for a fix, the GPS error.
+fn position_rows(delta: f64, gps: bool) -> H {
+    let mut h = H::zeros();
+    for i in 0..2 {
+        h[(i, i)] = 1.0;
+        h[(i, i + 2)] = -delta;
+        if gps {
+            h[(i, i + 4)] = 1.0;
+        }
+    }
+    h
+}
 
 impl Coast {
     /// An empty filter (started by the first vision pose).
     pub fn new(config: CoastConfig) -> Coast {
         Coast {
             config,
-            x: Vector6::zeros(),
-            p: Matrix6::identity(),
+            x: State::zeros(),
+            p: Covariance::identity(),
             t: None,
+            r_ci: None,
+            r_wi: None,
             anchor: None,
             bias_known: false,
             q_accel: config.accel_noise.powi(2),
             q_drift: config.gps_drift.powi(2),
             snapshots: std::collections::VecDeque::with_capacity(8),
             started: None,
+            motion_seen: f64::NEG_INFINITY,
             last_gps_error: None,
         }
     }
@@ -115,6 +173,14 @@ impl Coast {
         (self.q_accel.sqrt(), self.q_drift.sqrt())
     }
 
+    /// The accelerometer's bias learned against vision (sensor frame, m/s²; with the
+    /// gravity a misestimated R_CI leaks), and its σ per axis.
+    pub fn accel_bias(&self) -> (Vector3<f64>, Vector3<f64>) {
+        let b = Vector3::new(self.x[6], self.x[7], self.x[8]);
+        let s = Vector3::new(self.p[(6, 6)], self.p[(7, 7)], self.p[(8, 8)]).map(f64::sqrt);
+        (b, s)
+    }
+
     /// Folds an observed density² into `q`, within [lo², hi²].
     fn learn(q: &mut f64, observed: f64, lo: f64, hi: f64) {
         if observed.is_finite() {
@@ -122,6 +188,33 @@ impl Coast {
         }
     }
 
+    /// The IMU-to-camera rotation R_CI once it is known (`None`: the accelerometer is not
+    /// used).
+    pub fn set_imu_camera(&mut self, r_ci: Option<Rotation3<f64>>) {
+        if r_ci.is_none() {
+            self.r_wi = None;
+        }
+        self.r_ci = r_ci;
+    }
+
+    /// The process noise of `dt` seconds of white acceleration of density² `q` on x, v,
+    /// and of the GPS error's and the bias's random walks.
+    fn process_noise(&self, dt: f64, q: f64) -> Covariance {
+        let mut qm = Covariance::zeros();
+        for i in 0..2 {
+            qm[(i, i)] = q * dt.powi(3) / 3.0;
+            qm[(i, i + 2)] = q * dt * dt / 2.0;
+            qm[(i + 2, i)] = q * dt * dt / 2.0;
+            qm[(i + 2, i + 2)] = q * dt;
+            qm[(i + 4, i + 4)] = self.q_drift * dt;
+        }
+        for i in 6..N {
+            qm[(i, i)] = self.config.accel_bias_walk.powi(2) * dt;
+        }
+        qm
+    }
+
+    /// Constant velocity from the filter's time to `t`.
     fn predict(&mut self, t: f64) {
         let Some(t0) = self.t else {
             return;
@@ -130,21 +223,76 @@ impl Coast {
         if !(dt > 0.0) {
             return;
         }
-        let mut f = Matrix6::identity();
+        let mut f = Covariance::identity();
         f[(0, 2)] = dt;
         f[(1, 3)] = dt;
-        let q = self.q_accel;
-        let mut qm = Matrix6::zeros();
-        for i in 0..2 {
-            qm[(i, i)] = q * dt.powi(3) / 3.0;
-            qm[(i, i + 2)] = q * dt * dt / 2.0;
-            qm[(i + 2, i)] = q * dt * dt / 2.0;
-            qm[(i + 2, i + 2)] = q * dt;
-            qm[(i + 4, i + 4)] = self.q_drift * dt;
-        }
+        // The density is learned at a COAST_HORIZON_S horizon; a walk's acceleration is
+        // smooth (nearly constant over seconds), so the error of a constant velocity grows
+        // as a T²/2, i.e. a white density growing as T: q(T) = q(T₀) T / T₀.
+        let horizon = (t - self.motion_seen) / COAST_HORIZON_S;
+        let qm = self.process_noise(dt, self.q_accel * horizon.max(1.0));
         self.x = f * self.x;
         self.p = f * self.p * f.transpose() + qm;
         self.t = Some(t);
+    }
+
+    /// One IMU sample at `t`: the rate of turn ω (sensor frame, rad/s, bias removed) and
+    /// the specific force f (sensor frame, m/s²), each the mean over the interval ending
+    /// at `t`. Moves the filter to `t` with the accelerometer's motion when R_CI is known
+    /// and the orientation has been carried from a vision pose without a gap; otherwise
+    /// it waits for the next vision pose.
+    pub fn imu(&mut self, t: f64, omega: &Vector3<f64>, force: &Vector3<f64>) {
+        let (Some(t0), Some((tr, r_wi, r_wi0))) = (self.t, self.r_wi) else {
+            return;
+        };
+        if !omega.iter().chain(force.iter()).all(|v| v.is_finite()) {
+            return;
+        }
+        let dt = t - tr;
+        if !(dt > 0.0) {
+            return;
+        }
+        if dt > self.config.imu_max_gap_s {
+            self.r_wi = None;
+            return;
+        }
+        // R_WI(t) = R_WI(t − dt) exp([ω] dt).
+        let r_wi = r_wi * Rotation3::from_scaled_axis(omega * dt);
+        self.r_wi = Some((t, r_wi, r_wi0));
+        let step = t - t0;
+        if !(step > 0.0) {
+            return;
+        }
+        // The filter may be a little behind the stream (a vision update came between two
+        // samples): the step runs from the filter's time.
+        // The bias is applied with R_WI at the last vision pose: what it mostly holds is
+        // the gravity a misestimated R_CI leaks, which is fixed in the sensor frame while
+        // vision sets R_WI = R_WC R_CI, but fixed in W once the gyro carries R_WI (the
+        // error of R_WI is then the one it had at that pose). A sensor's own bias would
+        // turn with the device; over a gap of seconds it is the smaller part.
+        let m = r_wi.matrix().fixed_rows::<2>(0).into_owned();
+        let m0 = r_wi0.matrix().fixed_rows::<2>(0).into_owned();
+        let b = Vector3::new(self.x[6], self.x[7], self.x[8]);
+        let a = m * force - m0 * b;
+        let mut f = Covariance::identity();
+        for i in 0..2 {
+            f[(i, i + 2)] = step;
+            for j in 0..3 {
+                f[(i, 6 + j)] = -0.5 * step * step * m0[(i, j)];
+                f[(i + 2, 6 + j)] = -step * m0[(i, j)];
+            }
+        }
+        let qm = self.process_noise(step, self.config.imu_accel_noise.powi(2));
+        let v = Vector2::new(self.x[2], self.x[3]);
+        let pos = Vector2::new(self.x[0], self.x[1]) + v * step + a * (0.5 * step * step);
+        let vel = v + a * step;
+        self.x[0] = pos.x;
+        self.x[1] = pos.y;
+        self.x[2] = vel.x;
+        self.x[3] = vel.y;
+        self.p = f * self.p * f.transpose() + qm;
+        self.t = Some(t);
+        self.motion_seen = t;
     }
 
     fn update(&mut self, h: &H, z: Vector2<f64>, r: Matrix2<f64>, gate: bool) -> bool {
@@ -159,7 +307,7 @@ impl Coast {
         let k = self.p * h.transpose() * si;
         self.x += k * y;
         // Joseph form: stays symmetric positive through many updates.
-        let ikh = Matrix6::identity() - k * h;
+        let ikh = Covariance::identity() - k * h;
         self.p = ikh * self.p * ikh.transpose() + k * r * k.transpose();
         let speed = self.x[2].hypot(self.x[3]);
         if speed > self.config.max_speed_m_s {
@@ -178,13 +326,18 @@ impl Coast {
         }
         let s2 = self.config.vision_sigma_m.powi(2);
         if self.t.is_none() {
-            self.x = Vector6::new(c.x, c.y, 0.0, 0.0, 0.0, 0.0);
-            self.p = Matrix6::from_diagonal(&Vector6::new(s2, s2, 1.0, 1.0, 25.0, 25.0));
+            self.x = State::zeros();
+            self.x[0] = c.x;
+            self.x[1] = c.y;
+            let b2 = self.config.accel_bias_sigma.powi(2);
+            self.p = Covariance::from_diagonal(&State::from_column_slice(&[
+                s2, s2, 1.0, 1.0, 25.0, 25.0, b2, b2, b2,
+            ]));
             self.t = Some(t);
             self.started = Some(t);
         } else {
             self.predict(t);
-            let h = H::new(1.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 1.0, 0.0, 0.0, 0.0, 0.0);
+            let h = position_rows(0.0, false);
             // Vision is the reference: never gated here (the supervisor validated it).
             self.update(&h, c.xy(), Matrix2::identity() * s2, false);
             // The walk's acceleration, at the horizon of a gap: where a coast started
@@ -219,6 +372,12 @@ impl Coast {
             }
         }
         self.anchor = Some((t, *pose, r_ig));
+        self.motion_seen = t;
+        // R_WI = R_WC R_CI.
+        self.r_wi = self.r_ci.map(|r_ci| {
+            let r_wi = pose.r_cw.inverse() * r_ci;
+            (t, r_wi, r_wi)
+        });
     }
 
     /// A GPS fix of time `t_fix` (W x, y; receiver covariance if any), used at `now`.
@@ -236,9 +395,7 @@ impl Coast {
         }
         self.predict(now);
         let delta = (self.t.unwrap_or(now) - t_fix).max(0.0);
-        let h = H::new(
-            1.0, 0.0, -delta, 0.0, 1.0, 0.0, 0.0, 1.0, 0.0, -delta, 0.0, 1.0,
-        );
+        let h = position_rows(delta, true);
         let receiver = cov.map_or(0.0, |c| c[(0, 0)].max(c[(1, 1)]).max(0.0).sqrt());
         let sigma = self
             .config
@@ -275,13 +432,13 @@ impl Coast {
 
     /// The carried pose at `t` (`None` before the first vision pose): the last vision
     /// pose turned by `turn`, the camera's rotation since it (R_CW(t) R_CW(t₀)ᵀ; `None`:
-    /// held); and σ of its position, m.
-    pub fn pose(&mut self, t: f64, turn: Option<Rotation3<f64>>) -> Option<(Pose, f64)> {
+    /// held); and the covariance of its camera centre's x, y (W, m²).
+    pub fn pose(&mut self, t: f64, turn: Option<Rotation3<f64>>) -> Option<(Pose, Matrix2<f64>)> {
         let (_, anchor, _) = self.anchor?;
         self.predict(t);
         let r_cw = turn.map_or(anchor.r_cw, |turn| turn * anchor.r_cw);
         let c = nalgebra::Vector3::new(self.x[0], self.x[1], anchor.camera_centre().z);
-        let sigma = (self.p[(0, 0)].max(self.p[(1, 1)])).sqrt();
-        Some((Pose::new(r_cw, -(r_cw * c)), sigma))
+        let cov = self.p.fixed_view::<2, 2>(0, 0).into_owned();
+        Some((Pose::new(r_cw, -(r_cw * c)), cov))
     }
 }

@@ -23,8 +23,10 @@ mod vision;
 
 pub use config::{Calibration, Fallback, ModelPoint, Settings};
 pub use ekf::{Ekf, EkfConfig};
-pub use pipeline::{FrameRecord, Localizer, LocalizerError, Relocation, Timings, VisionModel};
+pub use pipeline::{
+    FrameRecord, Localizer, LocalizerError, Relocation, Timings, Uncertainty, VisionModel,
+};
 pub use relais_geodesy::GridToLocal;
 pub use self_calibration::{Found, SelfCalibrationConfig, Unknowns};
-pub use sensors::{gps_fixes, ImuTrack, WorldFix};
+pub use sensors::{gps_fixes, ImuTrack, InertialSample, WorldFix};
 pub use vision::{ModelSupport, Tracked, Vision, SUPPORT_PX};

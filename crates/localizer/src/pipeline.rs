@@ -138,8 +138,33 @@ pub struct FrameRecord {
     /// The user's request for a new initialisation made before this frame
     /// ([`Localizer::user_reinit`]).
     pub user_request: Option<TransitionRecord>,
+    /// How sure the output pose is (`None` without a pose, for a held one, and for the
+    /// thesis's assistance).
+    pub uncertainty: Option<Uncertainty>,
     /// Stage timings.
     pub timings: Timings,
+}
+
+/// How sure an output pose is: first-order, for errors that are independent between the
+/// pose's measurements (see [`relais_pose_oi::pose_covariance`] and [`crate::coast`]).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Uncertainty {
+    /// Covariance of the camera centre, W, m².
+    pub centre_w: nalgebra::Matrix3<f64>,
+    /// σ of the orientation about its least certain axis, degrees; `None` when the
+    /// orientation is the last vision one held without a measured rotation since.
+    pub rotation_sigma_deg: Option<f64>,
+}
+
+impl Uncertainty {
+    /// The normalised estimation error squared of a camera centre `error` (W, m):
+    /// eᵀ Σ⁻¹ e, χ² with 3 degrees of freedom when the covariance is right; `None` for a
+    /// singular covariance.
+    pub fn nees(&self, error: &Vector3<f64>) -> Option<f64> {
+        let inv = self.centre_w.try_inverse()?;
+        let v = (error.transpose() * inv * error)[(0, 0)];
+        v.is_finite().then_some(v)
+    }
 }
 
 impl FrameRecord {
@@ -176,12 +201,22 @@ pub struct Localizer {
     /// vision pose it is next learned from (time, R_CW).
     gyro_bias: Vector3<f64>,
     bias_anchor: Option<(f64, Rotation3<f64>)>,
+    /// The time up to which the IMU's inertial samples were given to the coast.
+    inertial_fed: f64,
+    /// The covariance of the last vision pose (the coast's anchor).
+    anchor_covariance: Option<relais_pose_oi::PoseCovariance>,
+    /// Mean square of the gyro bias's observed error after correction, (rad/s)².
+    gyro_residual2: f64,
 }
 
 /// Smallest and largest span over which the gyro bias is compared with vision, s.
 const BIAS_SPAN_S: (f64, f64) = (1.0, 3.0);
 /// Weight of a new comparison in the learned gyro bias.
 const BIAS_RATE: f64 = 0.2;
+/// σ of the camera's height without a vision covariance, m.
+const DEFAULT_HEIGHT_SIGMA_M: f64 = 0.1;
+/// The gyro bias's error assumed before it is compared with vision, rad/s (0.5°/s).
+const INITIAL_GYRO_RESIDUAL: f64 = 0.0087;
 
 fn ms(since: Instant) -> f64 {
     since.elapsed().as_secs_f64() * 1e3
@@ -254,6 +289,9 @@ impl Localizer {
             },
             gyro_bias: Vector3::zeros(),
             bias_anchor: None,
+            inertial_fed: f64::NEG_INFINITY,
+            anchor_covariance: None,
+            gyro_residual2: INITIAL_GYRO_RESIDUAL.powi(2),
         })
     }
 
@@ -319,6 +357,22 @@ impl Localizer {
         }
     }
 
+    /// The IMU's inertial samples up to `t` into the coast, once R_CI is known.
+    fn feed_inertial(&mut self, t: f64) {
+        let from = self.inertial_fed;
+        self.inertial_fed = t;
+        let Some(c) = &mut self.coast else {
+            return;
+        };
+        let calibrated = self.fsm.imu_calibrated();
+        c.set_imu_camera(calibrated.then_some(self.calibration.r_ci));
+        if calibrated {
+            for s in self.imu.inertial_between(from, t) {
+                c.imu(s.t, &(s.omega - self.gyro_bias), &s.force);
+            }
+        }
+    }
+
     /// Calibration in the loop after a valid vision pose.
     fn calibrate(&mut self, t: f64, pose: &Pose, r_ig: Option<Rotation3<f64>>) {
         let Some(c) = &mut self.self_cal else {
@@ -376,6 +430,7 @@ impl Localizer {
         if let Some(r) = r_ig {
             self.fsm.imu(t, r);
         }
+        self.feed_inertial(t);
         self.feed_gps(t);
         timings.sensors_ms = ms(start);
 
@@ -456,9 +511,11 @@ impl Localizer {
         timings.fsm_ms = ms(s);
 
         let mut output = output;
+        let mut uncertainty = None;
         if output.source == Source::Assistance {
-            if let Some((p, _)) = self.coast_pose(t, r_ig) {
+            if let Some((p, cov, turned)) = self.coast_pose(t, r_ig) {
                 output.pose = Some(p);
+                uncertainty = Some(self.coast_uncertainty(t, &cov, turned));
             }
         }
         if output.source != Source::Vision {
@@ -466,6 +523,11 @@ impl Localizer {
         }
         if output.source == Source::Vision {
             if let Some(p) = output.pose {
+                self.anchor_covariance = self.vision.pose_covariance(&p);
+                uncertainty = self.anchor_covariance.map(|c| Uncertainty {
+                    centre_w: c.centre_w,
+                    rotation_sigma_deg: Some(c.rotation_sigma_deg()),
+                });
                 self.calibrate(t, &p, r_ig);
                 self.learn_gyro_bias(t, &p);
                 if let Some(c) = &mut self.coast {
@@ -520,13 +582,18 @@ impl Localizer {
             reinit_attempted,
             relocation,
             user_request: self.user_request.take(),
+            uncertainty,
             timings,
         }
     }
 
     /// The coast pose at `t` and its position σ (m), when the fallback is the coast and
     /// vision has been valid once.
-    fn coast_pose(&mut self, t: f64, r_ig: Option<Rotation3<f64>>) -> Option<(Pose, f64)> {
+    fn coast_pose(
+        &mut self,
+        t: f64,
+        r_ig: Option<Rotation3<f64>>,
+    ) -> Option<(Pose, Matrix2<f64>, bool)> {
         let (t0, _, r_ig0) = self.coast.as_ref()?.anchor()?;
         let turn = self.fsm.imu_calibrated().then_some(()).and_then(|()| {
             let d_i = self
@@ -536,7 +603,31 @@ impl Localizer {
             let r_ci = self.calibration.r_ci;
             Some(r_ci * d_i * r_ci.inverse())
         });
-        self.coast.as_mut()?.pose(t, turn)
+        let turned = turn.is_some();
+        let (pose, cov) = self.coast.as_mut()?.pose(t, turn)?;
+        Some((pose, cov, turned))
+    }
+
+    /// The coast pose's uncertainty at `t`: x, y from the filter (`xy`), z and the
+    /// orientation from the last vision pose's covariance, the orientation growing by the
+    /// gyro bias's residual since (`turned`: the rotation was measured).
+    fn coast_uncertainty(&self, t: f64, xy: &Matrix2<f64>, turned: bool) -> Uncertainty {
+        let mut centre_w = nalgebra::Matrix3::zeros();
+        centre_w.fixed_view_mut::<2, 2>(0, 0).copy_from(xy);
+        let anchor = self.anchor_covariance;
+        centre_w[(2, 2)] = anchor.map_or(DEFAULT_HEIGHT_SIGMA_M.powi(2), |c| c.centre_w[(2, 2)]);
+        let dt = self
+            .coast
+            .as_ref()
+            .and_then(Coast::anchor)
+            .map_or(0.0, |(t0, _, _)| (t - t0).max(0.0));
+        let r0 = anchor.map_or(0.0, |c| c.rotation_sigma_deg().to_radians().powi(2));
+        let rotation_sigma_deg =
+            turned.then(|| (r0 + self.gyro_residual2 * dt * dt).sqrt().to_degrees());
+        Uncertainty {
+            centre_w,
+            rotation_sigma_deg,
+        }
     }
 
     /// The gyro's bias from the rotation vision measured since the last comparison (at
@@ -564,6 +655,9 @@ impl Localizer {
             let err = (vision * gyro.inverse()).scaled_axis() / dt;
             if err.iter().all(|v| v.is_finite()) {
                 self.gyro_bias += err * BIAS_RATE;
+                // What is left of the error after the correction, per axis.
+                let left = err.norm_squared() * (1.0 - BIAS_RATE).powi(2) / 3.0;
+                self.gyro_residual2 = 0.8 * self.gyro_residual2 + 0.2 * left;
             }
         }
     }
@@ -580,7 +674,7 @@ impl Localizer {
         timings: &mut Timings,
     ) -> Option<VisionResult> {
         let thesis = self.fsm.assistance_pose(t)?;
-        let coast = self.coast_pose(t, r_ig).map(|(p, _)| p);
+        let coast = self.coast_pose(t, r_ig).map(|(p, _, _)| p);
         let s = Instant::now();
         let mut r = self.vision.reinit(image, coast.as_ref().unwrap_or(&thesis));
         if r.pose.is_none() && coast.is_some() {

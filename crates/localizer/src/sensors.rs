@@ -6,12 +6,26 @@ use relais_geodesy::{Geodetic, GridToLocal, LambertProjection};
 use relais_mti::{Decoder, ImuSample, Message};
 use relais_nmea::{decode, FixAssembler, Framed, Framer};
 
+/// One sample of the MTi's inertial sensors (sensor frame I).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct InertialSample {
+    /// Time (scenario clock), s.
+    pub t: f64,
+    /// Rate of turn, rad/s.
+    pub omega: Vector3<f64>,
+    /// Specific force (acceleration minus gravity, so +g up at rest), m/s².
+    pub force: Vector3<f64>,
+}
+
 /// The IMU orientations of a stream, by time.
 #[derive(Debug, Clone, Default)]
 pub struct ImuTrack {
     samples: Vec<(f64, UnitQuaternion<f64>)>,
     /// Rate of turn (sensor frame, rad/s) by time, from the frames that carry it.
     rates: Vec<(f64, Vector3<f64>)>,
+    /// Rate of turn (rad/s) and specific force (m/s²), sensor frame, by time, from the
+    /// frames that carry both.
+    inertial: Vec<InertialSample>,
     /// Frames that were not valid measurements.
     pub rejected: usize,
 }
@@ -33,8 +47,16 @@ impl ImuTrack {
                 track.rejected += 1;
                 return;
             };
-            if let Some(w) = s.rate_of_turn.filter(|w| w.iter().all(|v| v.is_finite())) {
+            let finite = |w: &Vector3<f64>| w.iter().all(|v| v.is_finite());
+            if let Some(w) = s.rate_of_turn.filter(finite) {
                 track.rates.push((t, w));
+                if let Some(f) = s.acceleration.filter(finite) {
+                    track.inertial.push(InertialSample {
+                        t,
+                        omega: w,
+                        force: f,
+                    });
+                }
             }
             match s.orientation {
                 Some(o) => track.samples.push((t, o.r_ig)),
@@ -45,7 +67,15 @@ impl ImuTrack {
         d.finish(&mut push);
         track.samples.sort_by(|a, b| a.0.total_cmp(&b.0));
         track.rates.sort_by(|a, b| a.0.total_cmp(&b.0));
+        track.inertial.sort_by(|a, b| a.t.total_cmp(&b.t));
         track
+    }
+
+    /// The inertial samples of time in (`t0`, `t1`], by time.
+    pub fn inertial_between(&self, t0: f64, t1: f64) -> &[InertialSample] {
+        let i0 = self.inertial.partition_point(|s| s.t <= t0);
+        let i1 = self.inertial.partition_point(|s| s.t <= t1).max(i0);
+        &self.inertial[i0..i1]
     }
 
     /// The rotation the gyro measured from `t0` to `t1`, as R_IG(t1) R_IG(t0)ᵀ (the MTi's

@@ -13,7 +13,7 @@ use relais_features::{
     ImageView, IntegralImage, MatchConfig, RefineConfig, Zone,
 };
 use relais_klt::{track, KltConfig, PyramidBuffer, Status, Track};
-use relais_pose_oi::{solve_robust, Pose, RobustConfig};
+use relais_pose_oi::{pose_covariance, solve_robust, Pose, PoseCovariance, RobustConfig};
 use relais_ransac::SplitMix64;
 use relais_supply_fsm::VisionResult;
 
@@ -49,6 +49,9 @@ const MARGIN: f64 = 12.0;
 const NEAR_M: f64 = 0.05;
 /// SURF keypoints kept per zone at re-initialisation.
 const ZONE_KEYPOINTS: usize = 24;
+/// Smallest pixel σ a pose's covariance is computed with, px: a tracker's corners are not
+/// better than this whatever the residuals of one frame say.
+const MIN_PIXEL_SIGMA_PX: f64 = 0.1;
 
 /// The vision subsystem with its buffers (allocated once).
 #[derive(Debug)]
@@ -215,6 +218,36 @@ impl Vision {
             },
             _ => none,
         }
+    }
+
+    /// The covariance of `pose` from the tracked points it fits within the RANSAC
+    /// threshold, for independent pixel errors of their residuals' σ (Σ r² / (2n − 6), at
+    /// least 0.1 px: a tracker's corners are not better). `None` with fewer than 6 such points.
+    pub fn pose_covariance(&self, pose: &Pose) -> Option<PoseCovariance> {
+        let threshold = self.settings.ransac_threshold_px;
+        let mut pts = Vec::with_capacity(self.tracked.len());
+        let mut px = Vec::with_capacity(self.tracked.len());
+        let mut sum2 = 0.0;
+        for t in &self.tracked {
+            let p = self.model[t.model].p_w;
+            let seen = Vector2::new(f64::from(t.px[0]), f64::from(t.px[1]));
+            let Ok(projected) = self.camera.project(&pose.transform(&p)) else {
+                continue;
+            };
+            let r2 = (projected - seen).norm_squared();
+            if r2 <= threshold * threshold {
+                sum2 += r2;
+                pts.push(p);
+                px.push(seen);
+            }
+        }
+        if pts.len() < 6 {
+            return None;
+        }
+        let sigma = (sum2 / (2 * pts.len() - 6) as f64)
+            .sqrt()
+            .max(MIN_PIXEL_SIGMA_PX);
+        pose_covariance(&self.camera, pose, &pts, &px, None, sigma).ok()
     }
 
     /// Harris corner near (x, y) within `radius`, refined by gradient orthogonality.

@@ -90,3 +90,90 @@ fn the_gyro_integrates_to_the_simulated_rotation() {
         "past the stream"
     );
 }
+
+/// A walk on a circle of 5 m at 1 m/s (0.2 m/s² towards the centre) whose camera turns
+/// with the walk, seen by vision at 10 Hz until `seen` (positions ±3.5 cm uniform),
+/// with 100 Hz IMU samples (specific force ±0.05 m/s² uniform per axis, R_CI the
+/// identity; the coast is told `r_ci_used`) and no GPS; the coast's position errors
+/// after `seen`.
+fn circle(
+    coast: &mut Coast,
+    seen: f64,
+    until: f64,
+    imu: bool,
+    r_ci_used: Rotation3<f64>,
+) -> Vec<f64> {
+    let (r, w) = (5.0, 0.2);
+    let truth = |t: f64| Vector3::new(r * (w * t).cos(), r * (w * t).sin(), 1.6);
+    let accel = |t: f64| -w * w * Vector3::new(r * (w * t).cos(), r * (w * t).sin(), 0.0);
+    let base = Rotation3::from_matrix_unchecked(nalgebra::Matrix3::new(
+        1.0, 0.0, 0.0, 0.0, 0.0, -1.0, 0.0, 1.0, 0.0,
+    ));
+    // R_CW(t) = R_CW0 Rz(−ψ): the camera's heading turns with the walk. R_WI = R_WC.
+    let r_cw = |t: f64| base * Rotation3::from_axis_angle(&Vector3::z_axis(), -w * t);
+    let r_wi = |t: f64| r_cw(t).inverse();
+    coast.set_imu_camera(Some(r_ci_used));
+    let mut errors = Vec::new();
+    let mut state = 0x2545_f491_4f6c_dd1d_u64;
+    let mut noise = move |amplitude: f64| {
+        state ^= state << 13;
+        state ^= state >> 7;
+        state ^= state << 17;
+        amplitude * (2.0 * (state >> 11) as f64 / (1u64 << 53) as f64 - 1.0)
+    };
+    let dt = 0.01;
+    for k in 0..=((until / dt).round() as u32) {
+        let t = f64::from(k) * dt;
+        if imu && k > 0 {
+            let omega = (r_wi(t - dt).inverse() * r_wi(t)).scaled_axis() / dt;
+            let g = Vector3::new(0.0, 0.0, 9.81);
+            let force = r_wi(t).inverse() * (accel(t - dt / 2.0) + g)
+                + Vector3::new(noise(0.05), noise(0.05), noise(0.05));
+            coast.imu(t, &omega, &force);
+        }
+        if k % 10 != 0 {
+            continue;
+        }
+        let c = truth(t);
+        if t < seen {
+            let seen_at = c + Vector3::new(noise(0.035), noise(0.035), 0.0);
+            coast.vision(t, &Pose::new(r_cw(t), -(r_cw(t) * seen_at)), None);
+        } else if let Some((p, _)) = coast.pose(t, None) {
+            errors.push((p.camera_centre() - c).norm());
+        }
+    }
+    errors
+}
+
+#[test]
+fn the_accelerometer_carries_a_curving_walk_through_a_gap() {
+    let worst = |e: Vec<f64>| e.into_iter().fold(0.0, f64::max);
+    let inertial = worst(circle(
+        &mut Coast::new(CoastConfig::default()),
+        20.0,
+        26.0,
+        true,
+        Rotation3::identity(),
+    ));
+    let blind = worst(circle(
+        &mut Coast::new(CoastConfig::default()),
+        20.0,
+        26.0,
+        false,
+        Rotation3::identity(),
+    ));
+    // Constant velocity through 6 s of a 0.2 m/s² turn is 3.6 m off by the end.
+    assert!(blind > 2.0, "without the IMU: {blind} m");
+    assert!(inertial < 0.3, "with the accelerometer: {inertial} m");
+    // R_CI 1° off leaks 0.17 m/s² of gravity; the bias learned against vision takes it.
+    let tilted = Rotation3::from_axis_angle(&Vector3::x_axis(), 1f64.to_radians());
+    let leak = worst(circle(
+        &mut Coast::new(CoastConfig::default()),
+        20.0,
+        26.0,
+        true,
+        tilted,
+    ));
+    assert!(leak < 0.4, "with R_CI 1° off: {leak} m");
+    eprintln!("coast worst over 6 s: blind {blind:.2} m, accelerometer {inertial:.3} m, R_CI 1° off {leak:.3} m");
+}

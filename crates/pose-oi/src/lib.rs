@@ -9,6 +9,7 @@
 
 mod absolute_orientation;
 mod compare;
+mod covariance;
 mod error;
 mod homography_init;
 mod oi;
@@ -20,6 +21,7 @@ mod refine;
 mod robust;
 
 pub use compare::{pose_trace, poses_agree, reprojection_stats, rotation_angle, ReprojectionStats};
+pub use covariance::{pose_covariance, PoseCovariance};
 pub use error::PoseError;
 pub use oi::{solve_oi, solve_pose, Init, OiConfig, OiSolution, MAX_STARTS};
 pub use p3p::{p3p, p3p_disambiguated, P3pSolutions};

@@ -503,7 +503,7 @@ pub fn write_outputs(rec: &Recording, run: &Run, out: &Path) -> Result<(), Strin
     use std::fmt::Write as _;
     std::fs::create_dir_all(out).map_err(|e| format!("cannot create {}: {e}", out.display()))?;
     let mut traj = String::from(
-        "t,x,y,z,qw,qx,qy,qz,source,state,vision_points,registration_px,position_m,vision\n",
+        "t,x,y,z,qw,qx,qy,qz,source,state,vision_points,registration_px,position_m,vision,sigma_x_m,sigma_y_m,sigma_z_m,sigma_rot_deg\n",
     );
     let (mut est, mut truth_tum) = (String::new(), String::new());
     let mut timings = String::from(crate::replay::TIMINGS_HEADER);
@@ -529,20 +529,21 @@ pub fn write_outputs(rec: &Recording, run: &Run, out: &Path) -> Result<(), Strin
                 }
                 let _ = writeln!(
                     traj,
-                    "{t:.3},{},{},{},{},{},{},\"{}\"",
+                    "{t:.3},{},{},{},{},{},{},\"{}\",{}",
                     crate::replay::pose_cells(&p),
                     o.source.name(),
                     o.state.name(),
                     r.vision_points,
                     cell(reg),
                     cell(pos),
-                    vision_note(r)
+                    vision_note(r),
+                    crate::replay::sigma_cells(r.uncertainty.as_ref())
                 );
             }
             None => {
                 let _ = writeln!(
                     traj,
-                    "{t:.3},,,,,,,,{},{},{},,,\"{}\"",
+                    "{t:.3},,,,,,,,{},{},{},,,\"{}\",,,,",
                     o.source.name(),
                     o.state.name(),
                     r.vision_points,

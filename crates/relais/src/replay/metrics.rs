@@ -25,6 +25,9 @@ pub struct FrameMetrics {
     pub ekf_px: f64,
     /// Position error of the baseline, m.
     pub ekf_m: f64,
+    /// Normalised estimation error squared of the output's camera centre against its
+    /// reported covariance (χ², 3 degrees of freedom, when the covariance is honest).
+    pub nees: f64,
 }
 
 fn registration(
@@ -79,6 +82,12 @@ impl FrameMetrics {
             assistance_m: position(truth, rec.output.assistance.as_ref()),
             ekf_px: registration(camera, points, truth, rec.ekf_pose.as_ref()),
             ekf_m: position(truth, rec.ekf_pose.as_ref()),
+            nees: match (out, rec.uncertainty) {
+                (Some(p), Some(u)) => u
+                    .nees(&(p.camera_centre() - truth.camera_centre()))
+                    .unwrap_or(f64::NAN),
+                _ => f64::NAN,
+            },
         }
     }
 }
@@ -115,6 +124,57 @@ impl Stats {
             mean: v.iter().sum::<f64>() / n as f64,
             p95: v[((n as f64 * 0.95) as usize).min(n - 1)],
             max: v[n - 1],
+        }
+    }
+}
+
+/// A vision pose further than this from the truth (registration error, px) is a false
+/// acceptance.
+pub(crate) const FALSE_ACCEPTANCE_PX: f64 = 5.0;
+
+/// The normalised estimation error squared of the camera centre over a set of frames
+/// (χ² with 3 degrees of freedom per frame when the reported covariance is honest).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Nees {
+    /// Frames with a pose and a covariance.
+    pub n: usize,
+    /// Mean NEES (3 when honest).
+    pub mean: f64,
+    /// Two-sided 95 % bounds of the mean of n independent χ²₃ values.
+    pub bounds: (f64, f64),
+    /// Share of frames with NEES within χ²₃'s 95 % quantile (7.81; 0.95 when honest).
+    pub within_95: f64,
+}
+
+/// The `p` quantile of χ² with `k` degrees of freedom (Wilson–Hilferty; within 1 % for
+/// k ≥ 3 at the 2.5 % and 97.5 % points).
+fn chi2_quantile(k: f64, z: f64) -> f64 {
+    let a = 2.0 / (9.0 * k);
+    k * (1.0 - a + z * a.sqrt()).powi(3)
+}
+
+impl Nees {
+    /// The NEES statistics of `values` (non-finite ones skipped).
+    pub fn of(values: impl Iterator<Item = f64>) -> Nees {
+        let v: Vec<f64> = values.filter(|x| x.is_finite()).collect();
+        let n = v.len();
+        if n == 0 {
+            return Nees {
+                n,
+                mean: f64::NAN,
+                bounds: (f64::NAN, f64::NAN),
+                within_95: f64::NAN,
+            };
+        }
+        let k = 3.0 * n as f64;
+        Nees {
+            n,
+            mean: v.iter().sum::<f64>() / n as f64,
+            bounds: (
+                chi2_quantile(k, -1.96) / n as f64,
+                chi2_quantile(k, 1.96) / n as f64,
+            ),
+            within_95: v.iter().filter(|x| **x <= 7.815).count() as f64 / n as f64,
         }
     }
 }
@@ -159,8 +219,11 @@ pub struct Summary {
     pub ekf_m: Stats,
     /// Registration error of the output over all frames, px.
     pub output_px: Stats,
-    /// Vision frames accepted with a registration error above 10 px (corrupted poses).
+    /// Vision frames accepted with a registration error above 5 px
+    /// (corrupted poses).
     pub false_acceptances: usize,
+    /// Consistency of the reported uncertainty: vision frames, assistance frames.
+    pub nees: [Nees; 2],
     /// KLT + RANSAC + OI per frame in the vision state, ms.
     pub track_ms: Stats,
     /// Re-initialisation attempts, ms.
@@ -249,10 +312,21 @@ impl Summary {
             ekf_px: Stats::of(metrics.iter().map(|m| m.ekf_px)),
             ekf_m: Stats::of(metrics.iter().map(|m| m.ekf_m)),
             output_px: Stats::of(metrics.iter().map(|m| m.registration_px)),
+            nees: [Source::Vision, Source::Assistance].map(|s| {
+                Nees::of(
+                    records
+                        .iter()
+                        .zip(metrics)
+                        .filter(|(r, _)| r.output.source == s)
+                        .map(|(_, m)| m.nees),
+                )
+            }),
             false_acceptances: records
                 .iter()
                 .zip(metrics)
-                .filter(|(r, m)| r.output.source == Source::Vision && m.registration_px > 10.0)
+                .filter(|(r, m)| {
+                    r.output.source == Source::Vision && m.registration_px > FALSE_ACCEPTANCE_PX
+                })
                 .count(),
             track_ms: Stats::of(
                 records

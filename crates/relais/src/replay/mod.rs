@@ -23,8 +23,8 @@ use relais_supply_fsm::{State, SupervisorConfig};
 pub use metrics::{FrameMetrics, Summary};
 pub use report::write_outputs;
 pub(crate) use report::{
-    draw_line, event_row, f as cell, plot, pose_cells, timings_row, top_view, tum, write_rgb_png,
-    Series, EVENTS_HEADER, TIMINGS_HEADER,
+    draw_line, event_row, f as cell, plot, pose_cells, sigma_cells, timings_row, top_view, tum,
+    write_rgb_png, Series, EVENTS_HEADER, TIMINGS_HEADER,
 };
 
 /// The default scenario, embedded (fixtures/scenario/default).

@@ -284,9 +284,28 @@ fn summary_md(s: &Summary, r: &Replay) -> String {
     m += &stats_row("re-initialisation attempt (ms)", &s.reinit_ms, "ms");
     let _ = writeln!(
         m,
-        "\nFrames: {} (vision {}, assistance {}, hold {}); first pose at frame {:?}; availability after it (held poses not counted) {:.1} %; vision poses accepted with a registration error above 10 px: {}. Rendering the frames took {:.0} ms ({:.1} ms per frame, not part of the pipeline).",
+        "\nFrames: {} (vision {}, assistance {}, hold {}); first pose at frame {:?}; availability after it (held poses not counted) {:.1} %; vision poses accepted with a registration error above 5 px: {}. Rendering the frames took {:.0} ms ({:.1} ms per frame, not part of the pipeline).",
         s.frames, s.by_source[0], s.by_source[1], s.by_source[2], s.first_pose, 100.0 * s.availability, s.false_acceptances, r.render_ms, r.render_ms / s.frames.max(1) as f64
     );
+    let _ = writeln!(
+        m,
+        "\nUncertainty: the camera centre's normalised estimation error squared against the covariance reported with each pose (trajectory.csv's `nees`; χ² with 3 degrees of freedom when the covariance is honest: mean 3, 95 % of frames within 7.81). The bounds are those of the mean of independent frames; successive frames' errors are correlated, so the mean wanders further than they say.\n\n| frames | n | mean NEES | 95 % bounds of the mean | share within χ²₃ 95 % |\n|---|---|---|---|---|"
+    );
+    for (name, n) in ["vision", "assistance"].iter().zip(&s.nees) {
+        let _ = writeln!(
+            m,
+            "| {name} | {} | {} | {}–{} | {} |",
+            n.n,
+            f2(n.mean),
+            f2(n.bounds.0),
+            f2(n.bounds.1),
+            if n.within_95.is_finite() {
+                format!("{:.1} %", 100.0 * n.within_95)
+            } else {
+                "–".into()
+            }
+        );
+    }
     let _ = writeln!(
         m,
         "\n| event | span (s) | vision lost | vision back after the end (s) |\n|---|---|---|---|"
@@ -379,6 +398,28 @@ pub(crate) fn event_row(rec: &relais_localizer::FrameRecord) -> String {
         .collect()
 }
 
+/// A value with two decimals, "–" when not finite.
+fn f2(v: f64) -> String {
+    if v.is_finite() {
+        format!("{v:.2}")
+    } else {
+        "–".into()
+    }
+}
+
+/// trajectory.csv's uncertainty cells: σ of the camera centre's x, y, z (W, m) and of
+/// the orientation (degrees); empty where there is none.
+pub(crate) fn sigma_cells(u: Option<&relais_localizer::Uncertainty>) -> String {
+    let Some(u) = u else {
+        return ",,,".to_string();
+    };
+    let s = |i: usize| format!("{:.4}", u.centre_w[(i, i)].max(0.0).sqrt());
+    let r = u
+        .rotation_sigma_deg
+        .map_or(String::new(), |r| format!("{r:.4}"));
+    format!("{},{},{},{r}", s(0), s(1), s(2))
+}
+
 /// Writes every output file of a replay into `out`.
 ///
 /// # Errors
@@ -387,7 +428,7 @@ pub fn write_outputs(r: &Replay, out: &Path) -> Result<(), String> {
     std::fs::create_dir_all(out).map_err(|e| format!("{}: {e}", out.display()))?;
     let s = &r.files.scenario;
     let (mut traj, mut truth, mut est, mut ekf) = (
-        String::from("t,x,y,z,qw,qx,qy,qz,source,state,registration_px,position_m,orientation_deg,assistance_px,ekf_px\n"),
+        String::from("t,x,y,z,qw,qx,qy,qz,source,state,registration_px,position_m,orientation_deg,assistance_px,ekf_px,sigma_x_m,sigma_y_m,sigma_z_m,sigma_rot_deg,nees\n"),
         String::new(),
         String::new(),
         String::new(),
@@ -402,7 +443,7 @@ pub fn write_outputs(r: &Replay, out: &Path) -> Result<(), String> {
             est += &tum(t, &p);
             let _ = writeln!(
                 traj,
-                "{t:.3},{},{},{},{},{},{},{},{}",
+                "{t:.3},{},{},{},{},{},{},{},{},{},{}",
                 pose_cells(&p),
                 o.source.name(),
                 o.state.name(),
@@ -410,12 +451,14 @@ pub fn write_outputs(r: &Replay, out: &Path) -> Result<(), String> {
                 f(m.position_m),
                 f(m.orientation_deg),
                 f(m.assistance_px),
-                f(m.ekf_px)
+                f(m.ekf_px),
+                sigma_cells(rec.uncertainty.as_ref()),
+                f(m.nees)
             );
         } else {
             let _ = writeln!(
                 traj,
-                "{t:.3},,,,,,,,{},{},,,,,",
+                "{t:.3},,,,,,,,{},{},,,,,,,,,,",
                 o.source.name(),
                 o.state.name()
             );
