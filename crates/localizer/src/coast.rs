@@ -318,8 +318,21 @@ impl Coast {
         true
     }
 
-    /// A valid vision pose at `t`, with the IMU orientation R_IG then.
+    /// A valid vision pose at `t`, with the IMU orientation R_IG then; its position's σ
+    /// is [`CoastConfig::vision_sigma_m`].
     pub fn vision(&mut self, t: f64, pose: &Pose, r_ig: Option<Rotation3<f64>>) {
+        self.vision_measured(t, pose, r_ig, None);
+    }
+
+    /// [`Coast::vision`] with the covariance of the pose's camera centre x, y (W, m²)
+    /// when it is known.
+    pub fn vision_measured(
+        &mut self,
+        t: f64,
+        pose: &Pose,
+        r_ig: Option<Rotation3<f64>>,
+        covariance: Option<Matrix2<f64>>,
+    ) {
         let c = pose.camera_centre();
         if !c.iter().all(|v| v.is_finite()) {
             return;
@@ -339,7 +352,10 @@ impl Coast {
             self.predict(t);
             let h = position_rows(0.0, false);
             // Vision is the reference: never gated here (the supervisor validated it).
-            self.update(&h, c.xy(), Matrix2::identity() * s2, false);
+            let r = covariance
+                .filter(|m| m.iter().all(|v| v.is_finite()) && m[(0, 0)] > 0.0 && m[(1, 1)] > 0.0)
+                .unwrap_or_else(|| Matrix2::identity() * s2);
+            self.update(&h, c.xy(), r, false);
             // The walk's acceleration, at the horizon of a gap: where a coast started
             // COAST_HORIZON_S ago would be now against where vision is; for white
             // acceleration of density² q, per axis E|e|² / 2 = q T³ / 3. Snapshots every

@@ -71,6 +71,11 @@ pub struct Settings {
     pub init_min_trace: f64,
     /// RANSAC inlier threshold on the reprojection error, px.
     pub ransac_threshold_px: f64,
+    /// Smallest pixel σ a vision pose's covariance is computed with, px (default 0.1):
+    /// the accuracy assumed of a tracked corner against its model point, whatever the
+    /// residuals of one frame say (they do not see errors a point keeps from frame to
+    /// frame, such as its corner's offset from the model point).
+    pub pose_sigma_floor_px: f64,
     /// KLT forward–backward threshold, px.
     pub klt_fb_px: f32,
     /// Use the gain/bias photometric model in KLT.
@@ -151,6 +156,7 @@ impl Default for Settings {
             max_descriptor_distance: 0.5,
             init_min_trace: 3.95,
             ransac_threshold_px: 2.0,
+            pose_sigma_floor_px: 0.1,
             klt_fb_px: 1.0,
             klt_photometric: true,
             klt_imu_hints: true,

@@ -531,7 +531,10 @@ impl Localizer {
                 self.calibrate(t, &p, r_ig);
                 self.learn_gyro_bias(t, &p);
                 if let Some(c) = &mut self.coast {
-                    c.vision(t, &p, r_ig);
+                    let xy = self
+                        .anchor_covariance
+                        .map(|v| v.centre_w.fixed_view::<2, 2>(0, 0).into_owned());
+                    c.vision_measured(t, &p, r_ig, xy);
                 }
                 let s = Instant::now();
                 let sharp = !self.turning_fast(t);

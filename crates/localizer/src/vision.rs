@@ -49,9 +49,7 @@ const MARGIN: f64 = 12.0;
 const NEAR_M: f64 = 0.05;
 /// SURF keypoints kept per zone at re-initialisation.
 const ZONE_KEYPOINTS: usize = 24;
-/// Smallest pixel σ a pose's covariance is computed with, px: a tracker's corners are not
-/// better than this whatever the residuals of one frame say.
-const MIN_PIXEL_SIGMA_PX: f64 = 0.1;
+
 
 /// The vision subsystem with its buffers (allocated once).
 #[derive(Debug)]
@@ -222,7 +220,7 @@ impl Vision {
 
     /// The covariance of `pose` from the tracked points it fits within the RANSAC
     /// threshold, for independent pixel errors of their residuals' σ (Σ r² / (2n − 6), at
-    /// least 0.1 px: a tracker's corners are not better). `None` with fewer than 6 such points.
+    /// least [`Settings::pose_sigma_floor_px`]). `None` with fewer than 6 such points.
     pub fn pose_covariance(&self, pose: &Pose) -> Option<PoseCovariance> {
         let threshold = self.settings.ransac_threshold_px;
         let mut pts = Vec::with_capacity(self.tracked.len());
@@ -246,7 +244,7 @@ impl Vision {
         }
         let sigma = (sum2 / (2 * pts.len() - 6) as f64)
             .sqrt()
-            .max(MIN_PIXEL_SIGMA_PX);
+            .max(self.settings.pose_sigma_floor_px);
         pose_covariance(&self.camera, pose, &pts, &px, None, sigma).ok()
     }
 
