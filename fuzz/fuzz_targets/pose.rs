@@ -1,5 +1,6 @@
-//! Arbitrary point sets into OI, P3P and the robust solver: no panic; any pose returned is
-//! finite, a proper rotation, with the points in front of the camera.
+//! Arbitrary point sets into OI, P3P, the robust solver and the pose covariance: no panic;
+//! any pose returned is finite, a proper rotation, with the points in front of the camera;
+//! any covariance finite with a non-negative diagonal.
 #![no_main]
 
 #[path = "floats.rs"]
@@ -9,7 +10,9 @@ use floats::{all_finite, floats};
 use libfuzzer_sys::fuzz_target;
 use nalgebra::{Vector2, Vector3};
 use relais_camera_model::Camera;
-use relais_pose_oi::{p3p, solve_oi, solve_robust, Init, OiConfig, Pose, RobustConfig};
+use relais_pose_oi::{
+    p3p, pose_covariance, solve_oi, solve_robust, Init, OiConfig, Pose, RobustConfig,
+};
 use relais_ransac::SplitMix64;
 
 fn check(pose: &Pose, points: &[Vector3<f64>]) {
@@ -58,5 +61,12 @@ fuzz_target!(|data: &[u8]| {
     ) {
         assert_eq!(sol.inlier_count, mask[..n].iter().filter(|m| **m).count());
         assert!(all_finite(sol.pose.t_cw.as_slice()));
+        let sigma = data.first().map_or(1.0, |b| f64::from(*b) / 16.0);
+        if let Ok(c) = pose_covariance(&camera, &sol.pose, world, image, Some(&mask[..n]), sigma) {
+            for m in [c.centre_w, c.rotation_c] {
+                assert!(all_finite(m.as_slice()));
+                assert!((0..3).all(|i| m[(i, i)] >= 0.0));
+            }
+        }
     }
 });

@@ -295,7 +295,17 @@ impl Coast {
         self.motion_seen = t;
     }
 
-    fn update(&mut self, h: &H, z: Vector2<f64>, r: Matrix2<f64>, gate: bool) -> bool {
+    /// A measurement `z` = H x + noise of covariance `r`, refused beyond the gate when
+    /// `gate`; `bound_speed`: the velocity is then bounded to the walking speed (a GPS
+    /// fix in a gap, never vision, which measures the motion it is given).
+    fn update(
+        &mut self,
+        h: &H,
+        z: Vector2<f64>,
+        r: Matrix2<f64>,
+        gate: bool,
+        bound_speed: bool,
+    ) -> bool {
         let y = z - h * self.x;
         let s = h * self.p * h.transpose() + r;
         let Some(si) = s.try_inverse() else {
@@ -310,7 +320,7 @@ impl Coast {
         let ikh = Covariance::identity() - k * h;
         self.p = ikh * self.p * ikh.transpose() + k * r * k.transpose();
         let speed = self.x[2].hypot(self.x[3]);
-        if speed > self.config.max_speed_m_s {
+        if bound_speed && speed > self.config.max_speed_m_s {
             let s = self.config.max_speed_m_s / speed;
             self.x[2] *= s;
             self.x[3] *= s;
@@ -355,7 +365,7 @@ impl Coast {
             let r = covariance
                 .filter(|m| m.iter().all(|v| v.is_finite()) && m[(0, 0)] > 0.0 && m[(1, 1)] > 0.0)
                 .unwrap_or_else(|| Matrix2::identity() * s2);
-            self.update(&h, c.xy(), r, false);
+            self.update(&h, c.xy(), r, false, false);
             // The walk's acceleration, at the horizon of a gap: where a coast started
             // COAST_HORIZON_S ago would be now against where vision is; for white
             // acceleration of density² q, per axis E|e|² / 2 = q T³ / 3. Snapshots every
@@ -434,7 +444,8 @@ impl Coast {
         }
         // The first fix seen with vision valid sets the error: ungated.
         let gate = self.bias_known;
-        let ok = self.update(&h, xy, Matrix2::identity() * sigma * sigma, gate);
+        let r = Matrix2::identity() * sigma * sigma;
+        let ok = self.update(&h, xy, r, gate, !vision_valid);
         if ok && vision_valid {
             self.bias_known = true;
         }
@@ -444,6 +455,23 @@ impl Coast {
     /// The last vision pose: its time, the pose, and the IMU orientation R_IG then.
     pub fn anchor(&self) -> Option<(f64, Pose, Option<Rotation3<f64>>)> {
         self.anchor
+    }
+
+    /// Whether the motion up to `t` since the last vision pose was measured by the
+    /// accelerometer without a gap (R_CI known, samples up to `t`).
+    pub fn inertial(&self, t: f64) -> bool {
+        self.r_wi
+            .is_some_and(|(tr, _, _)| t - tr <= self.config.imu_max_gap_s)
+    }
+
+    /// The camera centre's x, y predicted at `t` (W, m) and its covariance (m²), the
+    /// filter left as it is; `None` before the first vision pose.
+    pub fn predicted(&self, t: f64) -> Option<(Vector2<f64>, Matrix2<f64>)> {
+        self.anchor?;
+        let mut f = self.clone();
+        f.predict(t);
+        let cov = f.p.fixed_view::<2, 2>(0, 0).into_owned();
+        Some((Vector2::new(f.x[0], f.x[1]), cov))
     }
 
     /// The carried pose at `t` (`None` before the first vision pose): the last vision

@@ -29,4 +29,4 @@ pub use pipeline::{
 pub use relais_geodesy::GridToLocal;
 pub use self_calibration::{Found, SelfCalibrationConfig, Unknowns};
 pub use sensors::{gps_fixes, ImuTrack, InertialSample, WorldFix};
-pub use vision::{ModelSupport, Tracked, Vision, SUPPORT_PX};
+pub use vision::{reprojection_mse, ModelSupport, Tracked, Vision, SUPPORT_PX};

@@ -9,7 +9,8 @@ use relais_camera_model::Camera;
 use relais_handeye::ImuCamera;
 use relais_pose_oi::Pose;
 use relais_supply_fsm::{
-    GpsFix, Output, Source, State, Supervisor, SupervisorConfig, TransitionRecord, VisionResult,
+    GpsFix, MotionPrediction, Output, Source, State, Supervisor, SupervisorConfig,
+    TransitionRecord, VisionResult,
 };
 
 use relais_features::ImageView;
@@ -197,6 +198,9 @@ pub struct Localizer {
     user_request: Option<TransitionRecord>,
     /// The output through gaps ([`Fallback::Coast`]); `None` for the thesis's.
     coast: Option<Coast>,
+    /// The accepted vision poses of the last [`MOTION_SPAN_S`]: time, R_CW, σ of the
+    /// rotation (degrees).
+    recent_vision: std::collections::VecDeque<(f64, Rotation3<f64>, f64)>,
     /// The gyro's bias learned while vision is valid (sensor frame, rad/s), and the
     /// vision pose it is next learned from (time, R_CW).
     gyro_bias: Vector3<f64>,
@@ -213,6 +217,24 @@ pub struct Localizer {
 const BIAS_SPAN_S: (f64, f64) = (1.0, 3.0);
 /// Weight of a new comparison in the learned gyro bias.
 const BIAS_RATE: f64 = 0.2;
+/// The span over which a tracked pose's rotation is compared with the gyro's, s.
+const MOTION_SPAN_S: f64 = 1.0;
+/// Smallest disagreement with the gyro's rotation over [`MOTION_SPAN_S`] that rejects a
+/// tracked pose, degrees (besides 4σ of the two vision rotations): the allowance for the
+/// gyro's own error over the span (its bias known to a few tenths of a degree a second:
+/// the bias is learned against vision, so a drifting vision cannot set this). A
+/// tracker sliding by more than this a second is caught within the second; a gyro bias
+/// step below it a second is not mistaken for one.
+const MOTION_MIN_DEG: f64 = 0.5;
+/// Time-tag uncertainty between a frame and the IMU samples, s: at a rate ω the gyro's
+/// rotation may be off by ω times it.
+const TIME_TAG_S: f64 = 0.005;
+/// Gate of the tracked camera centre against the inertial prediction, σ.
+const MOTION_GATE_SIGMA: f64 = 6.0;
+/// Smallest σ of that difference, m (the vision pose's own covariance misses its shared
+/// errors).
+const MOTION_MIN_SIGMA_M: f64 = 0.05;
+
 /// σ of the camera's height without a vision covariance, m.
 const DEFAULT_HEIGHT_SIGMA_M: f64 = 0.1;
 /// The gyro bias's error assumed before it is compared with vision, rad/s (0.5°/s).
@@ -289,6 +311,7 @@ impl Localizer {
             },
             gyro_bias: Vector3::zeros(),
             bias_anchor: None,
+            recent_vision: std::collections::VecDeque::with_capacity(64),
             inertial_fed: f64::NEG_INFINITY,
             anchor_covariance: None,
             gyro_residual2: INITIAL_GYRO_RESIDUAL.powi(2),
@@ -501,6 +524,8 @@ impl Localizer {
         };
 
         let s = Instant::now();
+        let motion = self.motion_prediction(t, vision.as_ref());
+        self.fsm.set_motion_prediction(motion);
         let output = match (&self.locator, relocation) {
             (Some(l), Some(Relocation::Located { .. })) if self.shared_points => {
                 let rms = l.config().max_rms_px;
@@ -520,6 +545,7 @@ impl Localizer {
         }
         if output.source != Source::Vision {
             self.bias_anchor = None;
+            self.recent_vision.clear();
         }
         if output.source == Source::Vision {
             if let Some(p) = output.pose {
@@ -528,6 +554,7 @@ impl Localizer {
                     centre_w: c.centre_w,
                     rotation_sigma_deg: Some(c.rotation_sigma_deg()),
                 });
+                self.remember_vision(t, &p);
                 self.calibrate(t, &p, r_ig);
                 self.learn_gyro_bias(t, &p);
                 if let Some(c) = &mut self.coast {
@@ -609,6 +636,61 @@ impl Localizer {
         let turned = turn.is_some();
         let (pose, cov) = self.coast.as_mut()?.pose(t, turn)?;
         Some((pose, cov, turned))
+    }
+
+    /// The inertial prediction a vision pose at `t` is checked against: while tracking,
+    /// R_CW from the accepted vision pose about [`MOTION_SPAN_S`] ago turned by the gyro;
+    /// in every state, the camera centre from the coast when the accelerometer measured
+    /// the motion since the last vision pose (its σ grows with the gap).
+    /// `None` before the IMU is calibrated or without a pose.
+    fn motion_prediction(&self, t: f64, vision: Option<&VisionResult>) -> Option<MotionPrediction> {
+        if !self.fsm.imu_calibrated() {
+            return None;
+        }
+        let pose = vision?.pose?;
+        let now = self.vision.pose_covariance(&pose);
+        // While tracking only: through a gap the last vision pose may be one a drift had
+        // already turned (accepted before it was caught), and would then refuse the right
+        // pose when the drift ends.
+        let r_cw = self.recent_vision.front().and_then(|&(ta, r_a, sigma_a)| {
+            let d_i = self.imu.gyro_rotation(ta, t, &self.gyro_bias, 0.05)?;
+            let r_ci = self.calibration.r_ci;
+            let predicted = r_ci * d_i * r_ci.inverse() * r_a;
+            let sigma_now = now.map_or(0.0, |c| c.rotation_sigma_deg());
+            let rate = self
+                .imu
+                .mean_rate(t - 0.05, t)
+                .map_or(0.0, |w| w.norm() * TIME_TAG_S);
+            let sigma = sigma_a.hypot(sigma_now);
+            Some((predicted, MOTION_MIN_DEG + 4.0 * sigma + rate.to_degrees()))
+        });
+        // Only a measured motion: the walk's model alone is a prior, not a check (views a
+        // second and metres apart are a recording, not a wrong pose).
+        let centre = self.coast.as_ref().filter(|c| c.inertial(t)).and_then(|c| {
+            let (xy, p) = c.predicted(t)?;
+            let v = now.map_or(Matrix2::zeros(), |c| {
+                c.centre_w.fixed_view::<2, 2>(0, 0).into_owned()
+            });
+            let cov = p + v + Matrix2::identity() * MOTION_MIN_SIGMA_M.powi(2);
+            Some((xy, cov, MOTION_GATE_SIGMA))
+        });
+        Some(MotionPrediction { r_cw, centre })
+    }
+
+    /// Keeps an accepted vision pose for [`Localizer::motion_prediction`].
+    fn remember_vision(&mut self, t: f64, pose: &Pose) {
+        let sigma = self
+            .anchor_covariance
+            .map_or(0.0, |c| c.rotation_sigma_deg());
+        self.recent_vision.push_back((t, pose.r_cw, sigma));
+        while self.recent_vision.len() > 1
+            && self
+                .recent_vision
+                .get(1)
+                .is_some_and(|(ts, _, _)| t - ts >= MOTION_SPAN_S)
+        {
+            self.recent_vision.pop_front();
+        }
     }
 
     /// The coast pose's uncertainty at `t`: x, y from the filter (`xy`), z and the

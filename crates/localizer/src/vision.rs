@@ -49,7 +49,8 @@ const MARGIN: f64 = 12.0;
 const NEAR_M: f64 = 0.05;
 /// SURF keypoints kept per zone at re-initialisation.
 const ZONE_KEYPOINTS: usize = 24;
-
+/// Largest residual a tracked point adds to the reprojection error, px.
+const RESIDUAL_CAP_PX: f64 = 1000.0;
 
 /// The vision subsystem with its buffers (allocated once).
 #[derive(Debug)]
@@ -392,7 +393,21 @@ impl Vision {
                 px: [o.x, o.y],
             })
             .collect();
-        let result = self.solve(kept);
+        let mut result = self.solve(kept);
+        // Tracking is validated on every tracked point (eq. 5.1), RANSAC's outliers
+        // included; the (re-)initialisations' matches are candidates, judged on their
+        // inliers.
+        if let Some(pose) = result.pose {
+            let (pts, px): (Vec<_>, Vec<_>) = self
+                .tracked
+                .iter()
+                .map(|t| {
+                    let m = Vector2::new(f64::from(t.px[0]), f64::from(t.px[1]));
+                    (self.model[t.model].p_w, m)
+                })
+                .unzip();
+            result.reprojection_mse = reprojection_mse(&self.camera, &pose, &pts, &px);
+        }
         self.keep_inliers();
         result
     }
@@ -647,5 +662,72 @@ fn keypoint(c: &[f32; 2], scale: f32) -> Keypoint {
         angle: 0.0,
         response: 0.0,
         dark_blob: false,
+    }
+}
+
+/// The thesis's reprojection error (eq. 5.1): the mean squared distance, px², between
+/// every tracked point `px` and its model point `pts` projected with `pose`, RANSAC's
+/// outliers included (each capped at 1000 px, squared; a point that does not project
+/// counting as the cap); infinite without points. Over RANSAC's inliers alone it could
+/// not exceed the inlier threshold², and so could never fire.
+pub fn reprojection_mse(
+    camera: &Camera,
+    pose: &Pose,
+    pts: &[Vector3<f64>],
+    px: &[Vector2<f64>],
+) -> f64 {
+    let n = pts.len().min(px.len());
+    if n == 0 {
+        return f64::INFINITY;
+    }
+    let cap2 = RESIDUAL_CAP_PX * RESIDUAL_CAP_PX;
+    let sum: f64 = pts
+        .iter()
+        .zip(px)
+        .map(|(p, m)| {
+            let q = pose.transform(p);
+            match camera.project(&q) {
+                Ok(u) if q.z > 0.0 => (u - m).norm_squared().min(cap2),
+                _ => cap2,
+            }
+        })
+        .sum();
+    sum / n as f64
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use nalgebra::Rotation3;
+    use relais_camera_model::{Distortion, Intrinsics};
+
+    #[test]
+    fn the_reprojection_error_sees_the_outliers_ransac_leaves_out() {
+        let camera = Camera::new(
+            Intrinsics::new(800.0, 800.0, 384.0, 288.0, 0.0).unwrap(),
+            Distortion::NONE,
+            768,
+            576,
+        )
+        .unwrap();
+        let pose = Pose::new(Rotation3::identity(), Vector3::new(0.0, 0.0, 20.0));
+        let pts: Vec<_> = (0..20)
+            .map(|i| Vector3::new(f64::from(i % 5) - 2.0, f64::from(i / 5) - 1.5, 0.0))
+            .collect();
+        let mut px: Vec<_> = pts
+            .iter()
+            .map(|p| camera.project(&pose.transform(p)).unwrap())
+            .collect();
+        assert!(reprojection_mse(&camera, &pose, &pts, &px) < 1e-12);
+        // A quarter of the tracks slid 30 px: RANSAC at 2 px would keep the others and an
+        // RMS near 0; eq. 5.1 over all of them is 225 px², past the thesis's 100 px².
+        for m in px.iter_mut().take(5) {
+            m.x += 30.0;
+        }
+        let mse = reprojection_mse(&camera, &pose, &pts, &px);
+        assert!((mse - 225.0).abs() < 1e-6, "{mse}");
+        assert_eq!(reprojection_mse(&camera, &pose, &[], &[]), f64::INFINITY);
+        let behind = Pose::new(Rotation3::identity(), Vector3::new(0.0, 0.0, -20.0));
+        assert!(reprojection_mse(&camera, &behind, &pts, &px) >= 1e6 - 1e-6);
     }
 }

@@ -153,3 +153,94 @@ fn a_user_reinit_event_and_calibration_in_the_loop_reach_the_replay() {
     assert!(error < 2.0, "{row}");
     let _ = std::fs::remove_dir_all(&dir);
 }
+
+/// (t, source, registration px, position m) of a replay's trajectory.csv.
+fn trajectory(out: &std::path::Path) -> Vec<(f64, String, f64, f64)> {
+    let text = std::fs::read_to_string(out.join("trajectory.csv")).unwrap();
+    text.lines()
+        .skip(1)
+        .map(|l| {
+            let c: Vec<&str> = l.split(',').collect();
+            let num = |i: usize| c[i].parse::<f64>().unwrap_or(f64::NAN);
+            (num(0), c[8].to_string(), num(10), num(11))
+        })
+        .collect()
+}
+
+#[test]
+fn a_sliding_tracker_and_a_neighbouring_bay_are_caught_within_a_second() {
+    let dir = std::env::temp_dir().join(format!("relais-sim-drift-{}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&dir);
+    std::fs::create_dir_all(&dir).unwrap();
+    let config = dir.join("world.json");
+    // The image turns 1°/s away from the truth (a tracker sliding along the façade), then
+    // shows the view from 3.5 m aside (a lock on the neighbouring bay); IMU and GPS follow
+    // the truth.
+    std::fs::write(
+        &config,
+        r#"{"seed": 5, "events": [
+            {"start": 5.0, "end": 8.0, "kind": {"type": "vision_drift", "deg_per_s": 1.0}},
+            {"start": 10.0, "end": 13.0, "kind": {"type": "vision_shift", "offset_m": [3.5, 0.0]}}]}"#,
+    )
+    .unwrap();
+    let scenario = dir.join("scenario");
+    let out = dir.join("out");
+    let (code, _, stderr) = relais(&[
+        "sim",
+        "generate",
+        "--duration",
+        "14",
+        "--config",
+        config.to_str().unwrap(),
+        scenario.to_str().unwrap(),
+    ]);
+    assert_eq!(code, Some(0), "{stderr}");
+    let (code, _, stderr) = relais(&[
+        "replay",
+        scenario.to_str().unwrap(),
+        "--out",
+        out.to_str().unwrap(),
+    ]);
+    assert_eq!(code, Some(0), "{stderr}");
+    let rows = trajectory(&out);
+    let events = std::fs::read_to_string(out.join("events.csv")).unwrap();
+    // Good frames before the drift are all vision.
+    assert!(
+        rows.iter().filter(|r| r.0 < 5.0).all(|r| r.1 == "vision"),
+        "a good frame rejected before the drift:\n{events}"
+    );
+    // Caught within a second of each onset, and no accepted run of vision inside an
+    // event lasts longer than a second.
+    for (start, end) in [(5.0, 8.0), (10.0, 13.0)] {
+        let inside: Vec<_> = rows.iter().filter(|r| r.0 >= start && r.0 < end).collect();
+        let caught = inside.iter().find(|r| r.1 != "vision").map(|r| r.0);
+        assert!(
+            caught.is_some_and(|c| c <= start + 1.0),
+            "event at {start} s caught at {caught:?}:\n{events}"
+        );
+        let mut run = 0.0f64;
+        let mut longest = 0.0f64;
+        for w in inside.windows(2) {
+            run = if w[1].1 == "vision" {
+                run + (w[1].0 - w[0].0)
+            } else {
+                0.0
+            };
+            longest = longest.max(run);
+        }
+        assert!(
+            longest <= 1.0,
+            "event at {start} s: vision accepted for {longest} s:\n{events}"
+        );
+    }
+    // The neighbouring bay is never accepted: no vision pose 1 m off.
+    let worst = rows
+        .iter()
+        .filter(|r| r.1 == "vision")
+        .map(|r| r.3)
+        .fold(0.0, f64::max);
+    assert!(worst < 1.0, "a vision pose {worst} m off:\n{events}");
+    assert!(events.contains("gyro_disagreement"), "{events}");
+    assert!(events.contains("inertial_disagreement"), "{events}");
+    let _ = std::fs::remove_dir_all(&dir);
+}

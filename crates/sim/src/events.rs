@@ -1,5 +1,7 @@
 //! Scripted failure events of thesis §5.4.3 and what they do to a frame.
 
+use nalgebra::{Rotation3, Vector3};
+use relais_pose_oi::Pose;
 use serde::{Deserialize, Serialize};
 
 use crate::render::{Effects, Occluder};
@@ -45,6 +47,19 @@ pub enum EventKind {
     GpsOutage,
     /// No MTi data (the cable, the driver): the stream has a gap.
     ImuOutage,
+    /// The image turns away from the truth at a constant rate about the vertical through
+    /// the camera (degrees per second from `start`), the IMU and GPS following the truth:
+    /// what a tracker sliding along a façade shows the pose solver.
+    VisionDrift {
+        /// Yaw rate of the seen view against the true one, degrees per second.
+        deg_per_s: f64,
+    },
+    /// The image is seen from the true camera centre shifted by (x, y) W metres, the IMU
+    /// and GPS following the truth: a vision lock on the neighbouring bay.
+    VisionShift {
+        /// Shift of the seen view, W metres.
+        offset_m: [f64; 2],
+    },
     /// The user aligns the wireframe again at `start` (with the scenario's `init` error):
     /// thesis transitions (5)/(6) to initialisation. `end` is not used.
     UserReinit,
@@ -108,6 +123,27 @@ impl Event {
     }
 }
 
+/// The pose the image of time `t` is rendered from: the true `pose` turned and shifted
+/// by the active [`EventKind::VisionDrift`] and [`EventKind::VisionShift`] events.
+pub(crate) fn seen_pose(events: &[Event], t: f64, pose: &Pose) -> Pose {
+    let mut r_cw = pose.r_cw;
+    let mut c = pose.camera_centre();
+    for e in events.iter().filter(|e| e.active(t)) {
+        match e.kind {
+            EventKind::VisionDrift { deg_per_s } => {
+                let yaw = (deg_per_s * (t - e.start)).to_radians();
+                // R_WC' = Rz(yaw) R_WC.
+                r_cw *= Rotation3::from_axis_angle(&Vector3::z_axis(), -yaw);
+            }
+            EventKind::VisionShift { offset_m } => {
+                c += Vector3::new(offset_m[0], offset_m[1], 0.0);
+            }
+            _ => {}
+        }
+    }
+    Pose::new(r_cw, -(r_cw * c))
+}
+
 /// The effects of `events` on the frame at `t` for an image `width` × `height`.
 pub fn effects_at(events: &[Event], t: f64, width: f64, height: f64) -> Effects {
     let mut fx = Effects::default();
@@ -144,6 +180,8 @@ pub fn effects_at(events: &[Event], t: f64, width: f64, height: f64) -> Effects 
             | EventKind::GpsJump { .. }
             | EventKind::GpsOutage
             | EventKind::ImuOutage
+            | EventKind::VisionDrift { .. }
+            | EventKind::VisionShift { .. }
             | EventKind::UserReinit => {}
         }
     }

@@ -534,7 +534,8 @@ impl World {
 
     /// Renders frame `k` into `out` (width × height grey).
     pub fn render(&mut self, k: usize, out: &mut [u8]) {
-        let pose = self.pose(k);
+        let t = self.scenario.frame_time(k);
+        let pose = crate::events::seen_pose(&self.scenario.events, t, &self.pose(k));
         let fx = self.effects(k);
         self.renderer.render(&self.scene, &pose, &fx, out);
     }

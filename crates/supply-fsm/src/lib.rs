@@ -47,5 +47,6 @@ pub use supervisor::{
     GP_OUTPUTS, GP_WINDOW,
 };
 pub use validation::{
-    validate, GpsSigmaSource, Reference, Rejection, ValidationConfig, VisionResult,
+    validate, GpsSigmaSource, MotionPrediction, Reference, Rejection, ValidationConfig,
+    VisionResult,
 };

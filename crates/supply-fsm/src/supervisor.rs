@@ -157,6 +157,8 @@ pub struct Supervisor {
     /// source of assistance.
     imu_calibrated: bool,
     imu: Option<(f64, Rotation3<f64>)>,
+    /// The inertial prediction of the next frame's pose ([`Supervisor::set_motion_prediction`]).
+    motion: Option<crate::validation::MotionPrediction>,
     gps: Option<GpsFix>,
     gp: GaussianProcess<GP_WINDOW, GP_INPUTS, GP_OUTPUTS>,
     last_trained_fix: f64,
@@ -219,6 +221,7 @@ impl Supervisor {
             rgw: OnlineRgw::new(calibration),
             imu_calibrated: true,
             imu: None,
+            motion: None,
             gps: None,
             gp,
             last_trained_fix: f64::NEG_INFINITY,
@@ -270,6 +273,13 @@ impl Supervisor {
     /// The last valid vision pose and its time.
     pub fn last_vision(&self) -> Option<(f64, Pose)> {
         self.last_vision
+    }
+
+    /// The inertial prediction the next frame's vision pose is checked against (a
+    /// criterion besides the thesis's; `None`: not checked). Set it before each
+    /// [`Supervisor::frame`]: it holds until replaced.
+    pub fn set_motion_prediction(&mut self, motion: Option<crate::validation::MotionPrediction>) {
+        self.motion = motion;
     }
 
     /// An IMU orientation R_IG at time `t` (interpolated to the frame time by the caller).
@@ -370,6 +380,7 @@ impl Supervisor {
                 None
             },
             imu_r_cw: self.imu_at(t).map(|r| self.rgw.predict(&r)),
+            motion: self.motion,
         }
     }
 

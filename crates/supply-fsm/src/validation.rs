@@ -88,6 +88,22 @@ pub enum Rejection {
         /// Threshold, degrees.
         max_deg: f64,
     },
+    /// The vision rotation since a recent vision pose disagrees with the gyro's
+    /// ([`MotionPrediction::r_cw`]).
+    GyroDisagreement {
+        /// Angle, degrees.
+        angle_deg: f64,
+        /// Threshold, degrees.
+        max_deg: f64,
+    },
+    /// The vision camera centre is outside the gate of the inertial prediction
+    /// ([`MotionPrediction::centre`]).
+    InertialDisagreement {
+        /// Mahalanobis distance, σ.
+        distance_sigma: f64,
+        /// Threshold, σ.
+        max_sigma: f64,
+    },
 }
 
 impl Rejection {
@@ -100,6 +116,8 @@ impl Rejection {
             Rejection::Reprojection { .. } => "reprojection",
             Rejection::OutsideGpsEllipse { .. } => "outside_gps_ellipse",
             Rejection::ImuDisagreement { .. } => "imu_disagreement",
+            Rejection::GyroDisagreement { .. } => "gyro_disagreement",
+            Rejection::InertialDisagreement { .. } => "inertial_disagreement",
         }
     }
 }
@@ -111,7 +129,9 @@ pub struct VisionResult {
     pub pose: Option<Pose>,
     /// Points supporting it (inliers).
     pub points: usize,
-    /// Mean squared reprojection error over them, px².
+    /// Mean squared reprojection error, px²: for a tracked pose, over every tracked point
+    /// (the thesis's eq. 5.1, RANSAC's outliers included); for an (re-)initialisation,
+    /// over the inliers of its candidate matches.
     pub reprojection_mse: f64,
 }
 
@@ -122,6 +142,22 @@ pub struct Reference {
     pub gps: Option<(Vector2<f64>, Matrix2<f64>)>,
     /// R_CW predicted from the IMU, when a sample is recent.
     pub imu_r_cw: Option<Rotation3<f64>>,
+    /// The short-horizon inertial prediction, when there is one.
+    pub motion: Option<MotionPrediction>,
+}
+
+/// A short-horizon prediction of the pose from the inertial sensors since a recent vision
+/// pose. It catches what the checks against the absolute GPS and IMU cannot: a vision
+/// pose that drifts (a tracker sliding along a façade turns the pose against the gyro)
+/// or jumps (a lock on the neighbouring bay moves the camera centre metres in a frame).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct MotionPrediction {
+    /// R_CW predicted by the gyro, and the largest angle, degrees, the vision R_CW may
+    /// differ by.
+    pub r_cw: Option<(Rotation3<f64>, f64)>,
+    /// The camera centre's x, y predicted (W, m), the covariance of its difference with
+    /// the vision pose's (m²), and the gate, σ.
+    pub centre: Option<(Vector2<f64>, Matrix2<f64>, f64)>,
 }
 
 fn finite(p: &Pose) -> bool {
@@ -181,5 +217,34 @@ pub fn validate(
             }
         }
     }
+    if let Some(m) = &reference.motion {
+        check_motion(m, &pose)?;
+    }
     Ok(pose)
+}
+
+/// The vision pose against a [`MotionPrediction`].
+fn check_motion(m: &MotionPrediction, pose: &Pose) -> Result<(), Rejection> {
+    if let Some((r, max_deg)) = m.r_cw {
+        let delta = pose.r_cw.inverse() * r;
+        let cos = ((delta.matrix().trace() - 1.0) / 2.0).clamp(-1.0, 1.0);
+        let angle_deg = libm::acos(cos).to_degrees();
+        if !(angle_deg <= max_deg) {
+            return Err(Rejection::GyroDisagreement { angle_deg, max_deg });
+        }
+    }
+    if let Some((xy, cov, max_sigma)) = m.centre {
+        let d = pose.camera_centre().xy() - xy;
+        let m2 = cov
+            .try_inverse()
+            .map_or(f64::INFINITY, |inv| (d.transpose() * inv * d)[(0, 0)]);
+        let distance_sigma = libm::sqrt(m2.max(0.0));
+        if !(distance_sigma <= max_sigma) {
+            return Err(Rejection::InertialDisagreement {
+                distance_sigma,
+                max_sigma,
+            });
+        }
+    }
+    Ok(())
 }

@@ -7,7 +7,8 @@ use proptest::prelude::*;
 use relais_handeye::ImuCamera;
 use relais_pose_oi::Pose;
 use relais_supply_fsm::{
-    GpsFix, Rejection, Source, State, Supervisor, SupervisorConfig, Transition, VisionResult,
+    validate, GpsFix, MotionPrediction, Reference, Rejection, Source, State, Supervisor,
+    SupervisorConfig, Transition, ValidationConfig, VisionResult,
 };
 
 fn calibration(theta_deg: f64) -> ImuCamera {
@@ -298,4 +299,58 @@ fn each_criterion_rejects_with_its_reason() {
         &calib
     )
     .is_err());
+}
+
+#[test]
+fn the_motion_prediction_refuses_a_turned_or_jumped_pose() {
+    let p = truth(3.0);
+    let c = p.camera_centre();
+    let cov = Matrix2::identity() * 0.01;
+    let prediction = MotionPrediction {
+        r_cw: Some((p.r_cw, 0.5)),
+        centre: Some((c.xy(), cov, 6.0)),
+    };
+    let reference = Reference {
+        gps: None,
+        imu_r_cw: None,
+        motion: Some(prediction),
+    };
+    let result = |pose: Pose| VisionResult {
+        pose: Some(pose),
+        points: 30,
+        reprojection_mse: 0.2,
+    };
+    let config = ValidationConfig::default();
+    assert_eq!(validate(&config, &result(p), &reference), Ok(p));
+    // 0.8° about the vertical: a slide the gyro did not see.
+    let r = p.r_cw * Rotation3::from_axis_angle(&Vector3::z_axis(), 0.8f64.to_radians());
+    match validate(&config, &result(Pose::new(r, -(r * c))), &reference) {
+        Err(Rejection::GyroDisagreement { angle_deg, max_deg }) => {
+            assert!(
+                (angle_deg - 0.8).abs() < 1e-6 && max_deg == 0.5,
+                "{angle_deg}"
+            );
+        }
+        other => panic!("{other:?}"),
+    }
+    // A neighbouring bay, 3.5 m aside: 35σ of a 10 cm prediction.
+    let shifted = c + Vector3::new(3.5, 0.0, 0.0);
+    match validate(
+        &config,
+        &result(Pose::new(p.r_cw, -(p.r_cw * shifted))),
+        &reference,
+    ) {
+        Err(Rejection::InertialDisagreement { distance_sigma, .. }) => {
+            assert!((distance_sigma - 35.0).abs() < 1e-6, "{distance_sigma}");
+        }
+        other => panic!("{other:?}"),
+    }
+    assert_eq!(
+        Rejection::GyroDisagreement {
+            angle_deg: 1.0,
+            max_deg: 0.5
+        }
+        .name(),
+        "gyro_disagreement"
+    );
 }
