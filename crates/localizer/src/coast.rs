@@ -13,11 +13,13 @@
 //! measures x + g, at its own time (z = x − vx δ + g for a fix δ seconds old).
 //!
 //! Between two filter times the motion is the accelerometer's when the IMU stream has
-//! one and R_CI is known ([`Coast::imu`]): a = [R_WI (f_I − b_I)]_xy, with f_I the
-//! specific force (sensor frame, m/s²), R_WI carried from the last vision pose by the
-//! gyro, and b_I the bias learned against vision. b_I also takes the gravity that a
-//! misestimated R_CI leaks into the horizontal: that leak is fixed in the sensor frame
-//! while the device's tilt changes little, whatever its heading. Without those
+//! one and R_CI is known ([`Coast::imu`]): a = [R_WI f_I − R_WI(t₀) b_I]_xy, with f_I
+//! the specific force (sensor frame, m/s²), R_WI carried from the last vision pose (at
+//! t₀, R_WC R_CI) by the gyro, and b_I the bias learned against vision. b_I mostly holds
+//! the gravity that a misestimated R_CI leaks into the horizontal: while vision sets
+//! R_WI that leak is fixed in the sensor frame (the device's tilt changes little, whatever
+//! its heading); once the gyro carries R_WI it is fixed in W at its value at t₀, hence
+//! R_WI(t₀). Without those
 //! samples (an IMU outage, no accelerometer), the motion is white acceleration on a
 //! constant velocity, its density learned while vision is valid.
 //!
