@@ -28,5 +28,5 @@ pub use pipeline::{
 };
 pub use relais_geodesy::GridToLocal;
 pub use self_calibration::{Found, SelfCalibrationConfig, Unknowns};
-pub use sensors::{gps_fixes, ImuTrack, InertialSample, WorldFix};
+pub use sensors::{gps_fixes, nmea_rejected, ImuTrack, InertialSample, WorldFix};
 pub use vision::{reprojection_mse, ModelSupport, Tracked, Vision, SUPPORT_PX};

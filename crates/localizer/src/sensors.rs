@@ -169,6 +169,11 @@ impl ImuTrack {
         self.samples.len()
     }
 
+    /// The orientation samples' times (scenario clock, s), in order.
+    pub fn times(&self) -> impl Iterator<Item = f64> + '_ {
+        self.samples.iter().map(|(t, _)| *t)
+    }
+
     /// Whether there are none.
     pub fn is_empty(&self) -> bool {
         self.samples.is_empty()
@@ -255,4 +260,19 @@ pub fn gps_fixes(
         convert(f);
     }
     fixes
+}
+
+/// The NMEA lines of a log that were not usable sentences: rejected by the framer (bad
+/// checksum, overlong, unterminated) or by the decoder.
+pub fn nmea_rejected(bytes: &[u8]) -> usize {
+    let mut framer = Framer::<160>::new();
+    let mut rejected = 0;
+    for &b in bytes {
+        match framer.push(b) {
+            Some(Framed::Sentence(line)) if decode(line).is_err() => rejected += 1,
+            Some(Framed::Rejected(_)) => rejected += 1,
+            _ => {}
+        }
+    }
+    rejected
 }

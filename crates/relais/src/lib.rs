@@ -11,5 +11,6 @@ pub mod mti;
 pub mod nmea;
 pub mod recording;
 pub mod replay;
+pub mod streams;
 
 pub use lines::{cannot_write, print_lines, print_result, report_write, write_line};

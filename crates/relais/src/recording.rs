@@ -366,6 +366,8 @@ pub struct Run {
     pub records: Vec<FrameRecord>,
     /// The model points the tracker followed.
     pub points: Vec<ModelPoint>,
+    /// What the MTi and GPS streams held.
+    pub streams: Vec<crate::streams::StreamRow>,
 }
 
 /// Runs the localizer over a recording: the frames in order; the first frame's pose is
@@ -400,6 +402,10 @@ pub fn run_with_requests(
         cal.utc_start_s,
         cal.gps_latency_s,
     );
+    let streams = vec![
+        crate::streams::StreamRow::imu(!rec.imu.is_empty(), &imu),
+        crate::streams::StreamRow::gps(&rec.gps, &gps),
+    ];
     let mut localizer = Localizer::new(rec.camera, cal, model, imu, gps, settings, fsm)
         .map_err(|e| e.to_string())?;
     let mut records: Vec<FrameRecord> = Vec::with_capacity(rec.frames.len());
@@ -427,6 +433,7 @@ pub fn run_with_requests(
         times,
         records,
         points,
+        streams,
     })
 }
 
@@ -590,6 +597,9 @@ pub fn write_outputs(rec: &Recording, run: &Run, out: &Path) -> Result<(), Strin
         if present.is_empty() { "none".to_string() } else { present.join(", ") },
         if absent.is_empty() { "none".to_string() } else { absent.join(", ") }
     );
+    let last = run.times.last().copied().unwrap_or(0.0);
+    md += &crate::streams::streams_md(&run.streams, last);
+    md += "\n";
     let _ = writeln!(md, "| output | frames | share |\n|---|---|---|");
     for (name, k) in [
         ("vision", vision),

@@ -251,4 +251,6 @@ fn vision_comes_back_in_the_replay_without_sensors_and_held_poses_are_not_availa
     assert!(s.by_source[2] > 0, "held frames: {:?}", s.by_source);
     assert!(s.availability < 1.0, "held poses counted as available");
     assert_eq!(s.by_source[1], 0, "no assistance without sensors");
+    let verdicts: Vec<String> = r.streams.iter().map(|x| x.verdict(25.0)).collect();
+    assert_eq!(verdicts, ["absent", "absent"], "{:?}", r.streams);
 }

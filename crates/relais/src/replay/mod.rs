@@ -100,6 +100,8 @@ pub struct Replay {
     pub render_ms: f64,
     /// What the localizer calibrated itself, against the truth (when it had to).
     pub self_calibration: Option<SelfCalibrationRow>,
+    /// What the MTi and GPS streams held.
+    pub streams: Vec<crate::streams::StreamRow>,
 }
 
 /// The calibration in the loop against the scenario's truth: for each estimated
@@ -285,6 +287,10 @@ pub fn run(files: ScenarioFiles, options: &ReplayOptions) -> Result<Replay, Stri
         cal.utc_start_s,
         cal.gps_latency_s,
     );
+    let streams = vec![
+        crate::streams::StreamRow::imu(!files.imu.is_empty(), &imu),
+        crate::streams::StreamRow::gps(&files.gps, &gps),
+    ];
     let mut world = World::new(s.clone()).map_err(|e| e.to_string())?;
     let locator = if options.locator {
         scenario_locator(&files, &mut world)?
@@ -386,5 +392,6 @@ pub fn run(files: ScenarioFiles, options: &ReplayOptions) -> Result<Replay, Stri
         summary,
         render_ms,
         self_calibration,
+        streams,
     })
 }

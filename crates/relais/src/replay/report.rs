@@ -647,6 +647,7 @@ pub fn write_outputs(r: &Replay, out: &Path) -> Result<(), String> {
     if let Some(c) = &r.self_calibration {
         md += &self_calibration_md(c);
     }
+    md += &crate::streams::streams_md(&r.streams, s.duration_s);
     md +=
         "\n## Transitions\n\n| t (s) | from | to | transition | reason |\n|---|---|---|---|---|\n";
     for (t, a, b, name, reason) in &sm.transitions {
