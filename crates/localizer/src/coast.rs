@@ -216,14 +216,12 @@ impl Coast {
         qm
     }
 
-    /// Constant velocity from the filter's time to `t`.
-    fn predict(&mut self, t: f64) {
-        let Some(t0) = self.t else {
-            return;
-        };
-        let dt = t - t0;
+    /// The state and covariance at `t` by constant velocity from the filter's time;
+    /// `None` before the filter started or for `t` not after its time.
+    fn propagated(&self, t: f64) -> Option<(State, Covariance)> {
+        let dt = t - self.t?;
         if !(dt > 0.0) {
-            return;
+            return None;
         }
         let mut f = Covariance::identity();
         f[(0, 2)] = dt;
@@ -233,9 +231,16 @@ impl Coast {
         // as a T²/2, i.e. a white density growing as T: q(T) = q(T₀) T / T₀.
         let horizon = (t - self.motion_seen) / COAST_HORIZON_S;
         let qm = self.process_noise(dt, self.q_accel * horizon.max(1.0));
-        self.x = f * self.x;
-        self.p = f * self.p * f.transpose() + qm;
-        self.t = Some(t);
+        Some((f * self.x, f * self.p * f.transpose() + qm))
+    }
+
+    /// Constant velocity from the filter's time to `t`.
+    fn predict(&mut self, t: f64) {
+        if let Some((x, p)) = self.propagated(t) {
+            self.x = x;
+            self.p = p;
+            self.t = Some(t);
+        }
     }
 
     /// One IMU sample at `t`: the rate of turn ω (sensor frame, rad/s, bias removed) and
@@ -470,10 +475,9 @@ impl Coast {
     /// filter left as it is; `None` before the first vision pose.
     pub fn predicted(&self, t: f64) -> Option<(Vector2<f64>, Matrix2<f64>)> {
         self.anchor?;
-        let mut f = self.clone();
-        f.predict(t);
-        let cov = f.p.fixed_view::<2, 2>(0, 0).into_owned();
-        Some((Vector2::new(f.x[0], f.x[1]), cov))
+        let (x, p) = self.propagated(t).unwrap_or((self.x, self.p));
+        let cov = p.fixed_view::<2, 2>(0, 0).into_owned();
+        Some((Vector2::new(x[0], x[1]), cov))
     }
 
     /// The carried pose at `t` (`None` before the first vision pose): the last vision
