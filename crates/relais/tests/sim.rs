@@ -89,35 +89,12 @@ fn generate_takes_a_partial_scenario_file_and_names_a_bad_key() {
 /// fresh alignment, and the report says what the calibration in the loop found.
 #[test]
 fn a_user_reinit_event_and_calibration_in_the_loop_reach_the_replay() {
-    let dir = std::env::temp_dir().join(format!("relais-sim-reinit-{}", std::process::id()));
-    let _ = std::fs::remove_dir_all(&dir);
-    std::fs::create_dir_all(&dir).unwrap();
-    let config = dir.join("world.json");
-    std::fs::write(
-        &config,
+    let (dir, out) = generate_and_replay(
+        "reinit",
         r#"{"seed": 8, "events": [{"start": 7.0, "end": 7.0, "kind": {"type": "user_reinit"}}],
             "calibration": {"r_ci": "estimate", "r_gw_deg": "estimate", "imu_clock_offset_s": null}}"#,
-    )
-    .unwrap();
-    let scenario = dir.join("scenario");
-    let out = dir.join("out");
-    let (code, _, stderr) = relais(&[
-        "sim",
-        "generate",
-        "--duration",
         "10",
-        "--config",
-        config.to_str().unwrap(),
-        scenario.to_str().unwrap(),
-    ]);
-    assert_eq!(code, Some(0), "{stderr}");
-    let (code, _, stderr) = relais(&[
-        "replay",
-        scenario.to_str().unwrap(),
-        "--out",
-        out.to_str().unwrap(),
-    ]);
-    assert_eq!(code, Some(0), "{stderr}");
+    );
     let events = std::fs::read_to_string(out.join("events.csv")).unwrap();
     let lines: Vec<&str> = events.lines().collect();
     let request = lines
@@ -154,6 +131,40 @@ fn a_user_reinit_event_and_calibration_in_the_loop_reach_the_replay() {
     let _ = std::fs::remove_dir_all(&dir);
 }
 
+/// Generates a `duration`-second world from the scenario file text `config` and replays
+/// it; the test's directory (remove it at the end) and the replay's output directory.
+fn generate_and_replay(
+    tag: &str,
+    config: &str,
+    duration: &str,
+) -> (std::path::PathBuf, std::path::PathBuf) {
+    let dir = std::env::temp_dir().join(format!("relais-sim-{tag}-{}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&dir);
+    std::fs::create_dir_all(&dir).unwrap();
+    let file = dir.join("world.json");
+    std::fs::write(&file, config).unwrap();
+    let scenario = dir.join("scenario");
+    let out = dir.join("out");
+    let (code, _, stderr) = relais(&[
+        "sim",
+        "generate",
+        "--duration",
+        duration,
+        "--config",
+        file.to_str().unwrap(),
+        scenario.to_str().unwrap(),
+    ]);
+    assert_eq!(code, Some(0), "{stderr}");
+    let (code, _, stderr) = relais(&[
+        "replay",
+        scenario.to_str().unwrap(),
+        "--out",
+        out.to_str().unwrap(),
+    ]);
+    assert_eq!(code, Some(0), "{stderr}");
+    (dir, out)
+}
+
 /// (t, source, registration px, position m) of a replay's trajectory.csv.
 fn trajectory(out: &std::path::Path) -> Vec<(f64, String, f64, f64)> {
     let text = std::fs::read_to_string(out.join("trajectory.csv")).unwrap();
@@ -169,39 +180,16 @@ fn trajectory(out: &std::path::Path) -> Vec<(f64, String, f64, f64)> {
 
 #[test]
 fn a_sliding_tracker_and_a_neighbouring_bay_are_caught_within_a_second() {
-    let dir = std::env::temp_dir().join(format!("relais-sim-drift-{}", std::process::id()));
-    let _ = std::fs::remove_dir_all(&dir);
-    std::fs::create_dir_all(&dir).unwrap();
-    let config = dir.join("world.json");
     // The image turns 1°/s away from the truth (a tracker sliding along the façade), then
     // shows the view from 3.5 m aside (a lock on the neighbouring bay); IMU and GPS follow
     // the truth.
-    std::fs::write(
-        &config,
+    let (dir, out) = generate_and_replay(
+        "drift",
         r#"{"seed": 5, "events": [
             {"start": 5.0, "end": 8.0, "kind": {"type": "vision_drift", "deg_per_s": 1.0}},
             {"start": 10.0, "end": 13.0, "kind": {"type": "vision_shift", "offset_m": [3.5, 0.0]}}]}"#,
-    )
-    .unwrap();
-    let scenario = dir.join("scenario");
-    let out = dir.join("out");
-    let (code, _, stderr) = relais(&[
-        "sim",
-        "generate",
-        "--duration",
         "14",
-        "--config",
-        config.to_str().unwrap(),
-        scenario.to_str().unwrap(),
-    ]);
-    assert_eq!(code, Some(0), "{stderr}");
-    let (code, _, stderr) = relais(&[
-        "replay",
-        scenario.to_str().unwrap(),
-        "--out",
-        out.to_str().unwrap(),
-    ]);
-    assert_eq!(code, Some(0), "{stderr}");
+    );
     let rows = trajectory(&out);
     let events = std::fs::read_to_string(out.join("events.csv")).unwrap();
     // Good frames before the drift are all vision.

@@ -226,9 +226,7 @@ pub fn validate(
 /// The vision pose against a [`MotionPrediction`].
 fn check_motion(m: &MotionPrediction, pose: &Pose) -> Result<(), Rejection> {
     if let Some((r, max_deg)) = m.r_cw {
-        let delta = pose.r_cw.inverse() * r;
-        let cos = ((delta.matrix().trace() - 1.0) / 2.0).clamp(-1.0, 1.0);
-        let angle_deg = libm::acos(cos).to_degrees();
+        let angle_deg = relais_pose_oi::rotation_angle(&pose.r_cw, &r).to_degrees();
         if !(angle_deg <= max_deg) {
             return Err(Rejection::GyroDisagreement { angle_deg, max_deg });
         }
