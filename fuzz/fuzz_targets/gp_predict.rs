@@ -29,9 +29,11 @@ fuzz_target!(|data: &[u8]| {
         1 => PriorMean::Constant([v[4], v[5]]),
         _ => PriorMean::WindowMean,
     };
-    if selector & 0x20 != 0 {
-        config.model = CovarianceModel::EmpiricalAutocovariance;
-    }
+    config.model = match (selector >> 5) % 3 {
+        0 => CovarianceModel::Kernel,
+        1 => CovarianceModel::InputAutocovariance,
+        _ => CovarianceModel::OutputAutocovariance,
+    };
     let Ok(mut gp) = GaussianProcess::<5, 2, 2>::new(config) else {
         return;
     };

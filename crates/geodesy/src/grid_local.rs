@@ -35,6 +35,13 @@ impl GridToLocal {
         [c * x - s * y + self.t[0], s * x + c * y + self.t[1]]
     }
 
+    /// A vector given in grid axes (east, north), in local axes: R v (a velocity, a
+    /// displacement; no translation).
+    pub fn rotate(&self, v: [f64; 2]) -> [f64; 2] {
+        let (s, c) = self.sin_cos();
+        [c * v[0] - s * v[1], s * v[0] + c * v[1]]
+    }
+
     /// A covariance given in grid axes (east, north), in local axes: R C Rᵀ.
     pub fn rotate_covariance(&self, c: [[f64; 2]; 2]) -> [[f64; 2]; 2] {
         let (s, co) = self.sin_cos();

@@ -17,6 +17,10 @@ pub struct FitOptions {
     /// Every hyper-parameter stays within [lower, upper] (default 1e-5 to 1e5, as
     /// scikit-learn's default bounds).
     pub bounds: (f64, f64),
+    /// Every hyper-parameter also stays within this factor of its starting value
+    /// (default `None`: only `bounds`). A prior in units the user knows: a window of a
+    /// few samples cannot tell a 4 m length scale from a 400 m one.
+    pub max_factor: Option<f64>,
 }
 
 impl Default for FitOptions {
@@ -25,6 +29,7 @@ impl Default for FitOptions {
             max_iterations: 20,
             fit_noise: true,
             bounds: (1e-5, 1e5),
+            max_factor: None,
         }
     }
 }
@@ -114,23 +119,27 @@ impl<const N: usize, const D: usize, const M: usize> GaussianProcess<N, D, M> {
     /// singular are rejected like steps that lower the likelihood.
     ///
     /// # Errors
-    /// [`GpError::NotFittable`] for the empirical model or D > 8; [`GpError::Empty`];
+    /// [`GpError::NotFittable`] for the autocovariance models or D > 8; [`GpError::Empty`];
     /// [`GpError::Singular`] when even the starting kernel cannot be factorised.
     pub fn fit(&mut self, options: &FitOptions) -> Result<FitReport<D>, GpError> {
         if self.config().model != CovarianceModel::Kernel || D > 8 {
             return Err(GpError::NotFittable);
         }
         let (lo, hi) = options.bounds;
-        if !(lo.is_finite() && hi.is_finite() && lo > 0.0 && hi > lo) {
+        let factor_ok = options.max_factor.is_none_or(|f| f.is_finite() && f >= 1.0);
+        if !(lo.is_finite() && hi.is_finite() && lo > 0.0 && hi > lo && factor_ok) {
             return Err(GpError::InvalidKernel);
         }
         let fit_noise = options.fit_noise && self.config().kernel.noise > 0.0;
         let base = self.config().kernel;
         let (mut p, count) = to_params(&base);
         let active = if fit_noise { count } else { count - 1 };
-        let (ln_lo, ln_hi) = (libm::log(lo), libm::log(hi));
-        for v in p[..active].iter_mut() {
-            *v = v.clamp(ln_lo, ln_hi);
+        // Per log parameter: [lower, upper].
+        let ln_factor = options.max_factor.map_or(f64::INFINITY, libm::log);
+        let mut range = [(libm::log(lo), libm::log(hi)); 10];
+        for (v, r) in p[..active].iter_mut().zip(range.iter_mut()) {
+            *v = v.clamp(r.0, r.1);
+            *r = ((*v - ln_factor).max(r.0), (*v + ln_factor).min(r.1));
         }
         let mut kernel = from_params(&base, &p, fit_noise);
         let (mut lml, mut grad) = lml_and_gradient(self, &kernel, fit_noise)?;
@@ -148,8 +157,8 @@ impl<const N: usize, const D: usize, const M: usize> GaussianProcess<N, D, M> {
             let mut accepted = false;
             while step > 1e-8 && iterations < options.max_iterations {
                 let mut q = p;
-                for (v, g) in q[..active].iter_mut().zip(&grad[..active]) {
-                    *v = (*v + step * g / norm).clamp(ln_lo, ln_hi);
+                for ((v, g), r) in q[..active].iter_mut().zip(&grad[..active]).zip(&range) {
+                    *v = (*v + step * g / norm).clamp(r.0, r.1);
                 }
                 let candidate = from_params(&base, &q, fit_noise);
                 iterations += 1;

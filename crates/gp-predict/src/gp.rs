@@ -22,13 +22,20 @@ pub enum PriorMean<const M: usize> {
 pub enum CovarianceModel {
     /// The stationary [`Kernel`] on the inputs (the standard, and the default).
     Kernel,
-    /// The thesis's eq. 5.8: per output, the empirical autocovariance of the window's
-    /// (prior-mean-subtracted) outputs at the lag between sample indices; the query is
-    /// the next sample in time and its inputs are not used. Lags beyond the window count
-    /// as uncorrelated. Where eq. 5.8's matrix is not positive definite the biased
-    /// autocovariance (÷ n, always positive semi-definite) is used. Kept for comparison;
-    /// it has no hyper-parameters to fit.
-    EmpiricalAutocovariance,
+    /// The thesis's eq. 5.8 as written: cov(y_i, y_j) from the empirical autocovariance
+    /// of the *inputs* x_n at the lag |i − j| (the inner product x_n · x_{n+|i−j|}
+    /// averaged over the N − |i − j| pairs), the query appended as the sequence's next
+    /// sample. The inputs are divided by the kernel's length scales (units), and the
+    /// autocovariance is normalised by its lag-0 value and scaled by the kernel's signal
+    /// variance, so that the predictive variance is in the outputs' units; the noise is
+    /// the kernel's. The inputs are not centred, as in eq. 5.8: far from the origin every
+    /// lag correlates almost fully and the prediction tends to the window's mean.
+    InputAutocovariance,
+    /// A variant of eq. 5.8 over the *outputs*: per output, the autocovariance of the
+    /// window's prior-mean-subtracted outputs at the lag between sample indices; the
+    /// query is the next sample in time and its inputs are not used. Lags beyond the
+    /// window count as uncorrelated.
+    OutputAutocovariance,
 }
 
 /// Settings of a [`GaussianProcess`].
@@ -202,7 +209,7 @@ impl<const N: usize, const D: usize, const M: usize> GaussianProcess<N, D, M> {
     }
 
     /// The window in time order.
-    fn ordered(&self) -> ([[f64; D]; N], [[f64; M]; N]) {
+    pub(crate) fn ordered(&self) -> ([[f64; D]; N], [[f64; M]; N]) {
         let mut xs = [[0.0; D]; N];
         let mut ys = [[0.0; M]; N];
         for (i, (x, y)) in self.samples().enumerate() {
@@ -212,7 +219,7 @@ impl<const N: usize, const D: usize, const M: usize> GaussianProcess<N, D, M> {
         (xs, ys)
     }
 
-    fn prior_mean(&self) -> [f64; M] {
+    pub(crate) fn prior_mean(&self) -> [f64; M] {
         match self.config.prior {
             PriorMean::Zero => [0.0; M],
             PriorMean::Constant(m) => m,
@@ -232,7 +239,7 @@ impl<const N: usize, const D: usize, const M: usize> GaussianProcess<N, D, M> {
     ///
     /// # Errors
     /// [`GpError::Empty`], [`GpError::Singular`], [`GpError::NotFittable`] for the
-    /// empirical model (it has no posterior over inputs: use [`Self::predict`]).
+    /// autocovariance models (no stationary posterior: use [`Self::predict`]).
     pub fn posterior(&self) -> Result<Posterior<N, D, M>, GpError> {
         if self.config.model != CovarianceModel::Kernel {
             return Err(GpError::NotFittable);
@@ -251,7 +258,8 @@ impl<const N: usize, const D: usize, const M: usize> GaussianProcess<N, D, M> {
         }
         match self.config.model {
             CovarianceModel::Kernel => self.posterior()?.predict(x),
-            CovarianceModel::EmpiricalAutocovariance => self.predict_empirical(),
+            CovarianceModel::InputAutocovariance => crate::autocovariance::predict_input(self, x),
+            CovarianceModel::OutputAutocovariance => crate::autocovariance::predict_output(self),
         }
     }
 
@@ -262,73 +270,10 @@ impl<const N: usize, const D: usize, const M: usize> GaussianProcess<N, D, M> {
     pub fn log_marginal_likelihood(&self) -> Result<f64, GpError> {
         Ok(self.posterior()?.log_marginal_likelihood())
     }
-
-    /// Eq. 5.8: per output a Toeplitz covariance from the window's autocovariance.
-    fn predict_empirical(&self) -> Result<Prediction<M>, GpError> {
-        let n = self.len;
-        if n == 0 {
-            return Err(GpError::Empty);
-        }
-        let (_, ys) = self.ordered();
-        let prior = self.prior_mean();
-        let noise = self.config.kernel.noise;
-        let mut out = Prediction {
-            mean: prior,
-            std: [0.0; M],
-            std_latent: [0.0; M],
-        };
-        for m in 0..M {
-            let centred: [f64; N] =
-                core::array::from_fn(|i| if i < n { ys[i][m] - prior[m] } else { 0.0 });
-            // Eq. 5.8 normalises lag ℓ by n − ℓ; that Toeplitz matrix need not be positive
-            // definite. When it is not (even with jitter), the biased estimate (÷ n),
-            // which always is, takes its place.
-            let autocov = |lag: usize, biased: bool| -> f64 {
-                if lag >= n {
-                    return 0.0;
-                }
-                let mut s = 0.0;
-                for k in 0..n - lag {
-                    s += centred[k] * centred[k + lag];
-                }
-                s / if biased { n } else { n - lag } as f64
-            };
-            let build = |biased: bool| {
-                let mut k = [[0.0; N]; N];
-                for i in 0..n {
-                    for j in 0..n {
-                        k[i][j] = autocov(i.abs_diff(j), biased);
-                    }
-                    k[i][i] += noise;
-                }
-                k
-            };
-            let mut k = build(false);
-            let mut biased = false;
-            if factor_with_jitter(&mut k, n, self.config.jitter).is_err() {
-                biased = true;
-                k = build(true);
-                factor_with_jitter(&mut k, n, self.config.jitter.max(1e-12))?;
-            }
-            let c = |lag: usize| autocov(lag, biased);
-            let mut alpha = centred;
-            solve_lower(&k, n, &mut alpha);
-            solve_upper(&k, n, &mut alpha);
-            let mut kappa: [f64; N] = core::array::from_fn(|i| if i < n { c(n - i) } else { 0.0 });
-            let mean: f64 = (0..n).map(|i| kappa[i] * alpha[i]).sum();
-            solve_lower(&k, n, &mut kappa);
-            let v2: f64 = kappa[..n].iter().map(|v| v * v).sum();
-            let latent = (c(0) - v2).max(0.0);
-            out.mean[m] += mean;
-            out.std_latent[m] = libm::sqrt(latent);
-            out.std[m] = libm::sqrt(latent + noise);
-        }
-        finite(out)
-    }
 }
 
 /// The prediction, or [`GpError::Overflow`] when any part of it is not finite.
-fn finite<const M: usize>(p: Prediction<M>) -> Result<Prediction<M>, GpError> {
+pub(crate) fn finite<const M: usize>(p: Prediction<M>) -> Result<Prediction<M>, GpError> {
     if p.mean
         .iter()
         .chain(&p.std)

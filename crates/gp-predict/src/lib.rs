@@ -7,6 +7,7 @@
     warn(clippy::unwrap_used, clippy::expect_used, clippy::panic)
 )]
 
+mod autocovariance;
 mod correct;
 mod error;
 mod fit;

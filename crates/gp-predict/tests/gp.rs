@@ -85,9 +85,44 @@ fn fitting_raises_the_likelihood_and_stays_in_bounds() {
 }
 
 #[test]
-fn the_empirical_autocovariance_model_predicts_the_next_sample() {
+fn a_fit_within_a_factor_keeps_every_parameter_there_and_still_gains() {
+    let start = Kernel::new(KernelKind::SquaredExponential, 5.0, [0.1, 20.0], 0.5);
+    let mut gp = GaussianProcess::<8, 2, 2>::new(GpConfig::new(start)).unwrap();
+    for i in 0..8 {
+        let x = [i as f64 * 0.7 - 2.0, (i as f64 * 1.3).sin()];
+        gp.push(x, f(&x)).unwrap();
+    }
+    let mut options = FitOptions::default();
+    options.max_factor = Some(3.0);
+    let report = gp.fit(&options).unwrap();
+    assert!(
+        report.log_marginal_likelihood > report.initial_log_marginal_likelihood,
+        "{report:?}"
+    );
+    let k = report.kernel;
+    let pairs = [
+        (k.variance, start.variance),
+        (k.noise, start.noise),
+        (k.length_scales[0], start.length_scales[0]),
+        (k.length_scales[1], start.length_scales[1]),
+    ];
+    for (v, s) in pairs {
+        assert!(
+            v <= s * 3.0 * (1.0 + 1e-12) && v >= s / 3.0 * (1.0 - 1e-12),
+            "{k:?}"
+        );
+    }
+    // Variance and noise want to fall further than the factor lets them: they stop at it.
+    assert!((k.variance - start.variance / 3.0).abs() < 1e-9, "{k:?}");
+    let mut bad = FitOptions::default();
+    bad.max_factor = Some(0.5);
+    assert_eq!(gp.fit(&bad).map(|_| ()), Err(GpError::InvalidKernel));
+}
+
+#[test]
+fn the_output_autocovariance_model_predicts_the_next_sample() {
     let mut config = GpConfig::<1, 1>::new(Kernel::new(KernelKind::Matern32, 1.0, [1.0], 0.01));
-    config.model = CovarianceModel::EmpiricalAutocovariance;
+    config.model = CovarianceModel::OutputAutocovariance;
     let mut gp = GaussianProcess::<5, 1, 1>::new(config).unwrap();
     // A slowly drifting error: the prediction stays near the recent values.
     for (i, y) in [1.0, 1.1, 1.25, 1.3, 1.4].iter().enumerate() {
@@ -98,6 +133,62 @@ fn the_empirical_autocovariance_model_predicts_the_next_sample() {
     assert!(p.std[0].is_finite() && p.std[0] >= p.std_latent[0]);
     assert_eq!(gp.fit(&FitOptions::default()), Err(GpError::NotFittable));
     assert_eq!(gp.posterior().map(|_| ()), Err(GpError::NotFittable));
+}
+
+/// Eq. 5.8 written out by hand for three samples and a query (1-D inputs 1, 2, 3 and the
+/// query 4, length scale 1): a(ℓ) = Σ x_n x_{n+ℓ} / (4 − ℓ), so a = [7.5, 20/3, 5.5, 4].
+#[test]
+fn eq_5_8_over_the_inputs_matches_the_formula_by_hand() {
+    let mut config =
+        GpConfig::<1, 1>::new(Kernel::new(KernelKind::SquaredExponential, 2.0, [1.0], 0.1));
+    config.model = CovarianceModel::InputAutocovariance;
+    config.prior = PriorMean::Zero;
+    let mut gp = GaussianProcess::<5, 1, 1>::new(config).unwrap();
+    let ys = [0.3, -0.2, 0.5];
+    for (x, y) in [1.0, 2.0, 3.0].iter().zip(ys) {
+        gp.push([*x], [y]).unwrap();
+    }
+    let a = [7.5, 20.0 / 3.0, 5.5, 4.0];
+    let c = |lag: usize| 2.0 * a[lag] / a[0];
+    let k = nalgebra::Matrix3::from_fn(|i, j| c(i.abs_diff(j)) + if i == j { 0.1 } else { 0.0 });
+    let kappa = nalgebra::Vector3::new(c(3), c(2), c(1));
+    let y = nalgebra::Vector3::from(ys);
+    let inv = k.try_inverse().unwrap();
+    let mean = (kappa.transpose() * inv * y)[0];
+    let var = c(0) - (kappa.transpose() * inv * kappa)[0];
+    let p = gp.predict(&[4.0]).unwrap();
+    assert!((p.mean[0] - mean).abs() < 1e-9, "{} vs {mean}", p.mean[0]);
+    assert!(
+        (p.std_latent[0] - var.sqrt()).abs() < 1e-9,
+        "{} vs {}",
+        p.std_latent[0],
+        var.sqrt()
+    );
+    assert!((p.std[0] - (var + 0.1).sqrt()).abs() < 1e-9);
+}
+
+/// Eq. 5.8 does not centre its inputs: GPS positions far from the origin correlate at
+/// every lag, and the prediction tends to the mean of the window.
+#[test]
+fn eq_5_8_far_from_the_origin_predicts_about_the_window_mean() {
+    let mut config = GpConfig::<2, 1>::new(Kernel::new(
+        KernelKind::SquaredExponential,
+        1.0,
+        [1.0, 1.0],
+        0.01,
+    ));
+    config.model = CovarianceModel::InputAutocovariance;
+    config.prior = PriorMean::Zero;
+    let mut gp = GaussianProcess::<5, 2, 1>::new(config).unwrap();
+    let ys = [1.0, 1.4, 0.8, 1.2, 1.1];
+    for (i, y) in ys.iter().enumerate() {
+        gp.push([1000.0 + i as f64 * 0.5, 2000.0], [*y]).unwrap();
+    }
+    let p = gp.predict(&[1002.5, 2000.0]).unwrap();
+    let mean = ys.iter().sum::<f64>() / 5.0;
+    assert!((p.mean[0] - mean).abs() < 0.05, "{} vs {mean}", p.mean[0]);
+    assert!(p.std[0] > 0.0 && p.std[0] < 1.0, "{p:?}");
+    assert_eq!(gp.fit(&FitOptions::default()), Err(GpError::NotFittable));
 }
 
 #[test]

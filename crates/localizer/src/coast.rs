@@ -73,6 +73,10 @@ pub struct CoastConfig {
     pub accel_bias_sigma: f64,
     /// Random-walk density of the accelerometer's bias, m/s²/√s (default 0.005).
     pub accel_bias_walk: f64,
+    /// σ of the receiver's ground velocity (speed and course over ground, from Doppler),
+    /// per axis, m/s (default 0.2: consumer receivers quote 0.05–0.1 in the open, more
+    /// in a street's multipath).
+    pub gps_velocity_sigma_m_s: f64,
     /// Longest interval between two IMU samples integrated as one step, s (default 0.05);
     /// a longer one is a gap in the stream, crossed by the constant-velocity motion.
     pub imu_max_gap_s: f64,
@@ -91,6 +95,7 @@ impl Default for CoastConfig {
             imu_accel_noise: 0.05,
             accel_bias_sigma: 0.3,
             accel_bias_walk: 0.005,
+            gps_velocity_sigma_m_s: 0.2,
             imu_max_gap_s: 0.05,
         }
     }
@@ -457,6 +462,21 @@ impl Coast {
             self.bias_known = true;
         }
         ok
+    }
+
+    /// A GPS fix's ground velocity `v` (W x, y, m/s) of time `t_fix`, used at `now`;
+    /// gated like a fix. The velocity of a walk changes little over a fix's latency: it
+    /// is taken as the velocity now. Returns whether it passed the gate.
+    pub fn gps_velocity(&mut self, now: f64, v: Vector2<f64>) -> bool {
+        if self.t.is_none() || !v.iter().all(|x| x.is_finite()) {
+            return false;
+        }
+        self.predict(now);
+        let mut h = H::zeros();
+        h[(0, 2)] = 1.0;
+        h[(1, 3)] = 1.0;
+        let r = Matrix2::identity() * self.config.gps_velocity_sigma_m_s.powi(2);
+        self.update(&h, v, r, true, false)
     }
 
     /// The last vision pose: its time, the pose, and the IMU orientation R_IG then.

@@ -140,7 +140,7 @@ pub struct FrameRecord {
     /// ([`Localizer::user_reinit`]).
     pub user_request: Option<TransitionRecord>,
     /// How sure the output pose is (`None` without a pose, for a held one, and for the
-    /// thesis's assistance).
+    /// thesis's assistance before its error model has learned).
     pub uncertainty: Option<Uncertainty>,
     /// Stage timings.
     pub timings: Timings,
@@ -352,7 +352,7 @@ impl Localizer {
     fn feed_gps(&mut self, t: f64) {
         while let Some(f) = self.gps.get(self.next_gps).filter(|f| f.available <= t) {
             self.next_gps += 1;
-            let (xy, covariance) = match &mut self.self_cal {
+            let (xy, covariance, velocity) = match &mut self.self_cal {
                 Some(c) if c.estimates_registration() => {
                     c.fix(f.t, f.xy);
                     let Some(reg) = c.registration() else {
@@ -363,9 +363,10 @@ impl Localizer {
                             reg.rotate_covariance([[m[(0, 0)], m[(0, 1)]], [m[(1, 0)], m[(1, 1)]]]);
                         Matrix2::new(w[0][0], w[0][1], w[1][0], w[1][1])
                     });
-                    (Vector2::from(reg.apply(f.xy.x, f.xy.y)), cov)
+                    let v = f.velocity.map(|v| Vector2::from(reg.rotate([v.x, v.y])));
+                    (Vector2::from(reg.apply(f.xy.x, f.xy.y)), cov, v)
                 }
-                _ => (f.xy, f.covariance),
+                _ => (f.xy, f.covariance, f.velocity),
             };
             self.fsm.gps(GpsFix {
                 t: f.t,
@@ -376,6 +377,9 @@ impl Localizer {
             let tracking = self.fsm.state() == State::VisionDominant;
             if let Some(c) = &mut self.coast {
                 c.gps(t, f.t, xy, covariance, tracking);
+                if let Some(v) = velocity {
+                    c.gps_velocity(t, v);
+                }
             }
         }
     }
@@ -538,9 +542,12 @@ impl Localizer {
         let mut output = output;
         let mut uncertainty = None;
         if output.source == Source::Assistance {
-            if let Some((p, cov, turned)) = self.coast_pose(t, r_ig) {
-                output.pose = Some(p);
-                uncertainty = Some(self.coast_uncertainty(t, &cov, turned));
+            match self.coast_pose(t, r_ig) {
+                Some((p, cov, turned)) => {
+                    output.pose = Some(p);
+                    uncertainty = Some(self.coast_uncertainty(t, &cov, turned));
+                }
+                None => uncertainty = self.assistance_uncertainty(t),
             }
         }
         if output.source != Source::Vision {
@@ -762,11 +769,39 @@ impl Localizer {
         let coast = self.coast_pose(t, r_ig).map(|(p, _, _)| p);
         let s = Instant::now();
         let mut r = self.vision.reinit(image, coast.as_ref().unwrap_or(&thesis));
-        if r.pose.is_none() && coast.is_some() {
+        if r.pose.is_none() && coast.is_some() && self.assistance_within_zones(t, &thesis) {
             r = self.vision.reinit(image, &thesis);
         }
         timings.reinit_ms = ms(s);
         Some(r)
+    }
+
+    /// Whether a re-initialisation from the thesis's assistance pose is worth trying: the
+    /// error model's predicted horizontal spread (1σ), seen from that pose, is within the
+    /// re-initialisation's search zones. Beyond them the zones hold the model's
+    /// look-alikes more likely than its points; the locator (image alone) is tried
+    /// instead. True without a prediction.
+    fn assistance_within_zones(&self, t: f64, thesis: &Pose) -> bool {
+        let Some(e) = self.fsm.assistance_error(t) else {
+            return true;
+        };
+        let sigma = e.position_std[0].hypot(e.position_std[1]);
+        self.vision
+            .position_spread_px(thesis, sigma)
+            .is_none_or(|px| px <= f64::from(self.settings.reinit_zone_px))
+    }
+
+    /// The thesis's assistance pose's uncertainty at `t`: the error model's predictive
+    /// spread (position per axis; orientation, its largest Euler-angle σ).
+    fn assistance_uncertainty(&self, t: f64) -> Option<Uncertainty> {
+        let e = self.fsm.assistance_error(t)?;
+        let centre_w =
+            nalgebra::Matrix3::from_diagonal(&Vector3::from(e.position_std.map(|s| s * s)));
+        let rotation = e.rotation_std.iter().fold(0.0f64, |a, s| a.max(*s));
+        Some(Uncertainty {
+            centre_w,
+            rotation_sigma_deg: Some(rotation.to_degrees()),
+        })
     }
 
     /// The last pose turned by the IMU's rotation since the last frame.

@@ -208,6 +208,9 @@ pub struct WorldFix {
     pub xy: Vector2<f64>,
     /// Receiver covariance in W, m².
     pub covariance: Option<Matrix2<f64>>,
+    /// Ground velocity (the receiver's speed and course over ground), W x, y, m/s, in the
+    /// axes of `xy`.
+    pub velocity: Option<Vector2<f64>>,
 }
 
 /// Decodes an NMEA stream into fixes in W: UTC seconds − `utc_start_s` give the time,
@@ -239,12 +242,15 @@ pub fn gps_fixes(
             let w = registration.rotate_covariance([[c[1][1], c[1][0]], [c[0][1], c[0][0]]]);
             Matrix2::new(w[0][0], w[0][1], w[1][0], w[1][1])
         });
+        let velocity = ground_velocity(&proj, &g, &l, f.speed_m_s, f.course_deg)
+            .map(|v| Vector2::from(registration.rotate(v)));
         let t = t - utc_start_s;
         fixes.push(WorldFix {
             t,
             available: t + latency_s,
             xy,
             covariance,
+            velocity,
         });
     };
     for &b in bytes {
@@ -260,6 +266,38 @@ pub fn gps_fixes(
         convert(f);
     }
     fixes
+}
+
+/// The ground velocity in Lambert-93 grid axes (east, north), m/s, from the speed and
+/// the course over ground (degrees from true north) at `g` (grid point `l`). True north
+/// is turned from grid north by the meridian convergence, found here by projecting a
+/// point 1 m further north. A speed without a course is a receiver at rest only when it
+/// is (near) zero.
+fn ground_velocity(
+    proj: &LambertProjection,
+    g: &Geodetic,
+    l: &relais_geodesy::Projected,
+    speed: Option<f64>,
+    course_deg: Option<f64>,
+) -> Option<[f64; 2]> {
+    let speed = speed.filter(|s| s.is_finite() && *s >= 0.0)?;
+    let Some(course) = course_deg.filter(|c| c.is_finite()) else {
+        return (speed < 0.05).then_some([0.0, 0.0]);
+    };
+    // 1 m of latitude, in degrees (a metre is 1/111 km of arc to 1 %).
+    let north =
+        Geodetic::from_degrees(g.latitude_deg() + 1.0 / 111_000.0, g.longitude_deg(), 0.0).ok()?;
+    let (n, _) = proj.from_wgs84(&north).ok()?;
+    let (dx, dy) = (n.x - l.x, n.y - l.y);
+    let len = dx.hypot(dy);
+    if !(len > 0.0) {
+        return None;
+    }
+    // Unit true north and true east in grid axes.
+    let (un, ue) = ([dx / len, dy / len], [dy / len, -dx / len]);
+    let c = course.to_radians();
+    let (ve, vn) = (speed * c.sin(), speed * c.cos());
+    Some([ve * ue[0] + vn * un[0], ve * ue[1] + vn * un[1]])
 }
 
 /// The NMEA lines of a log that were not usable sentences: rejected by the framer (bad

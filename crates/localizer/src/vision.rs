@@ -116,6 +116,24 @@ impl Vision {
         }
     }
 
+    /// How far a horizontal position error of `sigma_m` (m) moves the model in the image
+    /// from `pose`, px: f σ / d with d the median depth of the model points in front of
+    /// the camera. `None` when none is.
+    pub fn position_spread_px(&self, pose: &Pose, sigma_m: f64) -> Option<f64> {
+        let mut depths: Vec<f64> = self
+            .model
+            .iter()
+            .map(|m| (pose.r_cw * m.p_w + pose.t_cw).z)
+            .filter(|z| *z > 0.0)
+            .collect();
+        if depths.is_empty() || !sigma_m.is_finite() {
+            return None;
+        }
+        let mid = depths.len() / 2;
+        let (_, d, _) = depths.select_nth_unstable_by(mid, f64::total_cmp);
+        Some(self.camera.intrinsics().fx * sigma_m / *d)
+    }
+
     /// The points currently tracked.
     pub fn tracked(&self) -> &[Tracked] {
         &self.tracked

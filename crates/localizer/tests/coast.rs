@@ -177,3 +177,48 @@ fn the_accelerometer_carries_a_curving_walk_through_a_gap() {
     assert!(leak < 0.4, "with R_CI 1° off: {leak} m");
     eprintln!("coast worst over 6 s: blind {blind:.2} m, accelerometer {inertial:.3} m, R_CI 1° off {leak:.3} m");
 }
+
+/// A 10 s gap without IMU in a 0.2 m/s² turn, the GPS error drifting: the receiver's
+/// ground velocity tells the turn from the drift, the fixes alone cannot.
+#[test]
+fn the_receivers_ground_velocity_tells_a_turn_from_a_gps_drift() {
+    let (r, w) = (5.0, 0.2);
+    let truth = |t: f64| Vector3::new(r * (w * t).cos(), r * (w * t).sin(), 1.6);
+    let velocity = |t: f64| Vector2::new(-r * w * (w * t).sin(), r * w * (w * t).cos());
+    let run = |with_velocity: bool| {
+        let mut coast = Coast::new(CoastConfig::default());
+        let mut worst: f64 = 0.0;
+        for k in 0..=300 {
+            let t = f64::from(k) * 0.1;
+            if k % 10 == 0 {
+                // 2 m of bias drifting along x at 0.1 m/s all along, as a GPS error does
+                // over some seconds (a Gauss–Markov error of σ 1 m, τ 25 s).
+                let fix = truth(t).xy() + Vector2::new(2.0 + 0.1 * t, -1.0);
+                coast.gps(t, t, fix, Some(Matrix2::identity() * 4.0), t < 20.0);
+                if with_velocity {
+                    // A 0.05 m/s error of one sign all along (the worst case); none is
+                    // used before the filter starts (the first vision pose).
+                    let used = coast.gps_velocity(t, velocity(t) + Vector2::new(0.05, -0.05));
+                    assert_eq!(used, k > 0, "t = {t}");
+                }
+            }
+            if t < 20.0 {
+                coast.vision(t, &pose_at(truth(t)), None);
+            } else if let Some((p, _)) = coast.pose(t, None) {
+                worst = worst.max((p.camera_centre() - truth(t)).norm());
+            }
+        }
+        worst
+    };
+    let (without, with) = (run(false), run(true));
+    // Measured: 0.98 m with it, 1.52 m without. What is left is the drift, which the
+    // filter takes as a random walk (learned while vision was valid) and is linear here.
+    assert!(
+        with < 1.1,
+        "with the ground velocity: {with} m off at worst"
+    );
+    assert!(
+        with < 0.7 * without,
+        "{with} m with it against {without} m without"
+    );
+}

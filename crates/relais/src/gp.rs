@@ -19,7 +19,7 @@ pub enum GpCommand {
     /// Predict at query points from training samples with a fixed kernel. Input (FILE or
     /// "-"): {"kernel": {"type": "se"|"matern12"|"matern32"|"matern52", "variance": c,
     /// "length_scales": [..], "noise": σw², "jitter": 1e-10}, "prior_mean":
-    /// "zero"|"window_mean", "model": "kernel"|"empirical" (optional), "x": [[..]...],
+    /// "zero"|"window_mean", "model": "kernel"|"eq5.8"|"output_autocovariance" (optional; eq. 5.8 is the thesis's autocovariance of the inputs), "x": [[..]...],
     /// "y": [[..]...], "query": [[..]...]}. Output: {"mean": [[..]...], "std": [[..]...]
     /// (noise included), "std_latent": [[..]...], "log_marginal_likelihood": ..}.
     Predict(PredictArgs),
@@ -164,8 +164,13 @@ pub fn predict_json(text: &str) -> Result<Value, String> {
     };
     config.model = match v.get("model").and_then(Value::as_str).unwrap_or("kernel") {
         "kernel" => CovarianceModel::Kernel,
-        "empirical" => CovarianceModel::EmpiricalAutocovariance,
-        other => return Err(format!("\"model\" {other:?}: kernel or empirical")),
+        "eq5.8" => CovarianceModel::InputAutocovariance,
+        "output_autocovariance" => CovarianceModel::OutputAutocovariance,
+        other => {
+            return Err(format!(
+                "\"model\" {other:?}: kernel, eq5.8 or output_autocovariance"
+            ))
+        }
     };
     // Outputs are independent GPs with one covariance: one GP per output column.
     let mut mean = vec![vec![0.0; m]; query.len()];

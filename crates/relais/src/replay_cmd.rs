@@ -22,6 +22,13 @@ pub(crate) struct ReplayArgs {
     /// assistance pose, GPS + IMU + GP).
     #[arg(long, value_enum, default_value_t = FallbackArg::Coast)]
     fallback: FallbackArg,
+    /// The assistance error model (thesis §5.2.2; docs/gp.md compares them): `fitted` a
+    /// GP whose hyper-parameters are fitted online (the default), `fixed` the same GP
+    /// with its starting hyper-parameters, `matern` a fitted Matérn 5/2 kernel, `eq58`
+    /// the thesis's eq. 5.8 (autocovariance of the inputs), `output-autocov` its variant
+    /// over the outputs, `mean` the window's mean error, `off` no correction.
+    #[arg(long, value_enum, default_value_t = GpArg::Fitted)]
+    gp: GpArg,
     /// Without localisation from the image alone (the thesis's pipeline: vision comes back
     /// only through the assistance-guided re-initialisation).
     #[arg(long)]
@@ -35,6 +42,48 @@ pub(crate) enum FallbackArg {
     Thesis,
     /// The coast filter.
     Coast,
+}
+
+/// `--gp`.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, clap::ValueEnum)]
+pub(crate) enum GpArg {
+    /// GP, hyper-parameters fitted online.
+    Fitted,
+    /// GP, hyper-parameters as configured.
+    Fixed,
+    /// GP with a Matérn 5/2 kernel, fitted online.
+    Matern,
+    /// The thesis's eq. 5.8.
+    #[value(name = "eq58")]
+    Eq58,
+    /// Eq. 5.8's variant over the outputs.
+    OutputAutocov,
+    /// The window's mean error.
+    Mean,
+    /// No correction.
+    Off,
+}
+
+impl GpArg {
+    /// The error model's settings.
+    pub(crate) fn settings(self) -> relais_supply_fsm::ErrorSettings {
+        use relais_gp_predict::{CovarianceModel, KernelKind};
+        use relais_supply_fsm::ErrorModel;
+        let mut s = relais_supply_fsm::ErrorSettings::default();
+        match self {
+            GpArg::Fitted => {}
+            GpArg::Fixed => s.fit = None,
+            GpArg::Matern => {
+                s.position_kernel.kind = KernelKind::Matern52;
+                s.rotation_kernel.kind = KernelKind::Matern52;
+            }
+            GpArg::Eq58 => s.covariance = CovarianceModel::InputAutocovariance,
+            GpArg::OutputAutocov => s.covariance = CovarianceModel::OutputAutocovariance,
+            GpArg::Mean => s.model = ErrorModel::WindowMean,
+            GpArg::Off => s.model = ErrorModel::Off,
+        }
+        s
+    }
 }
 
 pub(crate) fn run_cmd(args: &ReplayArgs) -> ExitCode {
@@ -55,6 +104,7 @@ pub(crate) fn run_cmd(args: &ReplayArgs) -> ExitCode {
             locator: !args.no_locator,
             ..ReplayOptions::default()
         };
+        options.fsm.errors = args.gp.settings();
         if args.fallback == FallbackArg::Thesis {
             options.settings.fallback = relais_localizer::Fallback::Thesis;
         }

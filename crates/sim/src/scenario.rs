@@ -353,6 +353,9 @@ impl Scenario {
         if !(self.gps.gst_factor > 0.0 && self.gps.gst_factor <= 100.0) {
             return bad("gps.gst_factor must be in (0, 100]");
         }
+        if !(self.gps.velocity_sigma_m_s >= 0.0 && self.gps.velocity_sigma_m_s <= 100.0) {
+            return bad("gps.velocity_sigma_m_s must be in [0, 100]");
+        }
         if let Estimable::Given(l) = self.calibration.lambert_to_w {
             if !(l.angle_deg.is_finite() && l.origin.iter().chain(&l.t).all(|v| v.is_finite())) {
                 return bad("calibration.lambert_to_w: finite values");

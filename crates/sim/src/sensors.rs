@@ -289,10 +289,20 @@ pub struct GpsConfig {
     /// an optimistic receiver, as most are).
     #[serde(default = "one")]
     pub gst_factor: f64,
+    /// σ of the ground velocity's error (speed and course over ground in RMC, from the
+    /// receiver's Doppler), per horizontal axis, m/s (default 0.1). White: a Doppler
+    /// velocity is a carrier-phase rate, which multipath disturbs far less than the
+    /// position.
+    #[serde(default = "velocity_sigma")]
+    pub velocity_sigma_m_s: f64,
 }
 
 fn one() -> f64 {
     1.0
+}
+
+fn velocity_sigma() -> f64 {
+    0.1
 }
 
 /// A GPS error trace: times (s) and errors (east, north, up, m), in time order.
@@ -377,6 +387,7 @@ impl Default for GpsConfig {
             latency_s: 0.2,
             trace: None,
             gst_factor: 1.0,
+            velocity_sigma_m_s: 0.1,
         }
     }
 }
@@ -639,6 +650,8 @@ pub fn gps_stream(
     seed: u64,
 ) -> Result<(String, Vec<SimulatedFix>), relais_geodesy::Error> {
     let mut rng = Rng::new(seed, 20);
+    // The velocity's noise has its own stream: the position errors do not depend on it.
+    let mut velocity_rng = Rng::new(seed, 21);
     let (sigma, tau) = (gps.horizontal[0], gps.horizontal[1]);
     let mut ex = GaussMarkov::new(tau, sigma, &mut rng);
     let mut ey = GaussMarkov::new(tau, sigma, &mut rng);
@@ -673,6 +686,22 @@ pub fn gps_stream(
             }
         }
         let reported = antenna + err;
+        // The antenna's ground velocity (central difference over 0.1 s), in true east,
+        // north, with the receiver's error.
+        let antenna_at = |t: f64| {
+            let p = trajectory.pose(t);
+            p.camera_centre() + p.r_cw.inverse() * lever
+        };
+        let v_w = (antenna_at(t + 0.05) - antenna_at((t - 0.05).max(0.0)))
+            / (t + 0.05 - (t - 0.05).max(0.0));
+        let v_enu = ext.r_ew() * v_w;
+        let sv = gps.velocity_sigma_m_s;
+        let (ve, vn) = (
+            v_enu.x + sv * velocity_rng.normal(),
+            v_enu.y + sv * velocity_rng.normal(),
+        );
+        let knots = ve.hypot(vn) / (1852.0 / 3600.0);
+        let course = ve.atan2(vn).to_degrees().rem_euclid(360.0);
         let utc = utc_at(gps, t);
         let hms = format!("{:02}{:02}{:02}.00", utc.hour, utc.minute, utc.second);
         let sigma_h = sigma * if trace.is_some() { 1.0 } else { scale } * gps.gst_factor;
@@ -713,7 +742,7 @@ pub fn gps_stream(
                 gps.vertical_sigma * gps.gst_factor
             ));
             text += &sentence(&format!(
-                "GPRMC,{hms},A,{latf},{ns},{lonf},{ew},0.5,0.0,{date},,,D"
+                "GPRMC,{hms},A,{latf},{ns},{lonf},{ew},{knots:.3},{course:.2},{date},,,D"
             ));
             fixes.push(SimulatedFix {
                 t,

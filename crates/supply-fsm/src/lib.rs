@@ -37,14 +37,18 @@
     warn(clippy::unwrap_used, clippy::expect_used, clippy::panic)
 )]
 
+mod assistance;
 mod state;
 mod supervisor;
 mod validation;
 
+pub use assistance::{
+    ErrorModel, ErrorPrediction, ErrorPredictor, ErrorSettings, GP_FIT_EVERY, GP_FIT_HISTORY,
+    GP_INPUTS, GP_WINDOW,
+};
 pub use state::{State, Transition};
 pub use supervisor::{
-    FsmError, GpsFix, Output, Source, Supervisor, SupervisorConfig, TransitionRecord, GP_INPUTS,
-    GP_OUTPUTS, GP_WINDOW,
+    FsmError, GpsFix, Output, Source, Supervisor, SupervisorConfig, TransitionRecord,
 };
 pub use validation::{
     validate, GpsSigmaSource, MotionPrediction, Reference, Rejection, ValidationConfig,

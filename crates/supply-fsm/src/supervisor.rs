@@ -2,7 +2,7 @@
 //! pose to display out, with its source, the state and the transition taken.
 
 use nalgebra::{Matrix2, Rotation3, Vector2, Vector3};
-use relais_gp_predict::{correct_pose, GaussianProcess, GpConfig, Kernel, KernelKind};
+use relais_gp_predict::correct_pose;
 use relais_handeye::{ImuCamera, OnlineRgw, OrientationPair};
 use relais_pose_oi::Pose;
 
@@ -11,12 +11,7 @@ use crate::validation::{
     validate, GpsSigmaSource, Reference, Rejection, ValidationConfig, VisionResult,
 };
 
-/// Samples of the GP training window (thesis: the 5 most recent).
-pub const GP_WINDOW: usize = 5;
-/// GP inputs: GPS x, y (m) and the IMU's roll, pitch, yaw (rad).
-pub const GP_INPUTS: usize = 5;
-/// GP outputs: position error x, y, z (m) and Euler-angle error (rad).
-pub const GP_OUTPUTS: usize = 6;
+use crate::assistance::{ErrorPrediction, ErrorPredictor, ErrorSettings, GP_INPUTS};
 
 /// Settings of the supervisor.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -37,12 +32,8 @@ pub struct SupervisorConfig {
     pub gps_max_age_s: f64,
     /// Height of the camera above the ground of W, m (GPS is used in 2D).
     pub eye_height_m: f64,
-    /// GP correction of the assistance pose (thesis §5.2.2).
-    pub gp_correction: bool,
-    /// GP kernel (inputs: GPS x, y in m; roll, pitch, yaw in rad). The default length
-    /// scale of 4 m on position lets the prediction follow the most recent errors: GPS
-    /// errors decorrelate over a few metres of walking (multipath geometry changes).
-    pub gp_kernel: Kernel<GP_INPUTS>,
+    /// The assistance error model (thesis §5.2.2: GP correction of the assistance pose).
+    pub errors: ErrorSettings,
     /// Recompute R_GW at every valid vision frame (thesis §4.5.2).
     pub online_rgw: bool,
     /// Largest walking speed, m/s: a tracked vision pose that moved less than this since
@@ -61,13 +52,7 @@ impl Default for SupervisorConfig {
             imu_max_age_s: 0.1,
             gps_max_age_s: 2.5,
             eye_height_m: 1.6,
-            gp_correction: true,
-            gp_kernel: Kernel::new(
-                KernelKind::SquaredExponential,
-                1.0,
-                [4.0, 4.0, 0.3, 0.3, 0.5],
-                0.05,
-            ),
+            errors: ErrorSettings::default(),
             online_rgw: true,
             max_speed_m_s: 3.0,
         }
@@ -160,7 +145,7 @@ pub struct Supervisor {
     /// The inertial prediction of the next frame's pose ([`Supervisor::set_motion_prediction`]).
     motion: Option<crate::validation::MotionPrediction>,
     gps: Option<GpsFix>,
-    gp: GaussianProcess<GP_WINDOW, GP_INPUTS, GP_OUTPUTS>,
+    errors: ErrorPredictor,
     last_trained_fix: f64,
     learned_var: Vector2<f64>,
     learned_n: u32,
@@ -212,8 +197,7 @@ impl Supervisor {
         {
             return Err(FsmError::InvalidConfig);
         }
-        let gp = GaussianProcess::new(GpConfig::new(config.gp_kernel))
-            .map_err(|_| FsmError::InvalidConfig)?;
+        let errors = ErrorPredictor::new(config.errors).ok_or(FsmError::InvalidConfig)?;
         Ok(Supervisor {
             config,
             state: State::Initialisation,
@@ -223,7 +207,7 @@ impl Supervisor {
             imu: None,
             motion: None,
             gps: None,
-            gp,
+            errors,
             last_trained_fix: f64::NEG_INFINITY,
             learned_var: Vector2::zeros(),
             learned_n: 0,
@@ -258,6 +242,19 @@ impl Supervisor {
     /// Whether the IMU ↔ camera calibration is known ([`Supervisor::set_imu_camera`]).
     pub fn imu_calibrated(&self) -> bool {
         self.imu_calibrated
+    }
+
+    /// The predicted assistance error at `t` and its spread (the GP at the current GPS
+    /// fix and IMU orientation), if both sensors are recent and the model has learned.
+    pub fn assistance_error(&self, t: f64) -> Option<ErrorPrediction> {
+        let r_ig = self.imu_at(t)?;
+        let gps = self.gps_at(t)?;
+        self.errors.predict(&Self::gp_input(&gps, &r_ig))
+    }
+
+    /// The learned assistance error model (kernels in use, fits made).
+    pub fn error_model(&self) -> &ErrorPredictor {
+        &self.errors
     }
 
     /// The corrected assistance pose at `t` (GPS + IMU + GP), if both sensors are recent.
@@ -331,31 +328,35 @@ impl Supervisor {
         let r_raw = self.rgw.predict(&r_ig);
         let p = Vector3::new(gps.xy.x, gps.xy.y, self.config.eye_height_m);
         let raw = Pose::new(r_raw, -(r_raw * p));
-        if !self.config.gp_correction || self.gp.is_empty() {
-            return Some((raw, raw));
-        }
-        let Ok(pred) = self.gp.predict(&Self::gp_input(&gps, &r_ig)) else {
+        let Some(e) = self.errors.predict(&Self::gp_input(&gps, &r_ig)) else {
             return Some((raw, raw));
         };
-        let m = pred.mean;
-        if !m.iter().all(|v| v.is_finite()) {
-            return Some((raw, raw));
-        }
-        let c = correct_pose(
-            p,
-            r_raw,
-            [m[0], m[1], m[2]],
-            [m[3], m[4], m[5]],
-            [0.0; 3],
-            [0.0; 3],
-        );
+        let c = correct_pose(p, r_raw, e.position, e.rotation, [0.0; 3], [0.0; 3]);
         Some((raw, Pose::new(c.r_cw, c.t_cw)))
     }
 
-    fn ellipse(&self, gps: &GpsFix) -> Matrix2<f64> {
+    /// The GPS check's centre and confidence ellipse: the learned part is the error
+    /// model's prediction (the fix corrected by its mean, its predictive variance) when
+    /// there is one, else the spread of vision against the GPS.
+    fn gps_reference(&self, t: f64, gps: &GpsFix) -> (Vector2<f64>, Matrix2<f64>) {
+        let v = &self.config.validation;
+        let predicted = self
+            .assistance_error(t)
+            .filter(|_| v.gps_sigma_source != GpsSigmaSource::Receiver);
+        match predicted {
+            Some(e) => {
+                let var = Vector2::new(e.position_std[0], e.position_std[1]).map(|s| s * s);
+                let centre = gps.xy + Vector2::new(e.position[0], e.position[1]);
+                (centre, self.ellipse(gps, Some(var)))
+            }
+            None => (gps.xy, self.ellipse(gps, None)),
+        }
+    }
+
+    fn ellipse(&self, gps: &GpsFix, predicted_var: Option<Vector2<f64>>) -> Matrix2<f64> {
         let v = &self.config.validation;
         let min = v.gps_min_sigma_m * v.gps_min_sigma_m;
-        let learned = (self.learned_n >= 3).then_some(self.learned_var);
+        let learned = predicted_var.or((self.learned_n >= 3).then_some(self.learned_var));
         let receiver = gps.covariance;
         let cov = match (v.gps_sigma_source, learned, receiver) {
             (GpsSigmaSource::Learned, Some(l), _) | (GpsSigmaSource::Receiver, Some(l), None) => {
@@ -375,7 +376,7 @@ impl Supervisor {
     fn reference(&self, t: f64, with_gps: bool) -> Reference {
         Reference {
             gps: if with_gps {
-                self.gps_at(t).map(|g| (g.xy, self.ellipse(&g)))
+                self.gps_at(t).map(|g| self.gps_reference(t, &g))
             } else {
                 None
             },
@@ -410,10 +411,8 @@ impl Supervisor {
             let r_raw = self.rgw.predict(&r_ig);
             let delta = pose.r_cw * r_raw.inverse();
             let e = euler(&delta);
-            let y = [d.x, d.y, c.z - self.config.eye_height_m, e[0], e[1], e[2]];
-            if y.iter().all(|v| v.is_finite()) {
-                let _ = self.gp.push(Self::gp_input(&gps, &r_ig), y);
-            }
+            let position = [d.x, d.y, c.z - self.config.eye_height_m];
+            self.errors.push(Self::gp_input(&gps, &r_ig), position, e);
             self.last_trained_fix = gps.t;
         }
     }

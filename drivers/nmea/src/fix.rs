@@ -52,7 +52,15 @@ pub struct GpsFix {
     pub covariance_source: Option<CovarianceSource>,
     /// 1σ altitude error from GST, metres.
     pub sigma_alt: Option<f64>,
+    /// Speed over ground (the receiver's Doppler velocity), m/s, from a valid RMC or VTG.
+    pub speed_m_s: Option<f64>,
+    /// Course over ground, degrees clockwise from true north, from a valid RMC or VTG
+    /// (receivers leave it empty when they do not move).
+    pub course_deg: Option<f64>,
 }
+
+/// Metres per second in a knot.
+const KNOT_M_S: f64 = 1852.0 / 3600.0;
 
 /// Which sentence gave the epoch's position (higher wins).
 #[derive(Debug, Clone, Copy, PartialEq, Eq, PartialOrd, Ord, Default)]
@@ -99,10 +107,14 @@ struct Position {
     hdop: Option<f64>,
 }
 
+/// The GGA quality an FAA mode letter stands for.
+fn mode_quality(m: Option<u8>) -> Option<u8> {
+    m.and_then(crate::sentences::mode_as_quality)
+}
+
 /// The position a sentence gives, if it gives a usable one (a GGA or GNS of quality 0,
 /// an RMC or GLL of status V, is no fix).
 fn position(d: &Decoded) -> Option<Position> {
-    let mode_quality = |m: Option<u8>| m.and_then(crate::sentences::mode_as_quality);
     let p = match d {
         Decoded::Gga(g) if g.quality != Some(0) => Position {
             rank: Rank::Gga,
@@ -185,7 +197,23 @@ impl FixAssembler {
             c.hdop = p.hdop.or(c.hdop);
         }
         match d {
-            Decoded::Rmc(r) => self.current.date = self.current.date.or(r.date),
+            Decoded::Rmc(r) => {
+                let c = &mut self.current;
+                c.date = c.date.or(r.date);
+                if r.status == Some(b'A') && mode_quality(r.mode) != Some(0) {
+                    c.speed_m_s = c.speed_m_s.or(r.speed_knots.map(|k| k * KNOT_M_S));
+                    c.course_deg = c.course_deg.or(r.course_deg);
+                }
+            }
+            Decoded::Vtg(v) if mode_quality(v.mode) != Some(0) => {
+                let c = &mut self.current;
+                let speed = v
+                    .speed_knots
+                    .map(|k| k * KNOT_M_S)
+                    .or(v.speed_kmh.map(|k| k / 3.6));
+                c.speed_m_s = c.speed_m_s.or(speed);
+                c.course_deg = c.course_deg.or(v.course_true_deg);
+            }
             Decoded::Zda(z) => self.current.date = z.date.or(self.current.date),
             Decoded::Gsa(g) => {
                 let c = &mut self.current;

@@ -142,8 +142,49 @@ pub struct Nees {
     pub mean: f64,
     /// Two-sided 95 % bounds of the mean of n independent χ²₃ values.
     pub bounds: (f64, f64),
+    /// Independent frames the n are worth: n / τ, τ the integrated autocorrelation time
+    /// of the NEES series in time order (Geyer's initial positive sequence). Successive
+    /// frames share their errors (the same tracked points, the same filter state).
+    pub effective_n: f64,
+    /// Two-sided 95 % bounds of the mean of `effective_n` independent χ²₃ values: the
+    /// test of the run's mean NEES.
+    pub effective_bounds: (f64, f64),
     /// Share of frames with NEES within χ²₃'s 95 % quantile (7.81; 0.95 when honest).
     pub within_95: f64,
+}
+
+/// The integrated autocorrelation time of `v` (≥ 1): 1 + 2 Σ ρ(k), summed by Geyer's
+/// initial positive sequence (pairs ρ(2m) + ρ(2m+1) while positive).
+fn autocorrelation_time(v: &[f64]) -> f64 {
+    let n = v.len();
+    let mean = v.iter().sum::<f64>() / n as f64;
+    let gamma = |k: usize| -> f64 {
+        (0..n - k)
+            .map(|i| (v[i] - mean) * (v[i + k] - mean))
+            .sum::<f64>()
+            / n as f64
+    };
+    let g0 = gamma(0);
+    if !(g0 > 0.0) {
+        return 1.0;
+    }
+    let mut sum = 0.0;
+    let mut m = 0;
+    while 2 * m + 1 < n {
+        let pair = gamma(2 * m) + gamma(2 * m + 1);
+        if pair <= 0.0 {
+            break;
+        }
+        sum += pair;
+        m += 1;
+    }
+    ((2.0 * sum - g0) / g0).max(1.0)
+}
+
+/// The 95 % bounds of the mean of `n` independent χ²₃ values.
+fn mean_bounds(n: f64) -> (f64, f64) {
+    let k = 3.0 * n;
+    (chi2_quantile(k, -1.96) / n, chi2_quantile(k, 1.96) / n)
 }
 
 /// The `p` quantile of χ² with `k` degrees of freedom (Wilson–Hilferty; within 1 % for
@@ -163,17 +204,18 @@ impl Nees {
                 n,
                 mean: f64::NAN,
                 bounds: (f64::NAN, f64::NAN),
+                effective_n: f64::NAN,
+                effective_bounds: (f64::NAN, f64::NAN),
                 within_95: f64::NAN,
             };
         }
-        let k = 3.0 * n as f64;
+        let effective_n = (n as f64 / autocorrelation_time(&v)).max(1.0);
         Nees {
             n,
             mean: v.iter().sum::<f64>() / n as f64,
-            bounds: (
-                chi2_quantile(k, -1.96) / n as f64,
-                chi2_quantile(k, 1.96) / n as f64,
-            ),
+            bounds: mean_bounds(n as f64),
+            effective_n,
+            effective_bounds: mean_bounds(effective_n),
             within_95: v.iter().filter(|x| **x <= 7.815).count() as f64 / n as f64,
         }
     }
@@ -355,5 +397,56 @@ impl Summary {
                 })
                 .collect(),
         }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// χ²₃ draws from a fixed generator: the sum of three squared normals (Box–Muller).
+    fn chi2_3(n: usize, seed: u64) -> Vec<f64> {
+        let mut s = seed;
+        let mut u = move || {
+            s ^= s << 13;
+            s ^= s >> 7;
+            s ^= s << 17;
+            ((s >> 11) as f64 + 0.5) / (1u64 << 53) as f64
+        };
+        (0..n)
+            .map(|_| {
+                (0..3)
+                    .map(|_| {
+                        let z = (-2.0 * u().ln()).sqrt() * (2.0 * std::f64::consts::PI * u()).cos();
+                        z * z
+                    })
+                    .sum()
+            })
+            .collect()
+    }
+
+    #[test]
+    fn independent_frames_count_as_themselves_and_repeated_ones_do_not() {
+        let iid = Nees::of(chi2_3(600, 7).into_iter());
+        assert!(iid.effective_n > 400.0, "{iid:?}");
+        assert!(iid.mean > iid.effective_bounds.0 && iid.mean < iid.effective_bounds.1);
+        // Twelve draws, each held for 50 frames (one tracking segment's error each).
+        let held: Vec<f64> = chi2_3(12, 11).into_iter().flat_map(|v| [v; 50]).collect();
+        let seg = Nees::of(held.into_iter());
+        assert!(seg.effective_n > 3.0 && seg.effective_n < 40.0, "{seg:?}");
+        assert!(
+            seg.effective_bounds.1 - seg.effective_bounds.0 > 3.0 * (seg.bounds.1 - seg.bounds.0)
+        );
+    }
+
+    #[test]
+    fn the_bounds_of_the_mean_match_chi2_tables() {
+        // χ²(30) 2.5 % and 97.5 % points are 16.79 and 46.98.
+        let (lo, hi) = mean_bounds(10.0);
+        assert!(
+            (lo * 10.0 - 16.79).abs() < 0.2 && (hi * 10.0 - 46.98).abs() < 0.3,
+            "{lo} {hi}"
+        );
+        assert!(Nees::of(std::iter::empty()).mean.is_nan());
     }
 }

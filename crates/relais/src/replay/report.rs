@@ -289,14 +289,25 @@ fn summary_md(s: &Summary, r: &Replay) -> String {
     );
     let _ = writeln!(
         m,
-        "\nUncertainty: the camera centre's normalised estimation error squared against the covariance reported with each pose (trajectory.csv's `nees`; χ² with 3 degrees of freedom when the covariance is honest: mean 3, 95 % of frames within 7.81). The bounds are those of the mean of independent frames; successive frames' errors are correlated, so the mean wanders further than they say.\n\n| frames | n | mean NEES | 95 % bounds of the mean | share within χ²₃ 95 % |\n|---|---|---|---|---|"
+        "\nUncertainty: the camera centre's normalised estimation error squared against the covariance reported with each pose (trajectory.csv's `nees`; χ² with 3 degrees of freedom when the covariance is honest: mean 3, 95 % of frames within 7.81). Successive frames share their errors (the same tracked points, the same filter state), so a run's frames are worth fewer independent ones (n / τ, τ the NEES series' integrated autocorrelation time); the run's mean NEES is tested against the bounds of that many.\n\n| frames | n | mean NEES | independent frames | 95 % bounds of their mean | within | bounds if all n were independent | share within χ²₃ 95 % |\n|---|---|---|---|---|---|---|---|"
     );
     for (name, n) in ["vision", "assistance"].iter().zip(&s.nees) {
+        let within = n.mean >= n.effective_bounds.0 && n.mean <= n.effective_bounds.1;
         let _ = writeln!(
             m,
-            "| {name} | {} | {} | {}–{} | {} |",
+            "| {name} | {} | {} | {:.1} | {}–{} | {} | {}–{} | {} |",
             n.n,
             f2(n.mean),
+            n.effective_n,
+            f2(n.effective_bounds.0),
+            f2(n.effective_bounds.1),
+            if n.n == 0 {
+                "–"
+            } else if within {
+                "yes"
+            } else {
+                "no"
+            },
             f2(n.bounds.0),
             f2(n.bounds.1),
             if n.within_95.is_finite() {
