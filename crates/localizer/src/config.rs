@@ -76,6 +76,11 @@ pub struct Settings {
     /// residuals of one frame say (they do not see errors a point keeps from frame to
     /// frame, such as its corner's offset from the model point).
     pub pose_sigma_floor_px: f64,
+    /// Without an assistance pose (no GPS fix, or no IMU) the coast's pose is shown while
+    /// the accelerometer measures the motion and its horizontal σ (larger axis) is at most
+    /// this, m (default 1.0: about 60 px at 15 m with a 1000 px focal length); beyond, the
+    /// last pose is held and said to be.
+    pub coast_max_sigma_m: f64,
     /// KLT forward–backward threshold, px.
     pub klt_fb_px: f32,
     /// Use the gain/bias photometric model in KLT.
@@ -157,6 +162,7 @@ impl Default for Settings {
             init_min_trace: 3.95,
             ransac_threshold_px: 2.0,
             pose_sigma_floor_px: 0.1,
+            coast_max_sigma_m: 1.0,
             klt_fb_px: 1.0,
             klt_photometric: true,
             klt_imu_hints: true,

@@ -550,6 +550,20 @@ impl Localizer {
                 None => uncertainty = self.assistance_uncertainty(t),
             }
         }
+        if output.source == Source::Hold {
+            // No assistance pose (no GPS fix, or no IMU): the coast still carries the
+            // last vision pose while the IMU measures the motion, as long as it is sure
+            // enough.
+            if let Some((p, cov, true)) = self.coast_pose(t, r_ig) {
+                let inertial = self.coast.as_ref().is_some_and(|c| c.inertial(t));
+                let sigma = cov[(0, 0)].max(cov[(1, 1)]).sqrt();
+                if inertial && sigma <= self.settings.coast_max_sigma_m {
+                    output.pose = Some(p);
+                    output.source = Source::Assistance;
+                    uncertainty = Some(self.coast_uncertainty(t, &cov, true));
+                }
+            }
+        }
         if output.source != Source::Vision {
             self.bias_anchor = None;
             self.recent_vision.clear();
