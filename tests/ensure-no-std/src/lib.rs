@@ -202,3 +202,17 @@ pub extern "C" fn relais_supply_fsm(t: f64, points: usize) -> u32 {
     let b = s.frame(t + 0.1, None);
     u32::from(a.pose.is_some()) + u32::from(b.pose.is_some())
 }
+
+/// Segments of a unit square's `.cao` model seen from `eye` (its plane's normal is +z),
+/// or −1 when it does not parse.
+#[no_mangle]
+pub extern "C" fn relais_cao_visible_segments(eye: &[f64; 3]) -> i32 {
+    let model = "V1\n4\n0 0 0\n1 0 0\n1 1 0\n0 1 0\n0\n0\n1\n4 0 1 2 3\n0\n0\n";
+    let Ok(m) = relais_edges::CaoModel::<8, 8, 4, 16>::parse(model) else {
+        return -1;
+    };
+    let Ok(w) = relais_edges::Wireframe::<16, 4>::from_cao(&m) else {
+        return -1;
+    };
+    w.segments.iter().filter(|s| w.visible(s, eye)).count() as i32
+}

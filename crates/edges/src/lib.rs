@@ -1,0 +1,14 @@
+#![doc = include_str!("../README.md")]
+#![cfg_attr(not(any(test, feature = "std")), no_std)]
+#![forbid(unsafe_code)]
+#![warn(missing_docs)]
+#![cfg_attr(
+    not(test),
+    warn(clippy::unwrap_used, clippy::expect_used, clippy::panic)
+)]
+
+mod cao;
+mod wireframe;
+
+pub use cao::{CaoError, CaoErrorKind, CaoModel, Circle, Cylinder, Face, FaceKind};
+pub use wireframe::{Plane, Segment, Wireframe, WireframeError};
