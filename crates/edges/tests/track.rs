@@ -1,0 +1,193 @@
+//! Moving edges and the robust pose on rendered views of a box: from a start a few
+//! degrees and millimetres off, back to the rendering's pose.
+
+use nalgebra::{Rotation3, Vector3};
+use relais_camera_model::{Camera, Distortion, Intrinsics};
+use relais_edges::{
+    estimate_pose, find_sites, CaoModel, EdgePoseConfig, GreyImage, MovingEdgeConfig, Site,
+    Wireframe,
+};
+use relais_pose_oi::{rotation_angle, Pose};
+
+/// A 10 × 8 × 6 cm box with a corner at the origin, faces counter-clockwise from outside.
+const BOX: &str = "V1
+8
+0 0 0
+0.1 0 0
+0.1 0.08 0
+0 0.08 0
+0 0 0.06
+0.1 0 0.06
+0.1 0.08 0.06
+0 0.08 0.06
+0
+0
+6
+4 0 3 2 1
+4 4 5 6 7
+4 0 1 5 4
+4 1 2 6 5
+4 2 3 7 6
+4 3 0 4 7
+0
+0
+";
+
+const W: usize = 640;
+const H: usize = 480;
+
+fn camera() -> Camera {
+    Camera::new(
+        Intrinsics::new(600.0, 600.0, 319.5, 239.5, 0.0).unwrap(),
+        Distortion::NONE,
+        W as u32,
+        H as u32,
+    )
+    .unwrap()
+}
+
+/// A camera at `eye` looking at `target` (up: +z of the model).
+fn look_at(eye: Vector3<f64>, target: Vector3<f64>) -> Pose {
+    let z = (target - eye).normalize();
+    let x = z.cross(&Vector3::z()).normalize();
+    let y = z.cross(&x);
+    let r = Rotation3::from_matrix_unchecked(nalgebra::Matrix3::from_rows(&[
+        x.transpose(),
+        y.transpose(),
+        z.transpose(),
+    ]));
+    Pose::new(r, -(r * eye))
+}
+
+/// The box rendered from `pose`: a grey level per face, a darker noisy background,
+/// 4 × 4 supersampled.
+fn render(pose: &Pose) -> Vec<u8> {
+    let (lo, hi) = (Vector3::zeros(), Vector3::new(0.1, 0.08, 0.06));
+    let shade = [150.0, 210.0, 120.0, 180.0, 95.0, 235.0];
+    let c = pose.camera_centre();
+    let r_wc = pose.r_cw.inverse();
+    let mut img = vec![0u8; W * H];
+    for v in 0..H {
+        for u in 0..W {
+            let mut sum = 0.0;
+            for sy in 0..4 {
+                for sx in 0..4 {
+                    let x = (u as f64 - 319.5 + (sx as f64 + 0.5) / 4.0 - 0.5) / 600.0;
+                    let y = (v as f64 - 239.5 + (sy as f64 + 0.5) / 4.0 - 0.5) / 600.0;
+                    let d = r_wc * Vector3::new(x, y, 1.0);
+                    // Slab intersection with the box; the face is the slab entered last.
+                    let (mut t0, mut t1, mut face) = (0.0f64, f64::INFINITY, usize::MAX);
+                    for k in 0..3 {
+                        if d[k].abs() < 1e-12 {
+                            if c[k] < lo[k] || c[k] > hi[k] {
+                                t0 = f64::INFINITY;
+                            }
+                            continue;
+                        }
+                        let (a, b) = ((lo[k] - c[k]) / d[k], (hi[k] - c[k]) / d[k]);
+                        let (near, far, f) = if a < b {
+                            (a, b, 2 * k)
+                        } else {
+                            (b, a, 2 * k + 1)
+                        };
+                        if near > t0 {
+                            t0 = near;
+                            face = f;
+                        }
+                        t1 = t1.min(far);
+                    }
+                    sum += if t0 <= t1 && face != usize::MAX {
+                        shade[face]
+                    } else {
+                        40.0
+                    };
+                }
+            }
+            let noise = ((u * 7919 + v * 104_729) % 13) as f64 - 6.0;
+            img[v * W + u] = (sum / 16.0 + noise * 0.5).clamp(0.0, 255.0) as u8;
+        }
+    }
+    img
+}
+
+fn track(image: &[u8], start: &Pose, rounds: usize) -> (Pose, usize) {
+    let model: CaoModel = CaoModel::parse(BOX).unwrap();
+    let wire: Wireframe = Wireframe::from_cao(&model).unwrap();
+    let img = GreyImage::new(image, W, H, W).unwrap();
+    let cam = camera();
+    let mut pose = *start;
+    let mut sites: heapless::Vec<Site, 1024> = heapless::Vec::new();
+    let mut used = 0;
+    for _ in 0..rounds {
+        find_sites(
+            &img,
+            &cam,
+            &pose,
+            &wire,
+            &MovingEdgeConfig::default(),
+            &mut sites,
+        );
+        let p = estimate_pose::<1024, 1024, 256>(
+            &cam,
+            &wire,
+            &sites,
+            &pose,
+            &EdgePoseConfig::default(),
+        )
+        .unwrap();
+        pose = p.pose;
+        used = p.inliers;
+    }
+    (pose, used)
+}
+
+#[test]
+fn a_box_seen_from_a_start_two_degrees_and_a_centimetre_off_comes_back() {
+    let truth = look_at(
+        Vector3::new(0.32, -0.28, 0.3),
+        Vector3::new(0.05, 0.04, 0.03),
+    );
+    let image = render(&truth);
+    let turn = Rotation3::from_euler_angles(0.02, -0.025, 0.015);
+    let start = Pose::new(
+        turn * truth.r_cw,
+        turn * truth.t_cw + Vector3::new(0.006, -0.004, 0.005),
+    );
+    let (pose, used) = track(&image, &start, 4);
+    let rot = rotation_angle(&pose.r_cw, &truth.r_cw).to_degrees();
+    let centre = (pose.camera_centre() - truth.camera_centre()).norm();
+    eprintln!("rot {rot:.4}° centre {:.3} mm, {used} sites", centre * 1e3);
+    assert!(used > 60, "{used} sites");
+    assert!(rot < 0.1, "rotation {rot}°");
+    assert!(centre < 0.002, "centre {centre} m");
+}
+
+#[test]
+fn a_view_without_edges_gives_no_pose() {
+    let truth = look_at(
+        Vector3::new(0.32, -0.28, 0.3),
+        Vector3::new(0.05, 0.04, 0.03),
+    );
+    let flat = vec![128u8; W * H];
+    let model: CaoModel = CaoModel::parse(BOX).unwrap();
+    let wire: Wireframe = Wireframe::from_cao(&model).unwrap();
+    let img = GreyImage::new(&flat, W, H, W).unwrap();
+    let mut sites: heapless::Vec<Site, 1024> = heapless::Vec::new();
+    find_sites(
+        &img,
+        &camera(),
+        &truth,
+        &wire,
+        &MovingEdgeConfig::default(),
+        &mut sites,
+    );
+    assert!(sites.is_empty());
+    assert!(estimate_pose::<1024, 1024, 256>(
+        &camera(),
+        &wire,
+        &sites,
+        &truth,
+        &EdgePoseConfig::default()
+    )
+    .is_err());
+}
