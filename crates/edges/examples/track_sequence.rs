@@ -4,13 +4,12 @@
 //!
 //! Usage: cargo run --release -p relais-edges --example track_sequence -- DIR [ROUNDS]
 //! DIR: frames/NNNN.png, model.cao, camera.json ({"K": [fx, fy, cx, cy]}), init.json.
+//! ROUNDS: of sites + pose per frame (default 1). EDGES_CONTRAST_RATIO=r and
+//! EDGES_POLARITY=1 turn on the moving edges' contrast test and polarity filter.
 
 use nalgebra::{Matrix3, Rotation3, Vector3};
 use relais_camera_model::{Camera, Distortion, Intrinsics};
-use relais_edges::{
-    estimate_pose, find_sites, CaoModel, EdgePoseConfig, GreyImage, MovingEdgeConfig, Site,
-    Wireframe,
-};
+use relais_edges::{CaoModel, EdgeTracker, GreyImage, TrackerConfig, Wireframe};
 use relais_pose_oi::Pose;
 use std::path::Path;
 
@@ -24,7 +23,7 @@ fn numbers(v: &serde_json::Value) -> Vec<f64> {
 fn main() -> Result<(), Box<dyn std::error::Error>> {
     let args: Vec<String> = std::env::args().collect();
     let dir = Path::new(args.get(1).ok_or("usage: track_sequence DIR [ROUNDS]")?);
-    let rounds: usize = args.get(2).map_or(Ok(2), |r| r.parse())?;
+    let rounds: usize = args.get(2).map_or(Ok(1), |r| r.parse())?;
     let read = |f: &str| -> Result<serde_json::Value, Box<dyn std::error::Error>> {
         Ok(serde_json::from_str(&std::fs::read_to_string(
             dir.join(f),
@@ -52,31 +51,28 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
         .filter_map(|e| e.ok().map(|e| e.path()))
         .collect();
     frames.sort();
-    let mut sites: heapless::Vec<Site, 1024> = heapless::Vec::new();
+    let mut config = TrackerConfig::default();
+    if let Ok(v) = std::env::var("EDGES_CONTRAST_RATIO") {
+        config.edges.contrast_ratio = v.parse()?;
+    }
+    if let Ok(v) = std::env::var("EDGES_POLARITY") {
+        config.edges.polarity = v == "1";
+    }
+    let mut tracker: EdgeTracker = EdgeTracker::new(config);
     println!("frame,ms,r00,r01,r02,r10,r11,r12,r20,r21,r22,tx,ty,tz");
     for (i, f) in frames.iter().enumerate() {
         let g = relais_features::io::read_image(f)?;
         let img = GreyImage::new(&g.pixels, g.width, g.height, g.width)?;
         let clock = std::time::Instant::now();
-        for _ in 0..if i == 0 { 8 } else { rounds } {
-            find_sites(
-                &img,
-                &cam,
-                &pose,
-                &wire,
-                &MovingEdgeConfig::default(),
-                &mut sites,
-            );
-            match estimate_pose::<1024, 1024, 256>(
-                &cam,
-                &wire,
-                &sites,
-                &pose,
-                &EdgePoseConfig::default(),
-            ) {
-                Ok(p) => pose = p.pose,
-                Err(e) => eprintln!("frame {i}: {e} (pose kept)"),
-            }
+        match tracker.track(
+            &img,
+            &cam,
+            &wire,
+            &pose,
+            Some(if i == 0 { 8 } else { rounds }),
+        ) {
+            Ok(p) => pose = p.pose,
+            Err(e) => eprintln!("frame {i}: {e} (pose kept)"),
         }
         let ms = if i == 0 {
             0.0

@@ -35,6 +35,15 @@ pub struct MovingEdgeConfig {
     pub line_fit_threshold_px: f64,
     /// Cameras nearer than this to a segment's end do not see it, m (default 0.01).
     pub near_m: f64,
+    /// A site's step must be within this ratio of its segment's mean step in the
+    /// previous frame, and of its sign (0, the default: no such test). Assumes a
+    /// segment's contrast is even along it; a textured face's is not (on ViSP's cube it
+    /// moved the pose 1.7 px further from the edges + KLT reference: docs/edges.md).
+    pub contrast_ratio: f32,
+    /// Keep only the sites of the sign most of their segment's sites have (default off).
+    /// Assumes one background along a segment; a box over a paper and a darker desk has
+    /// both signs along one edge.
+    pub polarity: bool,
 }
 
 impl Default for MovingEdgeConfig {
@@ -47,6 +56,8 @@ impl Default for MovingEdgeConfig {
             margin_px: 4.0,
             line_fit_threshold_px: 1.5,
             near_m: 0.01,
+            contrast_ratio: 0.0,
+            polarity: false,
         }
     }
 }
@@ -67,39 +78,74 @@ pub struct Site {
     pub contrast: f32,
 }
 
-/// The image step across the edge at `p` along the unit normal `n`: the mean of the
-/// `h` pixels ahead minus the `h` behind; `None` when it leaves the image.
-fn step(image: &GreyImage<'_>, p: [f64; 2], n: [f64; 2], h: usize) -> Option<f32> {
-    let mut s = 0.0;
-    for j in 1..=h {
-        let d = j as f64;
-        let ahead = image.sample(p[0] + d * n[0], p[1] + d * n[1])?;
-        let behind = image.sample(p[0] - d * n[0], p[1] - d * n[1])?;
-        s += ahead - behind;
+/// Longest intensity profile along a normal: range and step half-width are bounded so
+/// that 2 (range + half-width + 1) + 1 samples fit.
+const MAX_PROFILE: usize = 129;
+
+/// The intensity profile across the edge at `p` along the unit normal `n`, from
+/// −`half` to +`half` px, each value the mean of three lines 1 px apart along the edge
+/// (with the step detector, an oriented mask: a texture edge across the segment adds
+/// little); `None` when it leaves the image.
+fn profile(
+    image: &GreyImage<'_>,
+    p: [f64; 2],
+    n: [f64; 2],
+    half: usize,
+    out: &mut [f32; MAX_PROFILE],
+) -> Option<()> {
+    let t = [-n[1], n[0]];
+    for (i, v) in out.iter_mut().enumerate().take(2 * half + 1) {
+        let k = i as f64 - half as f64;
+        let q = [p[0] + k * n[0], p[1] + k * n[1]];
+        let mut s = 0.0;
+        for j in [-1.0, 0.0, 1.0] {
+            s += image.sample(q[0] + j * t[0], q[1] + j * t[1])?;
+        }
+        *v = s / 3.0;
     }
-    Some(s / h as f32)
+    Some(())
 }
 
 /// The strongest step within the range around `p` along `n`, sub-pixel by a parabola
-/// through its neighbours: (offset along n, step).
+/// through its neighbours: (offset along n, step). With an `expected` step (the
+/// segment's in the previous frame), only steps of its sign and within
+/// [`MovingEdgeConfig::contrast_ratio`] of its size count (Bouthemy's contrast test).
 fn search(
     image: &GreyImage<'_>,
     p: [f64; 2],
     n: [f64; 2],
     c: &MovingEdgeConfig,
+    expected: Option<f32>,
 ) -> Option<(f64, f32)> {
     let r = c.range_px as isize;
-    let mut best: Option<(isize, f32)> = None;
-    let at = |k: isize| {
-        step(
-            image,
-            [p[0] + k as f64 * n[0], p[1] + k as f64 * n[1]],
-            n,
-            c.step_half_width_px,
-        )
+    let accepts = |v: f32| match expected.filter(|_| c.contrast_ratio > 0.0) {
+        Some(e) => {
+            v * e > 0.0
+                && v.abs() >= e.abs() * c.contrast_ratio
+                && v.abs() * c.contrast_ratio <= e.abs()
+        }
+        None => true,
     };
+    let h = c.step_half_width_px.max(1);
+    let half = c.range_px + h + 1;
+    if 2 * half + 1 > MAX_PROFILE {
+        return None;
+    }
+    let mut prof = [0.0f32; MAX_PROFILE];
+    profile(image, p, n, half, &mut prof)?;
+    // The step at offset k: the mean of the h values ahead minus the h behind.
+    let at = |k: isize| -> Option<f32> {
+        let centre = usize::try_from(half as isize + k).ok()?;
+        if centre < h || centre + h > 2 * half {
+            return None;
+        }
+        let ahead: f32 = prof[centre + 1..=centre + h].iter().sum();
+        let behind: f32 = prof[centre - h..centre].iter().sum();
+        Some((ahead - behind) / h as f32)
+    };
+    let mut best: Option<(isize, f32)> = None;
     for k in -r..=r {
-        if let Some(v) = at(k) {
+        if let Some(v) = at(k).filter(|v| accepts(*v)) {
             if best.is_none_or(|(_, b)| v.abs() > b.abs()) {
                 best = Some((k, v));
             }
@@ -142,14 +188,17 @@ pub(crate) fn clip_near(
 }
 
 /// Samples the sites of every segment `wire` shows the camera at `pose`, searches each
-/// along its normal in `image`, and keeps those on their segment's line. `sites` is
-/// cleared first; sampling stops when it is full.
+/// along its normal in `image`, and keeps those of the segment's polarity (the sign most
+/// of its sites have) on its line. `expected[k]`, when there and not zero, is segment k's
+/// step in the previous frame (signed along the normal from a to b's left): only steps
+/// like it count. `sites` is cleared first; sampling stops when it is full.
 pub fn find_sites<const N: usize, const S: usize, const F: usize>(
     image: &GreyImage<'_>,
     camera: &Camera,
     pose: &Pose,
     wire: &Wireframe<S, F>,
     config: &MovingEdgeConfig,
+    expected: &[f32],
     sites: &mut Vec<Site, N>,
 ) {
     sites.clear();
@@ -191,7 +240,8 @@ pub fn find_sites<const N: usize, const S: usize, const F: usize>(
             let Some(model) = model_point(&ends, s, pose) else {
                 continue;
             };
-            let Some((offset, contrast)) = search(image, [p.x, p.y], n, config) else {
+            let e = expected.get(k).copied().filter(|e| *e != 0.0);
+            let Some((offset, contrast)) = search(image, [p.x, p.y], n, config, e) else {
                 continue;
             };
             let site = Site {
@@ -205,8 +255,25 @@ pub fn find_sites<const N: usize, const S: usize, const F: usize>(
                 return;
             }
         }
+        if config.polarity {
+            keep_polarity(sites, first);
+        }
         keep_on_line(sites, first, config.line_fit_threshold_px);
     }
+}
+
+/// Drops the sites from `first` on whose step has the sign fewer of them have.
+fn keep_polarity<const N: usize>(sites: &mut Vec<Site, N>, first: usize) {
+    let positive = sites[first..].iter().filter(|s| s.contrast > 0.0).count();
+    let keep_positive = 2 * positive >= sites.len() - first;
+    let mut w = first;
+    for i in first..sites.len() {
+        if (sites[i].contrast > 0.0) == keep_positive {
+            sites[w] = sites[i];
+            w += 1;
+        }
+    }
+    sites.truncate(w);
 }
 
 /// The model point seen at the fraction `s` of the segment's image from `ends.0` to

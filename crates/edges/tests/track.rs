@@ -125,6 +125,7 @@ fn track(image: &[u8], start: &Pose, rounds: usize) -> (Pose, usize) {
             &pose,
             &wire,
             &MovingEdgeConfig::default(),
+            &[],
             &mut sites,
         );
         let p = estimate_pose::<1024, 1024, 256>(
@@ -179,6 +180,7 @@ fn a_view_without_edges_gives_no_pose() {
         &truth,
         &wire,
         &MovingEdgeConfig::default(),
+        &[],
         &mut sites,
     );
     assert!(sites.is_empty());

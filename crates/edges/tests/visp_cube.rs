@@ -4,10 +4,7 @@
 
 use nalgebra::{Matrix3, Rotation3, Vector3};
 use relais_camera_model::{Camera, Distortion, Intrinsics};
-use relais_edges::{
-    estimate_pose, find_sites, CaoModel, EdgePoseConfig, GreyImage, MovingEdgeConfig, Site,
-    Wireframe,
-};
+use relais_edges::{CaoModel, EdgeTracker, GreyImage, TrackerConfig, Wireframe};
 use relais_pose_oi::{rotation_angle, Pose};
 use std::path::Path;
 
@@ -57,7 +54,7 @@ fn the_cube_is_followed_by_its_edges_to_the_last_frame() {
         .map(|e| e.unwrap().path())
         .collect();
     frames.sort();
-    let mut sites: heapless::Vec<Site, 1024> = heapless::Vec::new();
+    let mut tracker: EdgeTracker = EdgeTracker::new(TrackerConfig::default());
     let (mut worst_rms, mut worst_turn, mut worst_jump, mut fewest) =
         (0.0f64, 0.0f64, 0.0f64, usize::MAX);
     let mut tracking_s = 0.0;
@@ -67,28 +64,13 @@ fn the_cube_is_followed_by_its_edges_to_the_last_frame() {
         let before = pose;
         let clock = std::time::Instant::now();
         // The first frame starts from a rough pose: more rounds.
-        for _ in 0..if i == 0 { 8 } else { 2 } {
-            find_sites(
-                &img,
-                &cam,
-                &pose,
-                &wire,
-                &MovingEdgeConfig::default(),
-                &mut sites,
-            );
-            let p = estimate_pose::<1024, 1024, 256>(
-                &cam,
-                &wire,
-                &sites,
-                &pose,
-                &EdgePoseConfig::default(),
-            )
+        let p = tracker
+            .track(&img, &cam, &wire, &pose, Some(if i == 0 { 8 } else { 1 }))
             .unwrap_or_else(|e| panic!("frame {i}: {e}"));
-            pose = p.pose;
-            if i > 0 {
-                worst_rms = worst_rms.max(p.rms_px);
-                fewest = fewest.min(p.inliers);
-            }
+        pose = p.pose;
+        if i > 0 {
+            worst_rms = worst_rms.max(p.rms_px);
+            fewest = fewest.min(p.inliers);
         }
         if i > 0 {
             tracking_s += clock.elapsed().as_secs_f64();
