@@ -5,7 +5,8 @@
 //! Usage: cargo run --release -p relais-edges --example track_sequence -- DIR [ROUNDS]
 //! DIR: frames/NNNN.png, model.cao, camera.json ({"K": [fx, fy, cx, cy]}), init.json.
 //! ROUNDS: of sites + pose per frame (default 1). EDGES_CONTRAST_RATIO=r and
-//! EDGES_POLARITY=1 turn on the moving edges' contrast test and polarity filter.
+//! EDGES_POLARITY=1 turn on the moving edges' contrast test and polarity filter;
+//! EDGES_SAMPLE_STEP and EDGES_RANGE (px) override the site spacing and search range.
 
 use nalgebra::{Matrix3, Rotation3, Vector3};
 use relais_camera_model::{Camera, Distortion, Intrinsics};
@@ -54,6 +55,15 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
     let mut config = TrackerConfig::default();
     if let Ok(v) = std::env::var("EDGES_CONTRAST_RATIO") {
         config.edges.contrast_ratio = v.parse()?;
+    }
+    if let Ok(v) = std::env::var("EDGES_SAMPLE_STEP") {
+        config.edges.sample_step_px = v.parse()?;
+    }
+    if let Ok(v) = std::env::var("EDGES_NEAREST") {
+        config.edges.nearest_share = v.parse()?;
+    }
+    if let Ok(v) = std::env::var("EDGES_RANGE") {
+        config.edges.range_px = v.parse()?;
     }
     if let Ok(v) = std::env::var("EDGES_POLARITY") {
         config.edges.polarity = v == "1";

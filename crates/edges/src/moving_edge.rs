@@ -21,7 +21,7 @@ pub struct MovingEdgeConfig {
     /// Distance between sites along a projected segment, px (default 8).
     pub sample_step_px: f64,
     /// Search range on each side of the predicted position along the normal, px
-    /// (default 12): the largest image motion followed in one frame.
+    /// (default 10): the largest image motion followed in one frame.
     pub range_px: usize,
     /// Half-width of the step detector across the edge, px (default 2).
     pub step_half_width_px: usize,
@@ -40,6 +40,13 @@ pub struct MovingEdgeConfig {
     /// segment's contrast is even along it; a textured face's is not (on ViSP's cube it
     /// moved the pose 1.7 px further from the edges + KLT reference: docs/edges.md).
     pub contrast_ratio: f32,
+    /// Take the local maximum of the step nearest the prediction among those at least
+    /// this share of the strongest (default 0.7; 0: the strongest). Assumes the motion
+    /// since the prediction is small against the distance to the next edge inside a
+    /// face: a textured face's edges a few pixels in are often a little stronger than its
+    /// border (0.6–0.8 gave the same errors within 0.05° on both sequences of
+    /// docs/edges.md; the strongest alone was twice as far off).
+    pub nearest_share: f32,
     /// Keep only the sites of the sign most of their segment's sites have (default off).
     /// Assumes one background along a segment; a box over a paper and a darker desk has
     /// both signs along one edge.
@@ -50,13 +57,14 @@ impl Default for MovingEdgeConfig {
     fn default() -> Self {
         MovingEdgeConfig {
             sample_step_px: 8.0,
-            range_px: 12,
+            range_px: 10,
             step_half_width_px: 2,
             min_contrast: 12.0,
             margin_px: 4.0,
             line_fit_threshold_px: 1.5,
             near_m: 0.01,
             contrast_ratio: 0.0,
+            nearest_share: 0.7,
             polarity: false,
         }
     }
@@ -151,9 +159,31 @@ fn search(
             }
         }
     }
-    let (k, v) = best?;
+    let (mut k, mut v) = best?;
     if !(v.abs() >= c.min_contrast) {
         return None;
+    }
+    // The local maximum nearest the prediction among those nearly as strong as the best
+    // (a texture edge a few pixels inside a face is often a little stronger than the
+    // face's border, which the prediction is nearer to).
+    if c.nearest_share > 0.0 {
+        let floor = (v.abs() * c.nearest_share).max(c.min_contrast);
+        let local_max = |j: isize, x: f32| {
+            x.abs() >= floor
+                && at(j - 1).is_none_or(|y| y.abs() <= x.abs())
+                && at(j + 1).is_none_or(|y| y.abs() <= x.abs())
+        };
+        for d in 0..=r {
+            let hit = [-d, d].into_iter().find_map(|j| {
+                at(j)
+                    .filter(|x| accepts(*x) && local_max(j, *x))
+                    .map(|x| (j, x))
+            });
+            if let Some((j, x)) = hit {
+                (k, v) = (j, x);
+                break;
+            }
+        }
     }
     let offset = match (at(k - 1), at(k + 1)) {
         (Some(a), Some(b)) => {
