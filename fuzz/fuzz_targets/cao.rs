@@ -14,10 +14,12 @@ fuzz_target!(|data: &[u8]| {
         return;
     };
     assert!(model.points.iter().flatten().all(|v| v.is_finite()));
-    if let Ok(w) = Wireframe::<256, 64>::from_cao(&model) {
+    if let Ok(w) = Wireframe::<256, 64, 512>::from_cao(&model) {
         let eye = model.points.first().copied().unwrap_or([0.0; 3]);
+        let from = [eye[0] + 1.0, eye[1] - 2.0, eye[2] + 3.0];
         for s in &w.segments {
-            let _ = w.visible(s, &[eye[0] + 1.0, eye[1] - 2.0, eye[2] + 3.0]);
+            let _ = w.visible(s, &from);
+            let _ = w.hidden(s, &s.a, &from, 0.002);
         }
     }
 });

@@ -47,6 +47,12 @@ pub struct MovingEdgeConfig {
     /// border (0.6–0.8 gave the same errors within 0.05° on both sequences of
     /// docs/edges.md; the strongest alone was twice as far off).
     pub nearest_share: f32,
+    /// Drop the sites another face hides from the camera (default on; a convex model
+    /// has none, a building's wing hides part of the other).
+    pub hidden_lines: bool,
+    /// How far in front of a site a face must cross the line of sight to hide it, m
+    /// (default 0.002: the faces that meet at the site's segment do not).
+    pub hidden_margin_m: f64,
     /// Keep only the sites of the sign most of their segment's sites have (default off).
     /// Assumes one background along a segment; a box over a paper and a darker desk has
     /// both signs along one edge.
@@ -65,6 +71,8 @@ impl Default for MovingEdgeConfig {
             near_m: 0.01,
             contrast_ratio: 0.0,
             nearest_share: 0.7,
+            hidden_lines: true,
+            hidden_margin_m: 0.002,
             polarity: false,
         }
     }
@@ -222,11 +230,11 @@ pub(crate) fn clip_near(
 /// of its sites have) on its line. `expected[k]`, when there and not zero, is segment k's
 /// step in the previous frame (signed along the normal from a to b's left): only steps
 /// like it count. `sites` is cleared first; sampling stops when it is full.
-pub fn find_sites<const N: usize, const S: usize, const F: usize>(
+pub fn find_sites<const N: usize, const S: usize, const F: usize, const V: usize>(
     image: &GreyImage<'_>,
     camera: &Camera,
     pose: &Pose,
-    wire: &Wireframe<S, F>,
+    wire: &Wireframe<S, F, V>,
     config: &MovingEdgeConfig,
     expected: &[f32],
     sites: &mut Vec<Site, N>,
@@ -270,6 +278,9 @@ pub fn find_sites<const N: usize, const S: usize, const F: usize>(
             let Some(model) = model_point(&ends, s, pose) else {
                 continue;
             };
+            if config.hidden_lines && wire.hidden(seg, &model, &eye, config.hidden_margin_m) {
+                continue;
+            }
             let e = expected.get(k).copied().filter(|e| *e != 0.0);
             let Some((offset, contrast)) = search(image, [p.x, p.y], n, config, e) else {
                 continue;

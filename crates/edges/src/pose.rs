@@ -80,10 +80,10 @@ impl core::error::Error for EdgePoseError {}
 
 /// One site's residual (signed distance of its found pixel to its segment's projected
 /// line) and its 1×6 Jacobian [∂r/∂ω, ∂r/∂v].
-fn residual<const S: usize, const F: usize>(
+fn residual<const S: usize, const F: usize, const V: usize>(
     camera: &Camera,
     pose: &Pose,
-    wire: &Wireframe<S, F>,
+    wire: &Wireframe<S, F, V>,
     site: &Site,
 ) -> Option<(f64, Vector6<f64>)> {
     let seg = wire.segments.get(usize::from(site.segment))?;
@@ -142,9 +142,9 @@ fn tukey(r: f64, c: f64) -> f64 {
 ///
 /// # Errors
 /// [`EdgePoseError`].
-pub fn estimate_pose<const N: usize, const S: usize, const F: usize>(
+pub fn estimate_pose<const N: usize, const S: usize, const F: usize, const V: usize>(
     camera: &Camera,
-    wire: &Wireframe<S, F>,
+    wire: &Wireframe<S, F, V>,
     sites: &[Site],
     start: &Pose,
     config: &EdgePoseConfig,
@@ -228,9 +228,9 @@ pub fn estimate_pose<const N: usize, const S: usize, const F: usize>(
 }
 
 /// The result at `pose`: weighted RMS and inlier count at Tukey scale `c`.
-fn finish<const S: usize, const F: usize>(
+fn finish<const S: usize, const F: usize, const V: usize>(
     camera: &Camera,
-    wire: &Wireframe<S, F>,
+    wire: &Wireframe<S, F, V>,
     sites: &[Site],
     pose: Pose,
     c: f64,

@@ -66,11 +66,11 @@ impl<const N: usize, const S: usize> EdgeTracker<N, S> {
     ///
     /// # Errors
     /// [`EdgePoseError`]: no pose (the contrasts are forgotten).
-    pub fn track<const F: usize>(
+    pub fn track<const F: usize, const V: usize>(
         &mut self,
         image: &GreyImage<'_>,
         camera: &Camera,
-        wire: &Wireframe<S, F>,
+        wire: &Wireframe<S, F, V>,
         prior: &Pose,
         rounds: Option<usize>,
     ) -> Result<EdgePose, EdgePoseError> {
@@ -86,7 +86,7 @@ impl<const N: usize, const S: usize> EdgeTracker<N, S> {
                 &self.contrast,
                 &mut self.sites,
             );
-            match estimate_pose::<N, S, F>(camera, wire, &self.sites, &pose, &self.config.pose) {
+            match estimate_pose::<N, S, F, V>(camera, wire, &self.sites, &pose, &self.config.pose) {
                 Ok(p) => {
                     pose = p.pose;
                     result = Ok(p);

@@ -22,13 +22,17 @@ pub struct Segment {
     pub faces: [Option<u16>; 2],
 }
 
-/// A face's plane.
+/// A face's plane and polygon.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct Plane {
     /// Outward unit normal, model frame.
     pub normal: [f64; 3],
     /// The centroid of its vertices, model frame, m.
     pub centroid: [f64; 3],
+    /// Its vertices in order: `Wireframe::vertices[first..first + len]`.
+    pub first: u32,
+    /// See `first`.
+    pub len: u32,
 }
 
 /// Why a wireframe could not be built.
@@ -57,13 +61,16 @@ impl core::fmt::Display for WireframeError {
 
 impl core::error::Error for WireframeError {}
 
-/// The segments of a model (`S` at most) and the planes of its faces (`F` at most).
+/// The segments of a model (`S` at most), the planes of its faces (`F` at most) and
+/// their polygons' vertices (`V` at most).
 #[derive(Debug, Clone, PartialEq)]
-pub struct Wireframe<const S: usize = 1024, const F: usize = 256> {
+pub struct Wireframe<const S: usize = 1024, const F: usize = 256, const V: usize = 2048> {
     /// Segments, each once (shared edges of two faces merged).
     pub segments: Vec<Segment, S>,
     /// Face planes, in the model's face order; `None` for a two-point face (a segment).
     pub faces: Vec<Option<Plane>, F>,
+    /// The faces' polygon vertices, model frame, m.
+    pub vertices: Vec<[f64; 3], V>,
 }
 
 fn sub(a: &[f64; 3], b: &[f64; 3]) -> [f64; 3] {
@@ -97,10 +104,12 @@ fn plane(vertices: impl Iterator<Item = [f64; 3]> + Clone) -> Option<Plane> {
     Some(Plane {
         normal: n.map(|v| v / len),
         centroid: c.map(|v| v / count),
+        first: 0,
+        len: 0,
     })
 }
 
-impl<const S: usize, const F: usize> Wireframe<S, F> {
+impl<const S: usize, const F: usize, const V: usize> Wireframe<S, F, V> {
     /// The wireframe of a `.cao` model: every face's edges (faces from points: consecutive
     /// vertices and the closing pair; faces from lines: their lines), then the model's
     /// lines that bound no face.
@@ -113,6 +122,7 @@ impl<const S: usize, const F: usize> Wireframe<S, F> {
         let mut w = Wireframe {
             segments: Vec::new(),
             faces: Vec::new(),
+            vertices: Vec::new(),
         };
         let point = |i: u32| {
             model
@@ -153,7 +163,14 @@ impl<const S: usize, const F: usize> Wireframe<S, F> {
                 loop_.iter().map(|&i| point(i)).collect::<Result<_, _>>()?;
             let polygon = vertices.len() > 2;
             let p = if polygon {
-                Some(plane(vertices.iter().copied()).ok_or(WireframeError::DegenerateFace(id))?)
+                let mut p =
+                    plane(vertices.iter().copied()).ok_or(WireframeError::DegenerateFace(id))?;
+                p.first = u32::try_from(w.vertices.len()).map_err(|_| WireframeError::Capacity)?;
+                p.len = vertices.len() as u32;
+                for v in &vertices {
+                    w.vertices.push(*v).map_err(|_| WireframeError::Capacity)?;
+                }
+                Some(p)
             } else {
                 None
             };
@@ -245,6 +262,77 @@ fn vertex_loop(edges: &[[u32; 2]]) -> Vec<u32, 128> {
         }
     }
     v
+}
+
+impl<const S: usize, const F: usize, const V: usize> Wireframe<S, F, V> {
+    /// Whether a face other than `segment`'s own hides the model point `x` from the
+    /// camera centre `eye` (both model frame, m): the segment from `eye` to `x` crosses
+    /// the face's polygon before it reaches `x` (by more than `margin` m). Either side of
+    /// a face hides: a closed model's back faces are behind its front ones anyway.
+    pub fn hidden(&self, segment: &Segment, x: &[f64; 3], eye: &[f64; 3], margin: f64) -> bool {
+        let ray = sub(x, eye);
+        let length = libm::sqrt(dot(&ray, &ray));
+        if !(length > margin) {
+            return false;
+        }
+        self.faces.iter().enumerate().any(|(k, face)| {
+            let Some(p) = face else {
+                return false;
+            };
+            if segment.faces.contains(&u16::try_from(k).ok()) {
+                return false;
+            }
+            let den = dot(&p.normal, &ray);
+            if den.abs() < 1e-12 {
+                return false;
+            }
+            let t = dot(&p.normal, &sub(&p.centroid, eye)) / den;
+            if !(t > 0.0 && t * length < length - margin) {
+                return false;
+            }
+            let q = [
+                eye[0] + t * ray[0],
+                eye[1] + t * ray[1],
+                eye[2] + t * ray[2],
+            ];
+            let a = p.first as usize;
+            self.vertices
+                .get(a..a + p.len as usize)
+                .is_some_and(|poly| inside_polygon(poly, &q, &p.normal))
+        })
+    }
+}
+
+/// Whether `q`, on the plane of the polygon `poly` (normal `n`), is inside it: the
+/// crossing test in the coordinate plane the normal is most along.
+fn inside_polygon(poly: &[[f64; 3]], q: &[f64; 3], n: &[f64; 3]) -> bool {
+    let drop = if n[0].abs() >= n[1].abs() && n[0].abs() >= n[2].abs() {
+        0
+    } else if n[1].abs() >= n[2].abs() {
+        1
+    } else {
+        2
+    };
+    let (i, j) = match drop {
+        0 => (1, 2),
+        1 => (0, 2),
+        _ => (0, 1),
+    };
+    let mut inside = false;
+    let mut prev = match poly.last() {
+        Some(p) => p,
+        None => return false,
+    };
+    for v in poly {
+        if (v[j] > q[j]) != (prev[j] > q[j]) {
+            let x = v[i] + (q[j] - v[j]) * (prev[i] - v[i]) / (prev[j] - v[j]);
+            if q[i] < x {
+                inside = !inside;
+            }
+        }
+        prev = v;
+    }
+    inside
 }
 
 fn same(a: &[u32; 2], b: &[u32; 2]) -> bool {

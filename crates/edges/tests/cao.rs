@@ -155,3 +155,32 @@ proptest! {
         }
     }
 }
+
+#[test]
+fn a_face_in_front_hides_a_segment_behind_it_and_not_one_beside() {
+    // A 2 × 2 m wall in the plane y = 0.5 and a 1 m line behind it at y = 1.
+    let text = "V1\n6\n-1 0.5 -1\n1 0.5 -1\n1 0.5 1\n-1 0.5 1\n-0.5 1 0\n0.5 1 0\n1\n4 5\n0\n1\n4 0 1 2 3\n0\n0\n";
+    let m: CaoModel = CaoModel::parse(text).unwrap();
+    let w: Wireframe = Wireframe::from_cao(&m).unwrap();
+    let line = w.segments.iter().find(|s| s.faces == [None, None]).unwrap();
+    let x = [0.0, 1.0, 0.0];
+    assert!(
+        w.hidden(line, &x, &[0.0, -2.0, 0.0], 0.002),
+        "straight behind the wall"
+    );
+    assert!(
+        w.hidden(line, &x, &[3.0, -2.0, 0.0], 0.002),
+        "the line of sight crosses the wall at x = 0.5"
+    );
+    assert!(
+        !w.hidden(line, &x, &[10.0, -2.0, 0.0], 0.002),
+        "it passes beside the wall (x = 1.67)"
+    );
+    assert!(
+        !w.hidden(line, &x, &[0.0, 3.0, 0.0], 0.002),
+        "seen from behind the line"
+    );
+    // The wall's own edges are not hidden by the wall.
+    let edge = w.segments.iter().find(|s| s.faces[0].is_some()).unwrap();
+    assert!(!w.hidden(edge, &edge.a, &[0.0, -2.0, 0.0], 0.002));
+}

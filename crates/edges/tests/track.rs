@@ -128,7 +128,7 @@ fn track(image: &[u8], start: &Pose, rounds: usize) -> (Pose, usize) {
             &[],
             &mut sites,
         );
-        let p = estimate_pose::<1024, 1024, 256>(
+        let p = estimate_pose::<1024, 1024, 256, 2048>(
             &cam,
             &wire,
             &sites,
@@ -184,7 +184,7 @@ fn a_view_without_edges_gives_no_pose() {
         &mut sites,
     );
     assert!(sites.is_empty());
-    assert!(estimate_pose::<1024, 1024, 256>(
+    assert!(estimate_pose::<1024, 1024, 256, 2048>(
         &camera(),
         &wire,
         &sites,

@@ -211,7 +211,7 @@ pub extern "C" fn relais_cao_visible_segments(eye: &[f64; 3]) -> i32 {
     let Ok(m) = relais_edges::CaoModel::<8, 8, 4, 16>::parse(model) else {
         return -1;
     };
-    let Ok(w) = relais_edges::Wireframe::<16, 4>::from_cao(&m) else {
+    let Ok(w) = relais_edges::Wireframe::<16, 4, 32>::from_cao(&m) else {
         return -1;
     };
     w.segments.iter().filter(|s| w.visible(s, eye)).count() as i32
