@@ -18,5 +18,5 @@ pub use cao::{CaoError, CaoErrorKind, CaoModel, Circle, Cylinder, Face, FaceKind
 pub use image::{GreyImage, ImageSizeError};
 pub use moving_edge::{find_sites, MovingEdgeConfig, Site};
 pub use pose::{estimate_pose, EdgePose, EdgePoseConfig, EdgePoseError};
-pub use tracker::{EdgeTracker, TrackerConfig};
+pub use tracker::{half_level, EdgeTracker, TrackerConfig};
 pub use wireframe::{Plane, Segment, Wireframe, WireframeError};

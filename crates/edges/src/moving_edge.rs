@@ -229,7 +229,8 @@ pub(crate) fn clip_near(
 /// along its normal in `image`, and keeps those of the segment's polarity (the sign most
 /// of its sites have) on its line. `expected[k]`, when there and not zero, is segment k's
 /// step in the previous frame (signed along the normal from a to b's left): only steps
-/// like it count. `sites` is cleared first; sampling stops when it is full.
+/// like it count. `sites` is cleared first; sampling stops when it is full. Returns the
+/// sites searched (seen, inside the image, not hidden): those found are a share of it.
 pub fn find_sites<const N: usize, const S: usize, const F: usize, const V: usize>(
     image: &GreyImage<'_>,
     camera: &Camera,
@@ -238,8 +239,9 @@ pub fn find_sites<const N: usize, const S: usize, const F: usize, const V: usize
     config: &MovingEdgeConfig,
     expected: &[f32],
     sites: &mut Vec<Site, N>,
-) {
+) -> usize {
     sites.clear();
+    let mut searched = 0;
     let centre = pose.camera_centre();
     let eye = [centre.x, centre.y, centre.z];
     for (k, seg) in wire.segments.iter().enumerate() {
@@ -281,6 +283,7 @@ pub fn find_sites<const N: usize, const S: usize, const F: usize, const V: usize
             if config.hidden_lines && wire.hidden(seg, &model, &eye, config.hidden_margin_m) {
                 continue;
             }
+            searched += 1;
             let e = expected.get(k).copied().filter(|e| *e != 0.0);
             let Some((offset, contrast)) = search(image, [p.x, p.y], n, config, e) else {
                 continue;
@@ -293,7 +296,7 @@ pub fn find_sites<const N: usize, const S: usize, const F: usize, const V: usize
                 contrast,
             };
             if sites.push(site).is_err() {
-                return;
+                return searched;
             }
         }
         if config.polarity {
@@ -301,6 +304,7 @@ pub fn find_sites<const N: usize, const S: usize, const F: usize, const V: usize
         }
         keep_on_line(sites, first, config.line_fit_threshold_px);
     }
+    searched
 }
 
 /// Drops the sites from `first` on whose step has the sign fewer of them have.

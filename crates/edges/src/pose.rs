@@ -64,6 +64,9 @@ pub enum EdgePoseError {
     Degenerate,
     /// A site's segment went behind the camera, or a number stopped being finite.
     Diverged,
+    /// The pose fits too small a share of the sites searched for (the edges found are
+    /// others than the model's: a pose off by more than the search range, an occlusion).
+    Unsupported,
 }
 
 impl core::fmt::Display for EdgePoseError {
@@ -72,6 +75,9 @@ impl core::fmt::Display for EdgePoseError {
             EdgePoseError::TooFewSites => write!(f, "too few edge sites for a pose"),
             EdgePoseError::Degenerate => write!(f, "the edge sites do not constrain the pose"),
             EdgePoseError::Diverged => write!(f, "the pose estimation diverged"),
+            EdgePoseError::Unsupported => {
+                write!(f, "too few of the edges searched for support the pose")
+            }
         }
     }
 }

@@ -6,7 +6,7 @@ use crate::moving_edge::{find_sites, MovingEdgeConfig, Site};
 use crate::pose::{estimate_pose, EdgePose, EdgePoseConfig, EdgePoseError};
 use crate::wireframe::Wireframe;
 use heapless::Vec;
-use relais_camera_model::Camera;
+use relais_camera_model::{Camera, Intrinsics};
 use relais_pose_oi::Pose;
 
 /// Settings of the tracker.
@@ -19,6 +19,50 @@ pub struct TrackerConfig {
     pub pose: EdgePoseConfig,
     /// Rounds of sites + pose per frame (default 1).
     pub rounds: usize,
+    /// Smallest share of the sites searched for that the pose must fit (its inliers),
+    /// else no pose: [`EdgePoseError::Unsupported`] (default 0.35).
+    pub min_support: f64,
+}
+
+/// The half-resolution level of a pyramid: `image` averaged over 2 × 2 blocks into
+/// `buffer` (at least (w / 2) (h / 2) bytes), and the camera that sees it.
+///
+/// # Errors
+/// [`EdgePoseError::TooFewSites`] when the buffer is short or the image too small.
+pub fn half_level<'b>(
+    image: &GreyImage<'_>,
+    camera: &Camera,
+    buffer: &'b mut [u8],
+) -> Result<(GreyImage<'b>, Camera), EdgePoseError> {
+    let (w, h) = (image.width() / 2, image.height() / 2);
+    if w < 8 || h < 8 || buffer.len() < w * h {
+        return Err(EdgePoseError::TooFewSites);
+    }
+    for y in 0..h {
+        for x in 0..w {
+            let mut s = 0.0;
+            for (dx, dy) in [(0, 0), (1, 0), (0, 1), (1, 1)] {
+                s += image
+                    .sample((2 * x + dx) as f64, (2 * y + dy) as f64)
+                    .unwrap_or(0.0);
+            }
+            buffer[y * w + x] = (s / 4.0 + 0.5) as u8;
+        }
+    }
+    // Pixel centres at integer coordinates: x' = (x + 0.5) / 2 − 0.5.
+    let k = camera.intrinsics();
+    let half = Intrinsics::new(
+        k.fx / 2.0,
+        k.fy / 2.0,
+        (k.cx + 0.5) / 2.0 - 0.5,
+        (k.cy + 0.5) / 2.0 - 0.5,
+        k.skew / 2.0,
+    )
+    .map_err(|_| EdgePoseError::Degenerate)?;
+    let cam = Camera::new(half, *camera.distortion(), w as u32, h as u32)
+        .map_err(|_| EdgePoseError::Degenerate)?;
+    let view = GreyImage::new(&buffer[..w * h], w, h, w).map_err(|_| EdgePoseError::TooFewSites)?;
+    Ok((view, cam))
 }
 
 impl Default for TrackerConfig {
@@ -27,6 +71,7 @@ impl Default for TrackerConfig {
             edges: MovingEdgeConfig::default(),
             pose: EdgePoseConfig::default(),
             rounds: 1,
+            min_support: 0.35,
         }
     }
 }
@@ -38,6 +83,7 @@ pub struct EdgeTracker<const N: usize = 1024, const S: usize = 1024> {
     config: TrackerConfig,
     contrast: Vec<f32, S>,
     sites: Vec<Site, N>,
+    support: f64,
 }
 
 impl<const N: usize, const S: usize> EdgeTracker<N, S> {
@@ -47,12 +93,18 @@ impl<const N: usize, const S: usize> EdgeTracker<N, S> {
             config,
             contrast: Vec::new(),
             sites: Vec::new(),
+            support: 0.0,
         }
     }
 
     /// Forgets the contrasts (a new sequence, or after a re-initialisation).
     pub fn reset(&mut self) {
         self.contrast.clear();
+    }
+
+    /// The share of the sites searched for that the last round's pose fits.
+    pub fn support(&self) -> f64 {
+        self.support
     }
 
     /// The sites of the last round.
@@ -77,7 +129,7 @@ impl<const N: usize, const S: usize> EdgeTracker<N, S> {
         let mut pose = *prior;
         let mut result = Err(EdgePoseError::TooFewSites);
         for _ in 0..rounds.unwrap_or(self.config.rounds).max(1) {
-            find_sites(
+            let searched = find_sites(
                 image,
                 camera,
                 &pose,
@@ -89,6 +141,7 @@ impl<const N: usize, const S: usize> EdgeTracker<N, S> {
             match estimate_pose::<N, S, F, V>(camera, wire, &self.sites, &pose, &self.config.pose) {
                 Ok(p) => {
                     pose = p.pose;
+                    self.support = p.inliers as f64 / searched.max(1) as f64;
                     result = Ok(p);
                 }
                 Err(e) => {
@@ -97,8 +150,43 @@ impl<const N: usize, const S: usize> EdgeTracker<N, S> {
                 }
             }
         }
+        if result.is_ok() && self.support < self.config.min_support {
+            self.reset();
+            return Err(EdgePoseError::Unsupported);
+        }
         self.learn_contrast(wire.segments.len());
         result
+    }
+
+    /// [`EdgeTracker::track`] from coarse to fine: one round on the half-resolution
+    /// image (built in `buffer`, (w / 2) (h / 2) bytes: motions twice the search range are
+    /// followed), then the configured rounds at full resolution from its pose. When the
+    /// coarse level gives no pose, the full resolution starts from `prior`.
+    ///
+    /// # Errors
+    /// As [`EdgeTracker::track`].
+    pub fn track_pyramid<const F: usize, const V: usize>(
+        &mut self,
+        image: &GreyImage<'_>,
+        camera: &Camera,
+        wire: &Wireframe<S, F, V>,
+        prior: &Pose,
+        buffer: &mut [u8],
+    ) -> Result<EdgePose, EdgePoseError> {
+        let mut start = *prior;
+        if let Ok((coarse, cam)) = half_level(image, camera, buffer) {
+            let edges = self.config.edges;
+            let mut half = edges;
+            half.sample_step_px = (edges.sample_step_px / 2.0).max(2.0);
+            half.margin_px = (edges.margin_px / 2.0).max(2.0);
+            find_sites(&coarse, &cam, &start, wire, &half, &[], &mut self.sites);
+            if let Ok(p) =
+                estimate_pose::<N, S, F, V>(&cam, wire, &self.sites, &start, &self.config.pose)
+            {
+                start = p.pose;
+            }
+        }
+        self.track(image, camera, wire, &start, None)
     }
 
     /// Each segment's mean step over its sites of the last round (0: none found).

@@ -193,3 +193,51 @@ fn a_view_without_edges_gives_no_pose() {
     )
     .is_err());
 }
+
+/// A start 2.5° off about the camera's vertical moves the box 26 px in the image, beyond
+/// the 10 px search range: the half-resolution level brings it within; the full
+/// resolution alone says it has no pose.
+#[test]
+fn the_pyramid_follows_a_motion_beyond_the_search_range() {
+    use relais_edges::{EdgeTracker, TrackerConfig};
+    let truth = look_at(
+        Vector3::new(0.32, -0.28, 0.3),
+        Vector3::new(0.05, 0.04, 0.03),
+    );
+    let image = render(&truth);
+    let turn = Rotation3::from_axis_angle(&Vector3::y_axis(), 2.5f64.to_radians());
+    let start = Pose::new(turn * truth.r_cw, turn * truth.t_cw);
+    let model: CaoModel = CaoModel::parse(BOX).unwrap();
+    let wire: Wireframe = Wireframe::from_cao(&model).unwrap();
+    let img = GreyImage::new(&image, W, H, W).unwrap();
+    let error = |p: &Pose| rotation_angle(&p.r_cw, &truth.r_cw).to_degrees();
+    let mut flat: EdgeTracker = EdgeTracker::new(TrackerConfig::default());
+    // The full resolution alone locks onto other edges: a pose 9° off that fits under a
+    // third of the sites searched for, refused rather than given.
+    let single = flat
+        .track(&img, &camera(), &wire, &start, None)
+        .map(|p| error(&p.pose));
+    assert_eq!(
+        single,
+        Err(relais_edges::EdgePoseError::Unsupported),
+        "{single:?}"
+    );
+    let mut buffer = vec![0u8; (W / 2) * (H / 2)];
+    let mut tracker: EdgeTracker = EdgeTracker::new(TrackerConfig::default());
+    let p = tracker
+        .track_pyramid(&img, &camera(), &wire, &start, &mut buffer)
+        .unwrap();
+    let pyramid = error(&p.pose);
+    // Within the full resolution's reach now: two more rounds converge.
+    let q = tracker
+        .track(&img, &camera(), &wire, &p.pose, Some(2))
+        .unwrap();
+    let refined = error(&q.pose);
+    eprintln!(
+        "pyramid: {pyramid:.3}°, then {refined:.3}° (support {:.2})",
+        tracker.support()
+    );
+    assert!(pyramid < 0.5, "pyramid {pyramid}°");
+    assert!(refined < 0.05, "refined {refined}°");
+    assert!(tracker.support() > 0.9);
+}

@@ -58,6 +58,7 @@ fn the_cube_is_followed_by_its_edges_to_the_last_frame() {
     let (mut worst_rms, mut worst_turn, mut worst_jump, mut fewest) =
         (0.0f64, 0.0f64, 0.0f64, usize::MAX);
     let mut tracking_s = 0.0;
+    let mut least_support = f64::INFINITY;
     for (i, f) in frames.iter().enumerate() {
         let g = relais_features::io::read_image(f).unwrap();
         let img = GreyImage::new(&g.pixels, g.width, g.height, g.width).unwrap();
@@ -71,6 +72,7 @@ fn the_cube_is_followed_by_its_edges_to_the_last_frame() {
         if i > 0 {
             worst_rms = worst_rms.max(p.rms_px);
             fewest = fewest.min(p.inliers);
+            least_support = least_support.min(tracker.support());
         }
         if i > 0 {
             tracking_s += clock.elapsed().as_secs_f64();
@@ -94,7 +96,7 @@ fn the_cube_is_followed_by_its_edges_to_the_last_frame() {
         }
     }
     eprintln!(
-        "{} frames: worst edge RMS {worst_rms:.2} px, fewest sites {fewest}, largest motion of the cube's centre between frames {worst_jump:.1} px, largest turn {worst_turn:.1}°; {:.2} ms a frame",
+        "{} frames: worst edge RMS {worst_rms:.2} px, fewest sites {fewest}, largest motion of the cube's centre between frames {worst_jump:.1} px, largest turn {worst_turn:.1}°, least support {least_support:.2}; {:.2} ms a frame",
         frames.len(),
         1e3 * tracking_s / (frames.len() - 1) as f64
     );
