@@ -227,6 +227,7 @@ fn fixes_agree_with_gpsd() {
         return;
     };
     let (mut matched, mut worst) = (0usize, 0.0f64);
+    let (mut speeds, mut worst_speed, mut worst_track) = (0usize, 0.0f64, 0.0f64);
     for entry in std::fs::read_dir(&dir).expect("corpus") {
         let path = entry.expect("entry").path();
         if path.extension().is_none_or(|e| e != "log") {
@@ -286,13 +287,36 @@ fn fixes_agree_with_gpsd() {
                     .max((f.lon.unwrap_or(0.0) - lon).abs());
                 worst = worst.max(d);
                 matched += 1;
+                // gpsd's speed over ground (m/s, 3 decimals) and track (degrees). For
+                // three receivers gpsd reports a speed differenced from the positions
+                // instead of the one the receiver sent (beidou-bd: RMC 0.30 kn where the
+                // TPV says 33 m/s; hemi: VTG 0.00 kn, TPV 0.28 m/s): not compared.
+                let differenced = ["beidou-bd.log", "beidou-gb.log", "hemi.log"]
+                    .iter()
+                    .any(|n| path.ends_with(n));
+                if let (Some(ours), Some(theirs), false) =
+                    (f.speed_m_s, v["speed"].as_f64(), differenced)
+                {
+                    worst_speed = worst_speed.max((ours - theirs).abs());
+                    speeds += 1;
+                }
+                if let (Some(ours), Some(theirs)) = (f.course_deg, v["track"].as_f64()) {
+                    let d = (ours - theirs).rem_euclid(360.0);
+                    worst_track = worst_track.max(d.min(360.0 - d));
+                }
             }
         }
     }
-    eprintln!("{matched} fixes matched gpsd's TPV; worst difference {worst:e}°");
+    eprintln!(
+        "{matched} fixes matched gpsd's TPV; worst difference {worst:e}°; {speeds} speeds, worst {worst_speed:e} m/s, worst track {worst_track:e}°"
+    );
     assert!(
         matched > 400 && worst <= 1e-9,
         "{matched} matched, worst {worst}"
+    );
+    assert!(
+        speeds > 100 && worst_speed <= 6e-4 && worst_track <= 1e-3,
+        "{speeds} speeds, worst {worst_speed} m/s, track {worst_track}°"
     );
 }
 
