@@ -187,6 +187,57 @@ impl<const S: usize, const F: usize, const V: usize> Wireframe<S, F, V> {
         Ok(w)
     }
 
+    /// The wireframe of explicit segments and polygon faces (relais's `model.json`: W, m).
+    /// A segment bounds a face when its two ends are consecutive vertices of the face's
+    /// polygon (within `tolerance` m); the faces' edges that no segment gives are added.
+    /// Points are numbered in order of appearance, merged within `tolerance`.
+    ///
+    /// # Errors
+    /// [`WireframeError`].
+    pub fn from_segments<'a>(
+        segments: &[[[f64; 3]; 2]],
+        faces: impl IntoIterator<Item = &'a [[f64; 3]]>,
+        tolerance: f64,
+    ) -> Result<Self, WireframeError> {
+        let mut w = Wireframe {
+            segments: Vec::new(),
+            faces: Vec::new(),
+            vertices: Vec::new(),
+        };
+        // Point numbering: the distinct points seen so far (their index is their number).
+        let mut points: Vec<[f64; 3], S> = Vec::new();
+        let number = |p: &[f64; 3], points: &mut Vec<[f64; 3], S>| -> Result<u32, WireframeError> {
+            let near = |q: &[f64; 3]| (0..3).all(|k| (q[k] - p[k]).abs() <= tolerance);
+            if let Some(i) = points.iter().position(near) {
+                return Ok(i as u32);
+            }
+            points.push(*p).map_err(|_| WireframeError::Capacity)?;
+            Ok((points.len() - 1) as u32)
+        };
+        for (k, poly) in faces.into_iter().enumerate() {
+            let id = u16::try_from(k).map_err(|_| WireframeError::Capacity)?;
+            let mut p = plane(poly.iter().copied()).ok_or(WireframeError::DegenerateFace(id))?;
+            p.first = u32::try_from(w.vertices.len()).map_err(|_| WireframeError::Capacity)?;
+            p.len = poly.len() as u32;
+            for v in poly {
+                w.vertices.push(*v).map_err(|_| WireframeError::Capacity)?;
+            }
+            w.faces
+                .push(Some(p))
+                .map_err(|_| WireframeError::Capacity)?;
+            for i in 0..poly.len() {
+                let (a, b) = (poly[i], poly[(i + 1) % poly.len()]);
+                let ends = [number(&a, &mut points)?, number(&b, &mut points)?];
+                w.add(ends, a, b, Some(id))?;
+            }
+        }
+        for s in segments {
+            let ends = [number(&s[0], &mut points)?, number(&s[1], &mut points)?];
+            w.add(ends, s[0], s[1], None)?;
+        }
+        Ok(w)
+    }
+
     /// Adds the edge `ends` of `face` (merged with the same edge of another face).
     fn add(
         &mut self,

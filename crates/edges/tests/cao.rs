@@ -184,3 +184,27 @@ fn a_face_in_front_hides_a_segment_behind_it_and_not_one_beside() {
     let edge = w.segments.iter().find(|s| s.faces[0].is_some()).unwrap();
     assert!(!w.hidden(edge, &edge.a, &[0.0, -2.0, 0.0], 0.002));
 }
+
+#[test]
+fn model_json_segments_and_faces_make_a_wireframe() {
+    // A unit square face (counter-clockwise from +z), one of its edges also given as a
+    // segment, and a mast standing on a corner.
+    let square: [[f64; 3]; 4] = [
+        [0.0, 0.0, 0.0],
+        [1.0, 0.0, 0.0],
+        [1.0, 1.0, 0.0],
+        [0.0, 1.0, 0.0],
+    ];
+    let segments = [
+        [[1.0, 0.0, 0.0], [0.0, 0.0, 1e-9]],
+        [[0.0, 0.0, 0.0], [0.0, 0.0, 2.0]],
+    ];
+    let w: Wireframe = Wireframe::from_segments(&segments, [&square[..]], 1e-6).unwrap();
+    assert_eq!(w.segments.len(), 5, "the given edge merges with the face's");
+    let mast = w.segments.iter().find(|s| s.faces == [None, None]).unwrap();
+    assert_eq!(mast.b, [0.0, 0.0, 2.0]);
+    let edge = &w.segments[0];
+    assert!(w.visible(edge, &[0.5, 0.5, 3.0]) && !w.visible(edge, &[0.5, 0.5, -3.0]));
+    let flat: [[f64; 3]; 3] = [[0.0; 3], [1.0, 0.0, 0.0], [2.0, 0.0, 0.0]];
+    assert!(Wireframe::<16, 4, 16>::from_segments(&[], [&flat[..]], 1e-6).is_err());
+}
