@@ -10,7 +10,7 @@
 
 use nalgebra::{Matrix3, Rotation3, Vector3};
 use relais_camera_model::{Camera, Distortion, Intrinsics};
-use relais_edges::{CaoModel, EdgeTracker, GreyImage, TrackerConfig, Wireframe};
+use relais_edges::{CaoModel, EdgeTracker, ImageView, TrackerConfig, Wireframe};
 use relais_pose_oi::Pose;
 use std::path::Path;
 
@@ -72,7 +72,7 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
     println!("frame,ms,r00,r01,r02,r10,r11,r12,r20,r21,r22,tx,ty,tz");
     for (i, f) in frames.iter().enumerate() {
         let g = relais_features::io::read_image(f)?;
-        let img = GreyImage::new(&g.pixels, g.width, g.height, g.width)?;
+        let img = ImageView::new(&g.pixels, g.width, g.height, g.width)?;
         let clock = std::time::Instant::now();
         match tracker.track(
             &img,

@@ -8,15 +8,15 @@
 )]
 
 mod cao;
-mod image;
 mod moving_edge;
 mod pose;
 mod tracker;
 mod wireframe;
 
 pub use cao::{CaoError, CaoErrorKind, CaoModel, Circle, Cylinder, Face, FaceKind};
-pub use image::{GreyImage, ImageSizeError};
 pub use moving_edge::{find_sites, MovingEdgeConfig, Site};
 pub use pose::{estimate_pose, EdgePose, EdgePoseConfig, EdgePoseError};
+/// The image type the tracker reads (8-bit grey, borrowed rows), from relais-features.
+pub use relais_features::ImageView;
 pub use tracker::{half_level, EdgeTracker, TrackerConfig};
 pub use wireframe::{Plane, Segment, Wireframe, WireframeError};

@@ -7,11 +7,11 @@
 //! image is taken as straight between the ends: the distortion's bending over one
 //! segment is assumed below a pixel).
 
-use crate::image::GreyImage;
 use crate::wireframe::Wireframe;
 use heapless::Vec;
 use nalgebra::Vector3;
 use relais_camera_model::Camera;
+use relais_features::ImageView;
 use relais_pose_oi::Pose;
 
 /// Settings of the moving-edge search.
@@ -37,15 +37,14 @@ pub struct MovingEdgeConfig {
     pub near_m: f64,
     /// A site's step must be within this ratio of its segment's mean step in the
     /// previous frame, and of its sign (0, the default: no such test). Assumes a
-    /// segment's contrast is even along it; a textured face's is not (on ViSP's cube it
-    /// moved the pose 1.7 px further from the edges + KLT reference: docs/edges.md).
+    /// segment's contrast is even along it, which a textured face's is not
+    /// (docs/edges.md).
     pub contrast_ratio: f32,
     /// Take the local maximum of the step nearest the prediction among those at least
     /// this share of the strongest (default 0.7; 0: the strongest). Assumes the motion
     /// since the prediction is small against the distance to the next edge inside a
     /// face: a textured face's edges a few pixels in are often a little stronger than its
-    /// border (0.6–0.8 gave the same errors within 0.05° on both sequences of
-    /// docs/edges.md; the strongest alone was twice as far off).
+    /// border (docs/edges.md measures the choice).
     pub nearest_share: f32,
     /// Drop the sites another face hides from the camera (default on; a convex model
     /// has none, a building's wing hides part of the other).
@@ -94,6 +93,22 @@ pub struct Site {
     pub contrast: f32,
 }
 
+/// Whether (x, y) is at least `margin` pixels inside the image's pixel centres.
+pub(crate) fn inside(image: &ImageView<'_, u8>, x: f64, y: f64, margin: f64) -> bool {
+    x >= margin
+        && y >= margin
+        && x <= image.width() as f64 - 1.0 - margin
+        && y <= image.height() as f64 - 1.0 - margin
+}
+
+/// The bilinear intensity at (x, y), `None` outside the image.
+pub(crate) fn sample(image: &ImageView<'_, u8>, x: f64, y: f64) -> Option<f32> {
+    if !inside(image, x, y, 0.0) {
+        return None;
+    }
+    image.bilinear(x as f32, y as f32)
+}
+
 /// Longest intensity profile along a normal: range and step half-width are bounded so
 /// that 2 (range + half-width + 1) + 1 samples fit.
 const MAX_PROFILE: usize = 129;
@@ -103,7 +118,7 @@ const MAX_PROFILE: usize = 129;
 /// (with the step detector, an oriented mask: a texture edge across the segment adds
 /// little); `None` when it leaves the image.
 fn profile(
-    image: &GreyImage<'_>,
+    image: &ImageView<'_, u8>,
     p: [f64; 2],
     n: [f64; 2],
     half: usize,
@@ -115,7 +130,7 @@ fn profile(
         let q = [p[0] + k * n[0], p[1] + k * n[1]];
         let mut s = 0.0;
         for j in [-1.0, 0.0, 1.0] {
-            s += image.sample(q[0] + j * t[0], q[1] + j * t[1])?;
+            s += sample(image, q[0] + j * t[0], q[1] + j * t[1])?;
         }
         *v = s / 3.0;
     }
@@ -127,7 +142,7 @@ fn profile(
 /// segment's in the previous frame), only steps of its sign and within
 /// [`MovingEdgeConfig::contrast_ratio`] of its size count (Bouthemy's contrast test).
 fn search(
-    image: &GreyImage<'_>,
+    image: &ImageView<'_, u8>,
     p: [f64; 2],
     n: [f64; 2],
     c: &MovingEdgeConfig,
@@ -232,7 +247,7 @@ pub(crate) fn clip_near(
 /// like it count. `sites` is cleared first; sampling stops when it is full. Returns the
 /// sites searched (seen, inside the image, not hidden): those found are a share of it.
 pub fn find_sites<const N: usize, const S: usize, const F: usize, const V: usize>(
-    image: &GreyImage<'_>,
+    image: &ImageView<'_, u8>,
     camera: &Camera,
     pose: &Pose,
     wire: &Wireframe<S, F, V>,
@@ -274,7 +289,7 @@ pub fn find_sites<const N: usize, const S: usize, const F: usize, const V: usize
             // same fraction in camera space corrected for perspective.
             let s = (config.margin_px + i as f64 * config.sample_step_px) / len;
             let p = pa + d * s;
-            if !image.inside(p.x, p.y, config.margin_px) {
+            if !inside(image, p.x, p.y, config.margin_px) {
                 continue;
             }
             let Some(model) = model_point(&ends, s, pose) else {

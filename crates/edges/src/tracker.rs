@@ -1,12 +1,12 @@
 //! The edge tracker: moving edges and the robust pose, frame after frame, each
 //! segment's edge contrast carried from one frame to the next.
 
-use crate::image::GreyImage;
-use crate::moving_edge::{find_sites, MovingEdgeConfig, Site};
+use crate::moving_edge::{find_sites, sample, MovingEdgeConfig, Site};
 use crate::pose::{estimate_pose, EdgePose, EdgePoseConfig, EdgePoseError};
 use crate::wireframe::Wireframe;
 use heapless::Vec;
 use relais_camera_model::{Camera, Intrinsics};
+use relais_features::ImageView;
 use relais_pose_oi::Pose;
 
 /// Settings of the tracker.
@@ -20,7 +20,9 @@ pub struct TrackerConfig {
     /// Rounds of sites + pose per frame (default 1).
     pub rounds: usize,
     /// Smallest share of the sites searched for that the pose must fit (its inliers),
-    /// else no pose: [`EdgePoseError::Unsupported`] (default 0.35).
+    /// else no pose: [`EdgePoseError::Unsupported`] (default 0.35). Assumes most of the
+    /// model's visible edges show in the image; an occluder over two thirds of them
+    /// loses the pose rather than risk a wrong one (docs/edges.md).
     pub min_support: f64,
 }
 
@@ -30,10 +32,10 @@ pub struct TrackerConfig {
 /// # Errors
 /// [`EdgePoseError::TooFewSites`] when the buffer is short or the image too small.
 pub fn half_level<'b>(
-    image: &GreyImage<'_>,
+    image: &ImageView<'_, u8>,
     camera: &Camera,
     buffer: &'b mut [u8],
-) -> Result<(GreyImage<'b>, Camera), EdgePoseError> {
+) -> Result<(ImageView<'b, u8>, Camera), EdgePoseError> {
     let (w, h) = (image.width() / 2, image.height() / 2);
     if w < 8 || h < 8 || buffer.len() < w * h {
         return Err(EdgePoseError::TooFewSites);
@@ -42,9 +44,7 @@ pub fn half_level<'b>(
         for x in 0..w {
             let mut s = 0.0;
             for (dx, dy) in [(0, 0), (1, 0), (0, 1), (1, 1)] {
-                s += image
-                    .sample((2 * x + dx) as f64, (2 * y + dy) as f64)
-                    .unwrap_or(0.0);
+                s += sample(image, (2 * x + dx) as f64, (2 * y + dy) as f64).unwrap_or(0.0);
             }
             buffer[y * w + x] = (s / 4.0 + 0.5) as u8;
         }
@@ -61,7 +61,7 @@ pub fn half_level<'b>(
     .map_err(|_| EdgePoseError::Degenerate)?;
     let cam = Camera::new(half, *camera.distortion(), w as u32, h as u32)
         .map_err(|_| EdgePoseError::Degenerate)?;
-    let view = GreyImage::new(&buffer[..w * h], w, h, w).map_err(|_| EdgePoseError::TooFewSites)?;
+    let view = ImageView::new(&buffer[..w * h], w, h, w).map_err(|_| EdgePoseError::TooFewSites)?;
     Ok((view, cam))
 }
 
@@ -120,7 +120,7 @@ impl<const N: usize, const S: usize> EdgeTracker<N, S> {
     /// [`EdgePoseError`]: no pose (the contrasts are forgotten).
     pub fn track<const F: usize, const V: usize>(
         &mut self,
-        image: &GreyImage<'_>,
+        image: &ImageView<'_, u8>,
         camera: &Camera,
         wire: &Wireframe<S, F, V>,
         prior: &Pose,
@@ -167,7 +167,7 @@ impl<const N: usize, const S: usize> EdgeTracker<N, S> {
     /// As [`EdgeTracker::track`].
     pub fn track_pyramid<const F: usize, const V: usize>(
         &mut self,
-        image: &GreyImage<'_>,
+        image: &ImageView<'_, u8>,
         camera: &Camera,
         wire: &Wireframe<S, F, V>,
         prior: &Pose,
@@ -203,7 +203,7 @@ impl<const N: usize, const S: usize> EdgeTracker<N, S> {
             let k = usize::from(s.segment);
             if let (Some(c), Some(n)) = (self.contrast.get_mut(k), count.get_mut(k)) {
                 *c += s.contrast;
-                *n += 1;
+                *n = n.saturating_add(1);
             }
         }
         for (c, n) in self.contrast.iter_mut().zip(&count) {

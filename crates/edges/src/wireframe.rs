@@ -146,6 +146,9 @@ impl<const S: usize, const F: usize, const V: usize> Wireframe<S, F, V> {
             match face.kind {
                 FaceKind::Points => {
                     let n = entries.len();
+                    if n < 2 {
+                        return Err(WireframeError::Index);
+                    }
                     let closing = if n > 2 { n } else { n - 1 };
                     for i in 0..closing {
                         let e = [entries[i], entries[(i + 1) % n]];

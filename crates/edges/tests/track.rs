@@ -4,7 +4,7 @@
 use nalgebra::{Rotation3, Vector3};
 use relais_camera_model::{Camera, Distortion, Intrinsics};
 use relais_edges::{
-    estimate_pose, find_sites, CaoModel, EdgePoseConfig, GreyImage, MovingEdgeConfig, Site,
+    estimate_pose, find_sites, CaoModel, EdgePoseConfig, ImageView, MovingEdgeConfig, Site,
     Wireframe,
 };
 use relais_pose_oi::{rotation_angle, Pose};
@@ -113,7 +113,7 @@ fn render(pose: &Pose) -> Vec<u8> {
 fn track(image: &[u8], start: &Pose, rounds: usize) -> (Pose, usize) {
     let model: CaoModel = CaoModel::parse(BOX).unwrap();
     let wire: Wireframe = Wireframe::from_cao(&model).unwrap();
-    let img = GreyImage::new(image, W, H, W).unwrap();
+    let img = ImageView::new(image, W, H, W).unwrap();
     let cam = camera();
     let mut pose = *start;
     let mut sites: heapless::Vec<Site, 1024> = heapless::Vec::new();
@@ -172,7 +172,7 @@ fn a_view_without_edges_gives_no_pose() {
     let flat = vec![128u8; W * H];
     let model: CaoModel = CaoModel::parse(BOX).unwrap();
     let wire: Wireframe = Wireframe::from_cao(&model).unwrap();
-    let img = GreyImage::new(&flat, W, H, W).unwrap();
+    let img = ImageView::new(&flat, W, H, W).unwrap();
     let mut sites: heapless::Vec<Site, 1024> = heapless::Vec::new();
     find_sites(
         &img,
@@ -209,7 +209,7 @@ fn the_pyramid_follows_a_motion_beyond_the_search_range() {
     let start = Pose::new(turn * truth.r_cw, turn * truth.t_cw);
     let model: CaoModel = CaoModel::parse(BOX).unwrap();
     let wire: Wireframe = Wireframe::from_cao(&model).unwrap();
-    let img = GreyImage::new(&image, W, H, W).unwrap();
+    let img = ImageView::new(&image, W, H, W).unwrap();
     let error = |p: &Pose| rotation_angle(&p.r_cw, &truth.r_cw).to_degrees();
     let mut flat: EdgeTracker = EdgeTracker::new(TrackerConfig::default());
     // The full resolution alone locks onto other edges: a pose 9° off that fits under a

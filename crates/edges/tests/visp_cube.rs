@@ -4,7 +4,7 @@
 
 use nalgebra::{Matrix3, Rotation3, Vector3};
 use relais_camera_model::{Camera, Distortion, Intrinsics};
-use relais_edges::{CaoModel, EdgeTracker, GreyImage, TrackerConfig, Wireframe};
+use relais_edges::{CaoModel, EdgeTracker, ImageView, TrackerConfig, Wireframe};
 use relais_pose_oi::{rotation_angle, Pose};
 use std::path::Path;
 
@@ -61,7 +61,7 @@ fn the_cube_is_followed_by_its_edges_to_the_last_frame() {
     let mut least_support = f64::INFINITY;
     for (i, f) in frames.iter().enumerate() {
         let g = relais_features::io::read_image(f).unwrap();
-        let img = GreyImage::new(&g.pixels, g.width, g.height, g.width).unwrap();
+        let img = ImageView::new(&g.pixels, g.width, g.height, g.width).unwrap();
         let before = pose;
         let clock = std::time::Instant::now();
         // The first frame starts from a rough pose: more rounds.

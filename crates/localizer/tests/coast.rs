@@ -211,8 +211,8 @@ fn the_receivers_ground_velocity_tells_a_turn_from_a_gps_drift() {
         worst
     };
     let (without, with) = (run(false), run(true));
-    // Measured: 0.98 m with it, 1.52 m without. What is left is the drift, which the
-    // filter takes as a random walk (learned while vision was valid) and is linear here.
+    // What is left is the drift, which the filter takes as a random walk (learned while
+    // vision was valid) and is linear here.
     assert!(
         with < 1.1,
         "with the ground velocity: {with} m off at worst"

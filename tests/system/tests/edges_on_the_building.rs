@@ -2,7 +2,7 @@
 //! scenario's `model.json` wireframe: the first 4 s of the walk, from the first frame's
 //! true pose, every frame against the truth.
 
-use relais_edges::{EdgeTracker, GreyImage, TrackerConfig, Wireframe};
+use relais_edges::{EdgeTracker, ImageView, TrackerConfig, Wireframe};
 use relais_pose_oi::rotation_angle;
 use relais_sim::{Scenario, World};
 
@@ -29,7 +29,7 @@ fn the_building_is_followed_by_its_wireframe() {
     let (mut worst_rot, mut worst_pos) = (0.0f64, 0.0f64);
     for k in 0..40 {
         world.render(k, &mut img);
-        let view = GreyImage::new(&img, w, h, w).unwrap();
+        let view = ImageView::new(&img, w, h, w).unwrap();
         let p = tracker
             .track(&view, &cam, &wire, &pose, Some(if k == 0 { 3 } else { 1 }))
             .unwrap_or_else(|e| panic!("frame {k}: {e}"));
@@ -42,7 +42,7 @@ fn the_building_is_followed_by_its_wireframe() {
         "40 frames: worst rotation error {worst_rot:.3}°, worst position error {worst_pos:.3} m"
     );
     // A façade of repeated windows seen 15–20 m away: the edges pin the image (the
-    // rotation), the distance less (measured 0.43° and 0.26 m at worst).
-    assert!(worst_rot < 1.0, "{worst_rot}°");
-    assert!(worst_pos < 0.5, "{worst_pos} m");
+    // rotation), the distance less.
+    assert!(worst_rot < 0.6, "{worst_rot}°");
+    assert!(worst_pos < 0.35, "{worst_pos} m");
 }
