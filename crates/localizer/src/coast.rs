@@ -46,6 +46,8 @@
 use nalgebra::{Matrix2, Rotation3, SMatrix, SVector, Vector2, Vector3};
 use relais_pose_oi::Pose;
 
+use crate::coast_calibration::{CoastCalibration, HORIZONS_S};
+
 /// Settings of the coast filter.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct CoastConfig {
@@ -127,7 +129,31 @@ pub struct Coast {
     /// The last time the motion was measured (a vision pose or an accelerometer step).
     motion_seen: f64,
     last_gps_error: Option<(f64, Vector2<f64>)>,
+    /// Copies of the filter run as in a gap from a vision pose (coast_calibration.rs),
+    /// and what they taught.
+    shadows: Vec<Shadow>,
+    calibration: CoastCalibration,
+    /// The last vision pose's x, y covariance, and the filter's just after it (m²): the
+    /// filter counts successive vision poses as independent, which they are not (the
+    /// same tracked points), so its own covariance there is smaller than any one pose's.
+    anchor_covariance: Matrix2<f64>,
+    anchor_filter: Matrix2<f64>,
 }
+
+/// A copy of the coast filter run without vision from a vision pose.
+#[derive(Debug, Clone)]
+struct Shadow {
+    filter: Coast,
+    /// Index into [`HORIZONS_S`].
+    horizon: usize,
+    /// When it started, and the camera's height then (m).
+    started: f64,
+    height: f64,
+}
+
+/// A shadow that ends later than its horizon by more than this (vision was lost at its
+/// horizon), s, is not counted.
+const SHADOW_LATE_S: f64 = 0.25;
 
 /// Weight of a new observation in the learned noise densities.
 const LEARN_RATE: f64 = 0.1;
@@ -171,7 +197,101 @@ impl Coast {
             started: None,
             motion_seen: f64::NEG_INFINITY,
             last_gps_error: None,
+            shadows: Vec::with_capacity(HORIZONS_S.len()),
+            calibration: CoastCalibration::default(),
+            anchor_covariance: Matrix2::zeros(),
+            anchor_filter: Matrix2::zeros(),
         }
+    }
+
+    /// What the shadow filters learned of the reported covariance (coast_calibration.rs).
+    pub fn calibration(&self) -> &CoastCalibration {
+        &self.calibration
+    }
+
+    /// The reported covariance of the camera centre at `t` from the filter's x, y
+    /// covariance `xy` (m²) and the last vision pose's height variance `height` (m²):
+    /// x, y that of the last vision pose plus what the filter's grew since, times the
+    /// factor learned at the gap's age; the height's variance grown by the learned height
+    /// change.
+    pub fn reported_covariance(
+        &self,
+        t: f64,
+        xy: &Matrix2<f64>,
+        height: f64,
+    ) -> nalgebra::Matrix3<f64> {
+        let age = self.anchor.map_or(0.0, |(t0, _, _)| t - t0);
+        let (factor, dz2) = self.calibration.at(age);
+        // The shadows calibrate the accelerometer-driven motion only: the constant
+        // velocity's density is learned against vision already (at a 2 s horizon).
+        let factor = if self.inertial(t) { factor } else { 1.0 };
+        let grown = self.anchor_covariance + self.growth(xy) * factor;
+        let mut c = nalgebra::Matrix3::zeros();
+        c.fixed_view_mut::<2, 2>(0, 0).copy_from(&grown);
+        c[(2, 2)] = height + dz2;
+        c
+    }
+
+    /// What the x, y covariance `xy` grew since the last vision pose (positive
+    /// semi-definite part).
+    fn growth(&self, xy: &Matrix2<f64>) -> Matrix2<f64> {
+        let d = xy - self.anchor_filter;
+        let e = (d + d.transpose()).scale(0.5).symmetric_eigen();
+        let l = e.eigenvalues.map(|v| v.max(0.0));
+        e.eigenvectors * Matrix2::from_diagonal(&l) * e.eigenvectors.transpose()
+    }
+
+    /// Ends the shadows whose horizon is reached at the vision pose (`t`, camera centre
+    /// `c`, x, y covariance `r`), moves the others to `t`, and starts those missing.
+    fn run_shadows(&mut self, t: f64, c: &Vector3<f64>, r: &Matrix2<f64>) {
+        let mut i = 0;
+        while i < self.shadows.len() {
+            let s = &mut self.shadows[i];
+            s.filter.predict(t);
+            if t - s.started < HORIZONS_S[s.horizon] {
+                i += 1;
+                continue;
+            }
+            // The error against what the covariance grew (the anchor's own error is
+            // mostly shared with the pose it is compared with: the same tracked points).
+            let e = Vector2::new(s.filter.x[0] - c.x, s.filter.x[1] - c.y);
+            let xy = s.filter.p.fixed_view::<2, 2>(0, 0).into_owned();
+            let cov = s.filter.growth(&xy) + r;
+            // A shadow that a gap kept from its horizon's vision pose is not counted.
+            let on_time = t - s.started <= HORIZONS_S[s.horizon] + SHADOW_LATE_S;
+            let inertial = s.filter.inertial(t);
+            if let (true, true, Some(ci)) = (on_time, inertial, cov.try_inverse()) {
+                let nees = (e.transpose() * ci * e)[(0, 0)];
+                let dz = c.z - s.height;
+                self.calibration.add(s.horizon, nees, dz);
+            }
+            self.shadows.swap_remove(i);
+        }
+        // A gap's coast is calibrated from shadows that ran on the accelerometer
+        // throughout, with the GPS error known.
+        if !self.bias_known || !self.inertial(t) {
+            return;
+        }
+        for horizon in 0..HORIZONS_S.len() {
+            if self.shadows.iter().any(|s| s.horizon == horizon) {
+                continue;
+            }
+            let filter = self.clone_without_shadows();
+            self.shadows.push(Shadow {
+                filter,
+                horizon,
+                started: t,
+                height: c.z,
+            });
+        }
+    }
+
+    /// A copy of the filter without its shadows.
+    fn clone_without_shadows(&mut self) -> Coast {
+        let shadows = std::mem::take(&mut self.shadows);
+        let copy = self.clone();
+        self.shadows = shadows;
+        copy
     }
 
     /// The acceleration and GPS-drift densities in use (learned while vision is valid,
@@ -202,6 +322,9 @@ impl Coast {
             self.r_wi = None;
         }
         self.r_ci = r_ci;
+        for s in &mut self.shadows {
+            s.filter.set_imu_camera(r_ci);
+        }
     }
 
     /// The process noise of `dt` seconds of white acceleration of density² `q` on x, v,
@@ -254,6 +377,9 @@ impl Coast {
     /// and the orientation has been carried from a vision pose without a gap; otherwise
     /// it waits for the next vision pose.
     pub fn imu(&mut self, t: f64, omega: &Vector3<f64>, force: &Vector3<f64>) {
+        for s in &mut self.shadows {
+            s.filter.imu(t, omega, force);
+        }
         let (Some(t0), Some((tr, r_wi, r_wi0))) = (self.t, self.r_wi) else {
             return;
         };
@@ -360,6 +486,9 @@ impl Coast {
             return;
         }
         let s2 = self.config.vision_sigma_m.powi(2);
+        let r = covariance
+            .filter(|m| m.iter().all(|v| v.is_finite()) && m[(0, 0)] > 0.0 && m[(1, 1)] > 0.0)
+            .unwrap_or_else(|| Matrix2::identity() * s2);
         if self.t.is_none() {
             self.x = State::zeros();
             self.x[0] = c.x;
@@ -374,9 +503,6 @@ impl Coast {
             self.predict(t);
             let h = position_rows(0.0, false);
             // Vision is the reference: never gated here (the supervisor validated it).
-            let r = covariance
-                .filter(|m| m.iter().all(|v| v.is_finite()) && m[(0, 0)] > 0.0 && m[(1, 1)] > 0.0)
-                .unwrap_or_else(|| Matrix2::identity() * s2);
             self.update(&h, c.xy(), r, false, false);
             // The walk's acceleration, at the horizon of a gap: where a coast started
             // COAST_HORIZON_S ago would be now against where vision is; for white
@@ -416,6 +542,9 @@ impl Coast {
             let r_wi = pose.r_cw.inverse() * r_ci;
             (t, r_wi, r_wi)
         });
+        self.anchor_covariance = r;
+        self.anchor_filter = self.p.fixed_view::<2, 2>(0, 0).into_owned();
+        self.run_shadows(t, &c, &r);
     }
 
     /// A GPS fix of time `t_fix` (W x, y; receiver covariance if any), used at `now`.
@@ -430,6 +559,9 @@ impl Coast {
     ) -> bool {
         if self.t.is_none() || !xy.iter().all(|v| v.is_finite()) {
             return false;
+        }
+        for s in &mut self.shadows {
+            s.filter.gps(now, t_fix, xy, cov, false);
         }
         self.predict(now);
         let delta = (self.t.unwrap_or(now) - t_fix).max(0.0);
@@ -470,6 +602,9 @@ impl Coast {
     pub fn gps_velocity(&mut self, now: f64, v: Vector2<f64>) -> bool {
         if self.t.is_none() || !v.iter().all(|x| x.is_finite()) {
             return false;
+        }
+        for s in &mut self.shadows {
+            s.filter.gps_velocity(now, v);
         }
         self.predict(now);
         let mut h = H::zeros();

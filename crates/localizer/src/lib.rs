@@ -8,6 +8,7 @@
 //! R_CW = R_CI R_IG R_GW; metres, pixels, seconds.
 
 pub mod coast;
+pub mod coast_calibration;
 mod config;
 mod ekf;
 pub mod image_homography;

@@ -714,14 +714,22 @@ impl Localizer {
         }
     }
 
-    /// The coast pose's uncertainty at `t`: x, y from the filter (`xy`), z and the
-    /// orientation from the last vision pose's covariance, the orientation growing by the
+    /// The coast pose's uncertainty at `t`: x, y from the filter (`xy`) and z from the last
+    /// vision pose's covariance, both as calibrated by the coast's shadows
+    /// ([`Coast::reported_covariance`]); the orientation from the last vision pose's, the orientation growing by the
     /// gyro bias's residual since (`turned`: the rotation was measured).
     fn coast_uncertainty(&self, t: f64, xy: &Matrix2<f64>, turned: bool) -> Uncertainty {
-        let mut centre_w = nalgebra::Matrix3::zeros();
-        centre_w.fixed_view_mut::<2, 2>(0, 0).copy_from(xy);
         let anchor = self.anchor_covariance;
-        centre_w[(2, 2)] = anchor.map_or(DEFAULT_HEIGHT_SIGMA_M.powi(2), |c| c.centre_w[(2, 2)]);
+        let height = anchor.map_or(DEFAULT_HEIGHT_SIGMA_M.powi(2), |c| c.centre_w[(2, 2)]);
+        let centre_w = self.coast.as_ref().map_or_else(
+            || {
+                let mut c = nalgebra::Matrix3::zeros();
+                c.fixed_view_mut::<2, 2>(0, 0).copy_from(xy);
+                c[(2, 2)] = height;
+                c
+            },
+            |c| c.reported_covariance(t, xy, height),
+        );
         let dt = self
             .coast
             .as_ref()

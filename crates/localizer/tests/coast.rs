@@ -222,3 +222,115 @@ fn the_receivers_ground_velocity_tells_a_turn_from_a_gps_drift() {
         "{with} m with it against {without} m without"
     );
 }
+
+/// Standard normal draws from a fixed seed (xorshift64*, Box–Muller).
+struct Normal(u64);
+
+impl Normal {
+    fn uniform(&mut self) -> f64 {
+        self.0 ^= self.0 >> 12;
+        self.0 ^= self.0 << 25;
+        self.0 ^= self.0 >> 27;
+        (self.0.wrapping_mul(0x2545_f491_4f6c_dd1d) >> 11) as f64 / (1u64 << 53) as f64
+    }
+
+    fn draw(&mut self) -> f64 {
+        let u = self.uniform().max(1e-300);
+        (-2.0 * u.ln()).sqrt() * (std::f64::consts::TAU * self.uniform()).cos()
+    }
+}
+
+/// Mean NEES / 2 of the coast's x, y at the end of `gap`-second gaps, each after 15 s of
+/// vision (5 mm), on a circular walk (radius 5 m, 0.2 rad/s) with 100 Hz IMU samples
+/// whose specific force has white noise of density `accel_density` (m/s^(3/2)) and 1 Hz
+/// GPS fixes (0.15 m of new noise each): with the reported covariance and with the
+/// filter's own.
+fn gap_ratios(gap: f64, accel_density: f64, seed: u64) -> (f64, f64) {
+    let mut n = Normal(seed);
+    let mut coast = Coast::new(CoastConfig::default());
+    let (r, w) = (5.0, 0.2);
+    let truth = |t: f64| {
+        Vector3::new(
+            r * (w * t).cos(),
+            r * (w * t).sin(),
+            1.6 + 0.03 * (1.9 * t).sin(),
+        )
+    };
+    let accel = |t: f64| -w * w * Vector3::new(r * (w * t).cos(), r * (w * t).sin(), 0.0);
+    let base = Rotation3::from_matrix_unchecked(nalgebra::Matrix3::new(
+        1.0, 0.0, 0.0, 0.0, 0.0, -1.0, 0.0, 1.0, 0.0,
+    ));
+    let r_cw = |t: f64| base * Rotation3::from_axis_angle(&Vector3::z_axis(), -w * t);
+    let r_wi = |t: f64| r_cw(t).inverse();
+    coast.set_imu_camera(Some(Rotation3::identity()));
+    let bias = Vector2::new(2.0, -1.0);
+    let (mut reported, mut own, mut gaps) = (0.0, 0.0, 0);
+    let cycle = 15.0 + gap;
+    let dt: f64 = 0.01;
+    let sample_sigma = accel_density / dt.sqrt();
+    for k in 1..=((12.0 * cycle / dt).round() as u32) {
+        let t = f64::from(k) * dt;
+        let omega = (r_wi(t - dt).inverse() * r_wi(t)).scaled_axis() / dt;
+        let g = Vector3::new(0.0, 0.0, 9.81);
+        let noise = Vector3::new(n.draw(), n.draw(), n.draw()) * sample_sigma;
+        coast.imu(
+            t,
+            &omega,
+            &(r_wi(t).inverse() * (accel(t - dt / 2.0) + g) + noise),
+        );
+        if k % 10 != 0 {
+            continue;
+        }
+        let in_cycle = t % cycle;
+        let seen = in_cycle < 15.0 - 1e-9;
+        let c = truth(t);
+        if k % 100 == 0 {
+            let noise = Vector2::new(n.draw(), n.draw()) * 0.15;
+            coast.gps(t, t, c.xy() + bias + noise, None, seen);
+        }
+        if seen {
+            let at = c + Vector3::new(n.draw(), n.draw(), 0.0) * 0.005;
+            let pose = Pose::new(r_cw(t), -(r_cw(t) * at));
+            coast.vision_measured(t, &pose, None, Some(Matrix2::identity() * 2.5e-5));
+        } else if let Some((p, cov)) = coast.pose(t, None) {
+            // The gap's last frame, from the second cycle on.
+            if in_cycle + 0.1 >= cycle - 1e-6 && t > cycle {
+                let e = (p.camera_centre() - c).xy();
+                let full = coast.reported_covariance(t, &cov, 2.5e-5);
+                let xy = full.fixed_view::<2, 2>(0, 0).into_owned();
+                reported += (e.transpose() * xy.try_inverse().unwrap() * e)[(0, 0)] / 2.0;
+                own += (e.transpose() * cov.try_inverse().unwrap() * e)[(0, 0)] / 2.0;
+                gaps += 1;
+            }
+        }
+    }
+    (reported / f64::from(gaps), own / f64::from(gaps))
+}
+
+#[test]
+fn the_shadows_calibrate_the_reported_covariance() {
+    // An accelerometer ten times better than the filter assumes (0.05), and three times
+    // worse.
+    for density in [0.005, 0.15] {
+        for gap in [1.0, 3.0, 6.0] {
+            let (mut reported, mut own) = (0.0, 0.0);
+            let seeds = 8;
+            for seed in 1..=seeds {
+                let (r, o) = gap_ratios(gap, density, 0x9e37_79b9 * seed);
+                reported += r / seeds as f64;
+                own += o / seeds as f64;
+            }
+            eprintln!(
+                "accelerometer {density} m/s^1.5, {gap} s gaps: mean NEES / 2 reported {reported:.2}, the filter's own {own:.2}"
+            );
+            assert!(
+                (0.6..1.6).contains(&reported),
+                "{gap} s gaps: mean NEES / 2 of the reported covariance {reported} (1 when honest)"
+            );
+            assert!(
+                reported.ln().abs() < own.ln().abs(),
+                "{gap} s gaps: the reported covariance ({reported}) is no closer to honest than the filter's ({own})"
+            );
+        }
+    }
+}
