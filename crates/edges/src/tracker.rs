@@ -2,7 +2,9 @@
 //! segment's edge contrast carried from one frame to the next.
 
 use crate::moving_edge::{find_sites, sample, MovingEdgeConfig, Site};
-use crate::pose::{estimate_pose, EdgePose, EdgePoseConfig, EdgePoseError};
+use crate::pose::{
+    estimate_pose, estimate_pose_hybrid, EdgePose, EdgePoseConfig, EdgePoseError, PointMatch,
+};
 use crate::wireframe::Wireframe;
 use heapless::Vec;
 use relais_camera_model::{Camera, Intrinsics};
@@ -76,6 +78,9 @@ impl Default for TrackerConfig {
     }
 }
 
+/// Tracked points from which the hybrid holds a pose without the edges' support.
+pub const HYBRID_MIN_POINTS: usize = 8;
+
 /// Tracks a wireframe of up to `S` segments by its edges with up to `N` sites a frame.
 /// Its state is each segment's edge step (signed grey levels) in the last frame.
 #[derive(Debug, Clone)]
@@ -126,6 +131,26 @@ impl<const N: usize, const S: usize> EdgeTracker<N, S> {
         prior: &Pose,
         rounds: Option<usize>,
     ) -> Result<EdgePose, EdgePoseError> {
+        self.track_hybrid(image, camera, wire, prior, &[], rounds)
+    }
+
+    /// [`EdgeTracker::track`] with tracked points in the same estimation
+    /// ([`estimate_pose_hybrid`]; of the points, as many as the N residuals leave room
+    /// for after the sites). With at least [`HYBRID_MIN_POINTS`] points the edges'
+    /// support is not required (an occluder over the edges leaves the points to hold the
+    /// pose); their contrasts are learned only when it is met.
+    ///
+    /// # Errors
+    /// As [`EdgeTracker::track`].
+    pub fn track_hybrid<const F: usize, const V: usize>(
+        &mut self,
+        image: &ImageView<'_, u8>,
+        camera: &Camera,
+        wire: &Wireframe<S, F, V>,
+        prior: &Pose,
+        points: &[PointMatch],
+        rounds: Option<usize>,
+    ) -> Result<EdgePose, EdgePoseError> {
         let mut pose = *prior;
         let mut result = Err(EdgePoseError::TooFewSites);
         for _ in 0..rounds.unwrap_or(self.config.rounds).max(1) {
@@ -138,10 +163,25 @@ impl<const N: usize, const S: usize> EdgeTracker<N, S> {
                 &self.contrast,
                 &mut self.sites,
             );
-            match estimate_pose::<N, S, F, V>(camera, wire, &self.sites, &pose, &self.config.pose) {
+            // The estimation holds N residuals: the sites first, then as many points
+            // as fit.
+            let room = N.saturating_sub(self.sites.len()) / 2;
+            let estimated = estimate_pose_hybrid::<N, S, F, V>(
+                camera,
+                wire,
+                &self.sites,
+                &points[..points.len().min(room)],
+                &pose,
+                &self.config.pose,
+            );
+            match estimated {
                 Ok(p) => {
                     pose = p.pose;
-                    self.support = p.inliers as f64 / searched.max(1) as f64;
+                    self.support = if self.sites.is_empty() {
+                        0.0
+                    } else {
+                        p.inliers as f64 / searched.max(1) as f64
+                    };
                     result = Ok(p);
                 }
                 Err(e) => {
@@ -150,11 +190,16 @@ impl<const N: usize, const S: usize> EdgeTracker<N, S> {
                 }
             }
         }
-        if result.is_ok() && self.support < self.config.min_support {
+        let supported = self.support >= self.config.min_support;
+        if result.is_ok() && !supported && points.len() < HYBRID_MIN_POINTS {
             self.reset();
             return Err(EdgePoseError::Unsupported);
         }
-        self.learn_contrast(wire.segments.len());
+        if supported {
+            self.learn_contrast(wire.segments.len());
+        } else {
+            self.reset();
+        }
         result
     }
 

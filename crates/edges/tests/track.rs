@@ -241,3 +241,82 @@ fn the_pyramid_follows_a_motion_beyond_the_search_range() {
     assert!(refined < 0.05, "refined {refined}°");
     assert!(tracker.support() > 0.9);
 }
+
+/// The box's corners and face centres seen by `truth`, with pixel noise (±0.2 px) and
+/// every third moved 15 px (a tracker that slipped).
+fn tracked_points(truth: &Pose) -> Vec<relais_edges::PointMatch> {
+    let cam = camera();
+    let mut out = Vec::new();
+    let (a, b, c) = (0.1, 0.08, 0.06);
+    let mut k = 0u32;
+    for x in [0.0, a / 2.0, a] {
+        for y in [0.0, b / 2.0, b] {
+            for z in [0.0, c / 2.0, c] {
+                let p = Vector3::new(x, y, z);
+                let q = truth.transform(&p);
+                let Ok(px) = cam.project(&q) else { continue };
+                k += 1;
+                let jitter = 0.2 * (f64::from(k * 37 % 11) / 5.0 - 1.0);
+                let slip = if k % 3 == 0 { 15.0 } else { 0.0 };
+                out.push(relais_edges::PointMatch {
+                    model: [x, y, z],
+                    found: [px.x + jitter + slip, px.y - jitter],
+                });
+            }
+        }
+    }
+    out
+}
+
+#[test]
+fn the_hybrid_holds_the_pose_through_slipped_points_and_hidden_edges() {
+    use relais_edges::{EdgeTracker, TrackerConfig};
+    let truth = look_at(
+        Vector3::new(0.32, -0.28, 0.3),
+        Vector3::new(0.05, 0.04, 0.03),
+    );
+    let model: CaoModel = CaoModel::parse(BOX).unwrap();
+    let wire: Wireframe = Wireframe::from_cao(&model).unwrap();
+    let cam = camera();
+    let turn = Rotation3::from_euler_angles(0.01, -0.012, 0.008);
+    let start = Pose::new(
+        turn * truth.r_cw,
+        turn * truth.t_cw + Vector3::new(0.003, -0.002, 0.002),
+    );
+    let points = tracked_points(&truth);
+    assert!(points.len() > 15);
+    let error = |p: &Pose| rotation_angle(&p.r_cw, &truth.r_cw).to_degrees();
+    // The whole box in view: a third of the points slipped, the edges and the rest hold.
+    let image = render(&truth);
+    let view = ImageView::new(&image, W, H, W).unwrap();
+    let mut tracker: EdgeTracker = EdgeTracker::new(TrackerConfig::default());
+    let seen = tracker
+        .track_hybrid(&view, &cam, &wire, &start, &points, Some(4))
+        .unwrap();
+    assert!(
+        error(&seen.pose) < 0.1,
+        "slipped points: {}°",
+        error(&seen.pose)
+    );
+    // A grey occluder over all but the image's left quarter: the edges lose their
+    // support, the points hold the pose.
+    let mut covered = image.clone();
+    for row in covered.chunks_mut(W) {
+        for v in &mut row[W / 4..] {
+            *v = 128;
+        }
+    }
+    let view = ImageView::new(&covered, W, H, W).unwrap();
+    let mut alone: EdgeTracker = EdgeTracker::new(TrackerConfig::default());
+    assert!(alone.track(&view, &cam, &wire, &start, Some(4)).is_err());
+    let mut tracker: EdgeTracker = EdgeTracker::new(TrackerConfig::default());
+    let held = tracker
+        .track_hybrid(&view, &cam, &wire, &start, &points, Some(4))
+        .unwrap();
+    eprintln!(
+        "hybrid: {:.3}° with slipped points, {:.3}° with three quarters of the image covered",
+        error(&seen.pose),
+        error(&held.pose)
+    );
+    assert!(error(&held.pose) < 0.3, "covered: {}°", error(&held.pose));
+}

@@ -10,6 +10,7 @@
 pub mod coast;
 pub mod coast_calibration;
 mod config;
+pub mod edge_vision;
 mod ekf;
 pub mod image_homography;
 pub mod locate;

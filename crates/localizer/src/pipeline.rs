@@ -17,6 +17,7 @@ use relais_features::ImageView;
 
 use crate::coast::Coast;
 use crate::config::{Calibration, Fallback, ModelPoint, Settings};
+use crate::edge_vision::{EdgeVision, VisionMode};
 use crate::ekf::{Ekf, EkfConfig};
 use crate::locate::{LocateError, Locator, NoPose};
 use crate::self_calibration::{Found, SelfCalibration, SelfCalibrationConfig, Unknowns};
@@ -211,6 +212,10 @@ pub struct Localizer {
     anchor_covariance: Option<relais_pose_oi::PoseCovariance>,
     /// Mean square of the gyro bias's observed error after correction, (rad/s)².
     gyro_residual2: f64,
+    /// The edge tracker when vision follows the model's edges (alone or with the points).
+    edges: Option<EdgeVision>,
+    /// The covariance of this frame's edge pose, when it is one.
+    edge_covariance: Option<relais_pose_oi::PoseCovariance>,
 }
 
 /// Smallest and largest span over which the gyro bias is compared with vision, s.
@@ -315,7 +320,25 @@ impl Localizer {
             inertial_fed: f64::NEG_INFINITY,
             anchor_covariance: None,
             gyro_residual2: INITIAL_GYRO_RESIDUAL.powi(2),
+            edges: None,
+            edge_covariance: None,
         })
+    }
+
+    /// The localizer following the model's edges while tracking ([`crate::edge_vision`]):
+    /// alone or with the points, as `edges`' mode says (a [`VisionMode::Points`] edge
+    /// vision is dropped).
+    #[must_use]
+    pub fn with_edges(mut self, edges: EdgeVision) -> Self {
+        self.edges = (edges.mode() != VisionMode::Points).then_some(edges);
+        self
+    }
+
+    /// What vision estimates the pose from while tracking.
+    pub fn vision_mode(&self) -> VisionMode {
+        self.edges
+            .as_ref()
+            .map_or(VisionMode::Points, EdgeVision::mode)
     }
 
     /// The localizer estimating `unknowns` itself from its first seconds of vision
@@ -494,7 +517,8 @@ impl Localizer {
             State::VisionDominant => {
                 let s = Instant::now();
                 let predicted = self.predicted(r_ig);
-                let r = self.vision.track(image, predicted.as_ref());
+                let mut r = self.vision.track(image, predicted.as_ref());
+                r = self.edge_pose(image, predicted.as_ref(), r);
                 timings.track_ms = ms(s);
                 // A locator over the tracker's own points can add points; one over other points
                 // only finds the same ones again, so it is tried when the track is unusable.
@@ -570,7 +594,10 @@ impl Localizer {
         }
         if output.source == Source::Vision {
             if let Some(p) = output.pose {
-                self.anchor_covariance = self.vision.pose_covariance(&p);
+                self.anchor_covariance = self
+                    .edge_covariance
+                    .take()
+                    .or_else(|| self.vision.pose_covariance(&p));
                 uncertainty = self.anchor_covariance.map(|c| Uncertainty {
                     centre_w: c.centre_w,
                     rotation_sigma_deg: Some(c.rotation_sigma_deg()),
@@ -591,7 +618,11 @@ impl Localizer {
             }
         } else if output.state != State::VisionDominant {
             self.vision.clear();
+            if let Some(e) = &mut self.edges {
+                e.reset();
+            }
         }
+        self.edge_covariance = None;
         self.vision.set_previous(image);
 
         // The baseline: vision positions that pass its checks and gate, GPS, constant
@@ -842,6 +873,54 @@ impl Localizer {
 
     /// Whether a tracked result passes the supervisor's point count and reprojection
     /// bounds (its sensor checks aside): below them, a locator is tried.
+    /// The edge vision's pose of `image` in place of the points' `points`, from
+    /// `predicted`, else the last pose (hybrid: refined with the points' inliers), unless
+    /// it disagrees with the points' own pose ([`crate::edge_vision`]). No edge vision: `points`. The edges failing: no pose in the edges mode,
+    /// the points' in the hybrid.
+    fn edge_pose(
+        &mut self,
+        image: &[u8],
+        predicted: Option<&Pose>,
+        points: VisionResult,
+    ) -> VisionResult {
+        let Some(e) = self.edges.as_mut() else {
+            return points;
+        };
+        let hybrid = e.mode() == VisionMode::Hybrid;
+        let Some(prior) = predicted.copied().or(self.last_pose) else {
+            return points;
+        };
+        let matches = self.vision.inlier_matches();
+        let found = e.track(image, &prior, points.pose.as_ref(), matches);
+        let refused = match (&found, points.pose) {
+            (Ok(f), Some(own)) => {
+                let d =
+                    e.disagreement_px(&f.pose, &own, self.vision.inlier_matches().map(|(p, _)| p));
+                d.is_some_and(|d| !e.agrees(d))
+            }
+            _ => false,
+        };
+        if refused {
+            e.reset();
+        }
+        match found.ok().filter(|_| !refused).ok_or(()) {
+            Ok(found) => {
+                self.edge_covariance = found.covariance();
+                VisionResult {
+                    pose: Some(found.pose),
+                    points: found.inliers,
+                    reprojection_mse: found.rms_px * found.rms_px,
+                }
+            }
+            Err(_) if hybrid => points,
+            Err(_) => VisionResult {
+                pose: None,
+                points: 0,
+                reprojection_mse: f64::INFINITY,
+            },
+        }
+    }
+
     fn usable(&self, r: &VisionResult) -> bool {
         r.pose.is_some()
             && r.points >= self.min_points

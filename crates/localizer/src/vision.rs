@@ -139,6 +139,16 @@ impl Vision {
         &self.tracked
     }
 
+    /// The tracked points the last pose fit (RANSAC inliers): model point (W, m) and
+    /// pixel (px).
+    pub fn inlier_matches(&self) -> impl Iterator<Item = (Vector3<f64>, [f32; 2])> + '_ {
+        self.tracked
+            .iter()
+            .zip(&self.inliers)
+            .filter(|(_, inlier)| **inlier)
+            .map(|(t, _)| (self.model[t.model].p_w, t.px))
+    }
+
     /// Image width and height, px.
     pub fn size(&self) -> (usize, usize) {
         (self.width, self.height)

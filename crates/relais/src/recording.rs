@@ -12,6 +12,7 @@ use relais_features::{
     RefineConfig,
 };
 use relais_geodesy::GridToLocal;
+use relais_localizer::edge_vision::{EdgeVision, TrackerConfig, VisionMode};
 use relais_localizer::locate::Locator;
 use relais_localizer::model_build::points_on_faces;
 use relais_localizer::model_file::ModelFile;
@@ -32,6 +33,8 @@ pub struct Recording {
     pub camera: Camera,
     /// The model.
     pub model: ModelFile,
+    /// The model's file (model.json or model.cao).
+    pub model_path: PathBuf,
     /// Frames (file, time in seconds), in time order.
     pub frames: Vec<(PathBuf, f64)>,
     /// The first frame's pose (the user's alignment).
@@ -249,6 +252,7 @@ pub fn load(dir: &Path) -> Result<Recording, String> {
             truth.is_some(),
         ],
         model,
+        model_path,
         frames,
         init,
         imu: imu.unwrap_or_default(),
@@ -376,20 +380,22 @@ pub struct Run {
 /// # Errors
 /// A message naming the frame at fault.
 pub fn run(rec: &Recording, settings: Settings, fsm: SupervisorConfig) -> Result<Run, String> {
-    run_with_requests(rec, settings, fsm, &[])
+    run_with_requests(rec, settings, fsm, &[], VisionMode::Points)
 }
 
 /// [`run`] with the user's requests for a new initialisation: at the first frame at or
 /// after each time, the supervisor goes to initialisation (transitions (5)/(6)) and the
-/// alignment given is offered until it leaves initialisation again.
+/// alignment given is offered until it leaves initialisation again. `vision`: what the
+/// pose is estimated from while tracking (edges and hybrid need the model's wireframe).
 ///
 /// # Errors
-/// A message naming the frame at fault.
+/// A message naming the frame or the model at fault.
 pub fn run_with_requests(
     rec: &Recording,
     settings: Settings,
     fsm: SupervisorConfig,
     requests: &[(f64, Pose)],
+    vision: VisionMode,
 ) -> Result<Run, String> {
     let first = files::read_frame_for(&rec.frames[0].0, &rec.camera).map_err(|e| e.to_string())?;
     let model = vision_model(rec, &first.view().map_err(|e| e.to_string())?)?;
@@ -408,6 +414,17 @@ pub fn run_with_requests(
     ];
     let mut localizer = Localizer::new(rec.camera, cal, model, imu, gps, settings, fsm)
         .map_err(|e| e.to_string())?;
+    if vision != VisionMode::Points {
+        let edges = EdgeVision::new(
+            vision,
+            rec.camera,
+            &rec.model.wireframe,
+            &rec.model.faces,
+            TrackerConfig::default(),
+        )
+        .map_err(|e| format!("{}: {e}", rec.model_path.display()))?;
+        localizer = localizer.with_edges(edges);
+    }
     let mut records: Vec<FrameRecord> = Vec::with_capacity(rec.frames.len());
     let mut times = Vec::with_capacity(rec.frames.len());
     // init.json is the pose of the start: offered until the supervisor first leaves

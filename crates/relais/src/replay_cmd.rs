@@ -33,6 +33,12 @@ pub(crate) struct ReplayArgs {
     /// only through the assistance-guided re-initialisation).
     #[arg(long)]
     no_locator: bool,
+    /// What the pose is estimated from while tracking: `points` (tracked corners, the
+    /// thesis's), `edges` (the model's wireframe edges, thesis App. B) or `hybrid` (both
+    /// in one estimation). Initialisation and re-initialisation use the points in every
+    /// mode.
+    #[arg(long, default_value = "points", value_parser = ["points", "edges", "hybrid"])]
+    vision: String,
 }
 
 /// `--fallback`.
@@ -102,6 +108,7 @@ pub(crate) fn run_cmd(args: &ReplayArgs) -> ExitCode {
             duration_s: args.duration,
             progress: true,
             locator: !args.no_locator,
+            vision: args.vision.parse()?,
             ..ReplayOptions::default()
         };
         options.fsm.errors = args.gp.settings();

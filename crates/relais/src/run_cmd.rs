@@ -26,6 +26,12 @@ pub(crate) struct RunArgs {
     /// to DIR unless absolute); may be repeated.
     #[arg(long, value_name = "T=ALIGNMENT.json")]
     user_reinit: Vec<String>,
+    /// What the pose is estimated from while tracking: `points` (tracked corners, the
+    /// thesis's), `edges` (the model's wireframe edges, thesis App. B) or `hybrid` (both
+    /// in one estimation). Initialisation and re-initialisation use the points in every
+    /// mode.
+    #[arg(long, default_value = "points", value_parser = ["points", "edges", "hybrid"])]
+    vision: String,
 }
 
 /// The `--user-reinit` requests: times and alignments, in time order.
@@ -64,6 +70,7 @@ pub(crate) fn run_cmd(args: &RunArgs) -> ExitCode {
             Settings::default(),
             SupervisorConfig::default(),
             &requests,
+            args.vision.parse()?,
         )?;
         recording::write_outputs(&rec, &run, &args.out)?;
         let vision = run

@@ -4,6 +4,7 @@
 
 use relais::recording;
 use relais::replay::{self, ReplayOptions};
+use relais_localizer::edge_vision::VisionMode;
 use relais_localizer::Settings;
 use relais_pose_oi::Pose;
 use relais_supply_fsm::{Source, SupervisorConfig};
@@ -72,17 +73,18 @@ fn angle_deg(a: &Pose, b: &Pose) -> f64 {
     c.acos().to_degrees()
 }
 
-#[test]
-fn the_visp_cube_video_is_followed_to_its_last_frame() {
+/// The visp-cube recording (frames.csv over the shared frames, which are not copied);
+/// `None` when the shared real data is absent.
+fn cube_recording(name: &str) -> Option<(recording::Recording, PathBuf)> {
     let src = Path::new(env!("CARGO_MANIFEST_DIR")).join("../../../shared/real/visp-cube");
     if !src.is_dir() {
         eprintln!(
             "SKIPPED: {} is absent (the shared real data)",
             src.display()
         );
-        return;
+        return None;
     }
-    let dir = scratch("cube");
+    let dir = scratch(name);
     for f in ["camera.json", "init.json", "model.cao"] {
         std::fs::copy(src.join(f), dir.join(f)).unwrap();
     }
@@ -102,15 +104,33 @@ fn the_visp_cube_video_is_followed_to_its_last_frame() {
         }))
         .collect();
     std::fs::write(dir.join("frames.csv"), csv).unwrap();
-    let rec = recording::load(&dir).unwrap();
-    let run = recording::run(&rec, Settings::default(), SupervisorConfig::default()).unwrap();
+    Some((recording::load(&dir).unwrap(), dir))
+}
+
+/// The cube followed in `mode`: every frame a vision pose, continuous, the cube's centre
+/// in the image. Returns the poses.
+fn follow_the_cube(mode: VisionMode) -> Option<Vec<Pose>> {
+    let (rec, dir) = cube_recording(&format!("cube-{mode:?}"))?;
+    let run = recording::run_with_requests(
+        &rec,
+        Settings::default(),
+        SupervisorConfig::default(),
+        &[],
+        mode,
+    )
+    .unwrap();
     assert_eq!(run.records.len(), 218);
     let poses: Vec<Pose> = run
         .records
         .iter()
         .enumerate()
         .map(|(k, r)| {
-            assert_eq!(r.output.source, Source::Vision, "frame {k}: {:?}", r.output);
+            assert_eq!(
+                r.output.source,
+                Source::Vision,
+                "{mode:?}, frame {k}: {:?}",
+                r.output
+            );
             r.output.pose.unwrap()
         })
         .collect();
@@ -122,16 +142,97 @@ fn the_visp_cube_video_is_followed_to_its_last_frame() {
         let turned = angle_deg(&w[0], &w[1]);
         assert!(
             moved < 0.05 && turned < 5.0,
-            "frame {}: {moved} m, {turned}°",
+            "{mode:?}, frame {}: {moved} m, {turned}°",
             k + 1
         );
     }
     let centre = nalgebra::Vector3::new(-0.042, 0.042, 0.042);
     for (k, p) in poses.iter().enumerate() {
         let px = rec.camera.project(&p.transform(&centre)).unwrap();
-        assert!(rec.camera.contains(&px), "frame {k}: cube centre at {px}");
+        assert!(
+            rec.camera.contains(&px),
+            "{mode:?}, frame {k}: cube centre at {px}"
+        );
     }
     let _ = std::fs::remove_dir_all(&dir);
+    Some(poses)
+}
+
+#[test]
+fn the_visp_cube_video_is_followed_to_its_last_frame() {
+    follow_the_cube(VisionMode::Points);
+}
+
+/// ViSP 3.5's edges + KLT tracker on the same frames (fixtures/edges/oracle.py): R_CW, t.
+fn visp_poses() -> Vec<Pose> {
+    let text = include_str!("../../../fixtures/edges/visp-cube-edges-klt.csv");
+    text.lines()
+        .skip(1)
+        .map(|l| {
+            let v: Vec<f64> = l.split(',').skip(1).map(|x| x.parse().unwrap()).collect();
+            let r = nalgebra::Matrix3::from_row_slice(&v[..9]);
+            let r = nalgebra::Rotation3::from_matrix(&r);
+            Pose::new(r, nalgebra::Vector3::new(v[9], v[10], v[11]))
+        })
+        .collect()
+}
+
+/// Mean and largest over the frames of the cube corners' mean reprojection difference
+/// between `poses` and ViSP's, px.
+fn against_visp(rec_camera: &relais_camera_model::Camera, poses: &[Pose]) -> (f64, f64) {
+    let visp = visp_poses();
+    assert_eq!(visp.len(), poses.len());
+    // The cube's corners (model.cao: 0.084 m, x ≤ 0, y, z ≥ 0).
+    let s = 0.084;
+    let corners: Vec<nalgebra::Vector3<f64>> = (0..8)
+        .map(|k| {
+            nalgebra::Vector3::new(
+                -s * f64::from(k & 1),
+                s * f64::from((k >> 1) & 1),
+                s * f64::from((k >> 2) & 1),
+            )
+        })
+        .collect();
+    let per_frame: Vec<f64> = poses
+        .iter()
+        .zip(&visp)
+        .map(|(a, b)| {
+            corners
+                .iter()
+                .map(|c| {
+                    let pa = rec_camera.project(&a.transform(c)).unwrap();
+                    let pb = rec_camera.project(&b.transform(c)).unwrap();
+                    (pa - pb).norm()
+                })
+                .sum::<f64>()
+                / corners.len() as f64
+        })
+        .collect();
+    let mean = per_frame.iter().sum::<f64>() / per_frame.len() as f64;
+    (mean, per_frame.iter().copied().fold(0.0, f64::max))
+}
+
+#[test]
+fn the_visp_cube_is_followed_by_its_edges_and_by_the_hybrid() {
+    let camera = match cube_recording("cube-camera") {
+        Some((rec, dir)) => {
+            let _ = std::fs::remove_dir_all(dir);
+            rec.camera
+        }
+        None => return,
+    };
+    for (mode, bound) in [
+        (VisionMode::Edges, (1.5, 4.0)),
+        (VisionMode::Hybrid, (1.5, 4.0)),
+    ] {
+        let poses = follow_the_cube(mode).unwrap();
+        let (mean, worst) = against_visp(&camera, &poses);
+        eprintln!("{mode:?}: cube corners against ViSP edges + KLT: mean {mean:.2} px, worst {worst:.2} px");
+        assert!(
+            mean < bound.0 && worst < bound.1,
+            "{mode:?}: {mean} px mean, {worst} px worst from ViSP's edges + KLT"
+        );
+    }
 }
 
 #[test]

@@ -5,6 +5,7 @@
 mod metrics;
 mod report;
 
+use relais_localizer::edge_vision::{EdgeVision, TrackerConfig, VisionMode};
 use std::path::Path;
 
 use nalgebra::{Rotation3, Vector3};
@@ -71,6 +72,9 @@ pub struct ReplayOptions {
     /// Localise from the image alone when tracking has nothing to start from (a locator
     /// over the reference frames' SURF features: its features cast onto the façades).
     pub locator: bool,
+    /// What the pose is estimated from while tracking (edges and hybrid follow the
+    /// model's wireframe).
+    pub vision: VisionMode,
 }
 
 impl Default for ReplayOptions {
@@ -81,6 +85,7 @@ impl Default for ReplayOptions {
             fsm: SupervisorConfig::default(),
             progress: false,
             locator: true,
+            vision: VisionMode::Points,
         }
     }
 }
@@ -313,6 +318,19 @@ pub fn run(files: ScenarioFiles, options: &ReplayOptions) -> Result<Replay, Stri
     )
     .map_err(|e| e.to_string())?
     .with_self_calibration(unknowns, SelfCalibrationConfig::default());
+    if options.vision != VisionMode::Points {
+        // The simulator's model has no faces: every segment in front of the camera is
+        // searched.
+        let edges = EdgeVision::new(
+            options.vision,
+            camera,
+            &files.model.wireframe,
+            &[],
+            TrackerConfig::default(),
+        )
+        .map_err(|e| format!("model.json: {e}"))?;
+        localizer = localizer.with_edges(edges);
+    }
     let n = match options.duration_s {
         Some(d) => ((d * s.fps).floor() as usize).min(s.frame_count()),
         None => s.frame_count(),
