@@ -9,7 +9,7 @@
 
 use crate::wireframe::Wireframe;
 use heapless::Vec;
-use nalgebra::Vector3;
+use nalgebra::{Vector2, Vector3};
 use relais_camera_model::Camera;
 use relais_features::ImageView;
 use relais_pose_oi::Pose;
@@ -283,8 +283,17 @@ pub fn find_sites<const N: usize, const S: usize, const F: usize, const V: usize
         }
         let n = [-d.y / len, d.x / len];
         let first = sites.len();
+        // Only the samples inside the image are visited: a segment nearly in the camera's
+        // plane projects to millions of pixels.
+        let Some((t0, t1)) = image_span(pa, d, image, config.margin_px) else {
+            continue;
+        };
         let count = ((len - 2.0 * config.margin_px) / config.sample_step_px) as usize + 1;
-        for i in 0..count {
+        let step_of = |t: f64| (t * len - config.margin_px) / config.sample_step_px;
+        // A sample on the border is kept by `inside` below, as before.
+        let lo = (step_of(t0) - 1e-9).ceil().max(0.0) as usize;
+        let hi = ((step_of(t1) + 1e-9).floor().max(-1.0) + 1.0) as usize;
+        for i in lo..hi.min(count) {
             // Evenly spread within the margins, in the image; the model point by the
             // same fraction in camera space corrected for perspective.
             let s = (config.margin_px + i as f64 * config.sample_step_px) / len;
@@ -320,6 +329,34 @@ pub fn find_sites<const N: usize, const S: usize, const F: usize, const V: usize
         keep_on_line(sites, first, config.line_fit_threshold_px);
     }
     searched
+}
+
+/// The part of the image segment `pa + t d`, t in [0, 1], that is at least `margin` px
+/// inside `image` (Liang–Barsky): its range of t, `None` when it misses the image.
+fn image_span(
+    pa: Vector2<f64>,
+    d: Vector2<f64>,
+    image: &ImageView<'_, u8>,
+    margin: f64,
+) -> Option<(f64, f64)> {
+    let (mut t0, mut t1) = (0.0f64, 1.0f64);
+    let bounds = [
+        (pa.x, d.x, margin, image.width() as f64 - 1.0 - margin),
+        (pa.y, d.y, margin, image.height() as f64 - 1.0 - margin),
+    ];
+    for (p, v, lo, hi) in bounds {
+        if v == 0.0 {
+            if p < lo || p > hi {
+                return None;
+            }
+            continue;
+        }
+        let (a, b) = ((lo - p) / v, (hi - p) / v);
+        let (a, b) = if a < b { (a, b) } else { (b, a) };
+        t0 = t0.max(a);
+        t1 = t1.min(b);
+    }
+    (t0 <= t1 && t0.is_finite() && t1.is_finite()).then_some((t0, t1))
 }
 
 /// Drops the sites from `first` on whose step has the sign fewer of them have.
