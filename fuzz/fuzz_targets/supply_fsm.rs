@@ -14,13 +14,7 @@ mod floats;
 use floats::{all_finite, floats};
 
 fuzz_target!(|data: &[u8]| {
-    let calib = ImuCamera {
-        r_ci: Rotation3::identity(),
-        r_gw: Rotation3::identity(),
-        theta_gw_deg: 0.0,
-        theta_spread_deg: 0.0,
-        residual_deg: 0.0,
-    };
+    let calib = ImuCamera::identity();
     let Ok(mut s) = Supervisor::new(SupervisorConfig::default(), &calib) else {
         return;
     };

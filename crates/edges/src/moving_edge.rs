@@ -291,8 +291,8 @@ pub fn find_sites<const N: usize, const S: usize, const F: usize, const V: usize
         let count = ((len - 2.0 * config.margin_px) / config.sample_step_px) as usize + 1;
         let step_of = |t: f64| (t * len - config.margin_px) / config.sample_step_px;
         // A sample on the border is kept by `inside` below, as before.
-        let lo = (step_of(t0) - 1e-9).ceil().max(0.0) as usize;
-        let hi = ((step_of(t1) + 1e-9).floor().max(-1.0) + 1.0) as usize;
+        let lo = libm::ceil(step_of(t0) - 1e-9).max(0.0) as usize;
+        let hi = (libm::floor(step_of(t1) + 1e-9).max(-1.0) + 1.0) as usize;
         for i in lo..hi.min(count) {
             // Evenly spread within the margins, in the image; the model point by the
             // same fraction in camera space corrected for perspective.

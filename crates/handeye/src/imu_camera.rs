@@ -34,6 +34,25 @@ pub struct ImuCamera {
     pub residual_deg: f64,
 }
 
+impl ImuCamera {
+    /// A calibration given rather than estimated: R_CI and R_GW's angle about Z
+    /// (degrees, kept as given), with no spread and no residual.
+    pub fn given(r_ci: Rotation3<f64>, theta_gw_deg: f64) -> ImuCamera {
+        ImuCamera {
+            r_ci,
+            r_gw: rot_z(theta_gw_deg.to_radians()),
+            theta_gw_deg,
+            theta_spread_deg: 0.0,
+            residual_deg: 0.0,
+        }
+    }
+
+    /// The IMU and world frames taken as the camera's: R_CI and R_GW the identity.
+    pub fn identity() -> ImuCamera {
+        ImuCamera::given(Rotation3::identity(), 0.0)
+    }
+}
+
 fn check(pairs: &[OrientationPair]) -> Result<(), CalibError> {
     if pairs.len() < 3 {
         return Err(CalibError::NotEnoughData {

@@ -20,6 +20,10 @@
 //! errors of successive shadows are alike (the same walk, the same receiver); each
 //! horizon has a few samples before its first gap that long (a shorter run of vision keeps
 //! the filter's own covariance, factor 1).
+//!
+//! Cost: five copies of the 9-state filter run beside it (each IMU sample and fix is
+//! applied six times); starting a copy allocates its small snapshot buffer, about one
+//! per horizon each horizon.
 
 /// The gap ages the coast's covariance is calibrated at, s.
 pub const HORIZONS_S: [f64; 5] = [0.5, 1.0, 2.0, 4.0, 8.0];

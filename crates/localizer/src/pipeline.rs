@@ -283,14 +283,7 @@ impl Localizer {
             fsm.validation.min_points,
             fsm.validation.max_reprojection_mse,
         );
-        let theta = calibration.r_gw_deg.to_radians();
-        let imu_camera = ImuCamera {
-            r_ci: calibration.r_ci,
-            r_gw: Rotation3::from_axis_angle(&Vector3::z_axis(), theta),
-            theta_gw_deg: calibration.r_gw_deg,
-            theta_spread_deg: 0.0,
-            residual_deg: 0.0,
-        };
+        let imu_camera = ImuCamera::given(calibration.r_ci, calibration.r_gw_deg);
         let fsm =
             Supervisor::new(fsm, &imu_camera).map_err(|e| LocalizerError::Config(e.to_string()))?;
         Ok(Localizer {

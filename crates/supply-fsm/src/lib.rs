@@ -13,10 +13,7 @@
 //! use relais_pose_oi::Pose;
 //! use relais_supply_fsm::{GpsFix, Source, State, Supervisor, SupervisorConfig, VisionResult};
 //!
-//! let calib = ImuCamera {
-//!     r_ci: Rotation3::identity(), r_gw: Rotation3::identity(),
-//!     theta_gw_deg: 0.0, theta_spread_deg: 0.0, residual_deg: 0.0,
-//! };
+//! let calib = ImuCamera::identity();
 //! let mut s = Supervisor::new(SupervisorConfig::default(), &calib)?;
 //! let pose = Pose::new(Rotation3::identity(), -Vector3::new(0.0, 0.0, 1.6));
 //! s.imu(0.0, Rotation3::identity());

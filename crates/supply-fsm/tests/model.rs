@@ -12,13 +12,7 @@ use relais_supply_fsm::{
 };
 
 fn calibration(theta_deg: f64) -> ImuCamera {
-    ImuCamera {
-        r_ci: Rotation3::from_euler_angles(-1.5, 0.1, 0.2),
-        r_gw: Rotation3::from_axis_angle(&Vector3::z_axis(), theta_deg.to_radians()),
-        theta_gw_deg: theta_deg,
-        theta_spread_deg: 0.0,
-        residual_deg: 0.0,
-    }
+    ImuCamera::given(Rotation3::from_euler_angles(-1.5, 0.1, 0.2), theta_deg)
 }
 
 /// The true world: camera pose at t, IMU R_IG consistent with it.

@@ -185,13 +185,7 @@ pub extern "C" fn relais_mti_write(q: &[f64; 4], out: &mut [u8; 64]) -> usize {
 pub extern "C" fn relais_supply_fsm(t: f64, points: usize) -> u32 {
     use nalgebra::{Rotation3, Vector2, Vector3};
     use relais_supply_fsm::{GpsFix, Supervisor, SupervisorConfig, VisionResult};
-    let calib = relais_handeye::ImuCamera {
-        r_ci: Rotation3::identity(),
-        r_gw: Rotation3::identity(),
-        theta_gw_deg: 0.0,
-        theta_spread_deg: 0.0,
-        residual_deg: 0.0,
-    };
+    let calib = relais_handeye::ImuCamera::identity();
     let Ok(mut s) = Supervisor::new(SupervisorConfig::default(), &calib) else {
         return 0;
     };

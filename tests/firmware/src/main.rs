@@ -60,13 +60,7 @@ fn publish(pose: &Pose, source: u32) {
 }
 
 fn run() -> ! {
-    let calib = ImuCamera {
-        r_ci: Rotation3::identity(),
-        r_gw: Rotation3::identity(),
-        theta_gw_deg: 0.0,
-        theta_spread_deg: 0.0,
-        residual_deg: 0.0,
-    };
+    let calib = ImuCamera::identity();
     let Ok(mut supervisor) = Supervisor::new(SupervisorConfig::default(), &calib) else {
         halt()
     };
