@@ -154,7 +154,18 @@ fn residual<const S: usize, const F: usize, const V: usize>(
     // The site's model point projects onto the line; its distance along n from the
     // found pixel is the point-to-line distance.
     let r = n.dot(&(p - found));
-    // ∂X_c/∂ω = −[X_c]×, ∂X_c/∂v = I.
+    finite_row(r, &x_c, &j, &n)
+}
+
+/// The residual `r` along the image direction `n` of a point at `x_c` (camera frame, m)
+/// whose projection has Jacobian `j`, with its 1×6 Jacobian over the twist (ω, v):
+/// ∂X_c/∂ω = −[X_c]×, ∂X_c/∂v = I. `None` when a number is not finite.
+fn finite_row(
+    r: f64,
+    x_c: &Vector3<f64>,
+    j: &nalgebra::Matrix2x3<f64>,
+    n: &Vector2<f64>,
+) -> Option<(f64, Vector6<f64>)> {
     let g = j.transpose() * n;
     let dw = x_c.cross(&g);
     let jac = Vector6::new(dw.x, dw.y, dw.z, g.x, g.y, g.z);
@@ -180,10 +191,7 @@ fn point_residual(
         Vector2::new(0.0, 1.0)
     };
     let r = n.dot(&(p - Vector2::from(point.found)));
-    let g = j.transpose() * n;
-    let dw = x_c.cross(&g);
-    let jac = Vector6::new(dw.x, dw.y, dw.z, g.x, g.y, g.z);
-    (r.is_finite() && jac.iter().all(|v| v.is_finite())).then_some((r, jac))
+    finite_row(r, &x_c, &j, &n)
 }
 
 /// The residuals of one estimation: the sites', then two per point.
