@@ -188,6 +188,24 @@ impl EdgeVision {
         self.disagreement = None;
     }
 
+    /// Whether the edge pose `edge` is refused against the points' own pose `own`, their
+    /// inliers `points` (W, m) projected by both ([`EdgeVision::disagreement_px`],
+    /// [`EdgeVision::agrees`]); a refusal forgets the contrasts and the running level.
+    pub fn refuses(
+        &mut self,
+        edge: &Pose,
+        own: &Pose,
+        points: impl Iterator<Item = Vector3<f64>>,
+    ) -> bool {
+        let refused = self
+            .disagreement_px(edge, own, points)
+            .is_some_and(|d| !self.agrees(d));
+        if refused {
+            self.reset();
+        }
+        refused
+    }
+
     /// Whether an edge pose whose disagreement with the points' pose is `d` px (see
     /// [`EdgeVision::disagreement_px`]) is kept; its running level learns it when it is.
     pub fn agrees(&mut self, d: f64) -> bool {

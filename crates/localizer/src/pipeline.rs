@@ -887,15 +887,10 @@ impl Localizer {
         let found = e.track(image, &prior, points.pose.as_ref(), matches);
         let refused = match (&found, points.pose) {
             (Ok(f), Some(own)) => {
-                let d =
-                    e.disagreement_px(&f.pose, &own, self.vision.inlier_matches().map(|(p, _)| p));
-                d.is_some_and(|d| !e.agrees(d))
+                e.refuses(&f.pose, &own, self.vision.inlier_matches().map(|(p, _)| p))
             }
             _ => false,
         };
-        if refused {
-            e.reset();
-        }
         match found.ok().filter(|_| !refused).ok_or(()) {
             Ok(found) => {
                 self.edge_covariance = found.covariance();
