@@ -2,6 +2,7 @@
 //! (text in, JSON value or message out), so they can be tested and fuzzed without a
 //! process. The binary (`src/main.rs`) adds the argument parsing and the files.
 
+pub mod align;
 pub mod calib;
 pub mod files;
 pub mod gp;
@@ -9,6 +10,7 @@ mod lines;
 pub mod model;
 pub mod mti;
 pub mod nmea;
+pub mod pose_solve;
 pub mod recording;
 pub mod replay;
 pub mod streams;

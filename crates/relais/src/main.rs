@@ -1,5 +1,6 @@
 //! `relais`: the command-line tool of the relais workspace.
 
+mod align_cmd;
 mod features;
 mod geo;
 mod model_cmd;
@@ -61,6 +62,9 @@ enum Command {
     /// The whole system on a recording (real frames, camera, model, first pose, optional
     /// MTi and GPS captures, calibration and truth); writes what `replay` writes to --out.
     Run(run_cmd::RunArgs),
+    /// The semi-automatic initialisation: a local page (127.0.0.1) to align the model's
+    /// wireframe on a frame by dragging or clicking, refine it, and save DIR/init.json.
+    Align(align_cmd::AlignArgs),
 }
 
 fn main() -> ExitCode {
@@ -79,5 +83,6 @@ fn main() -> ExitCode {
         Command::Sim(command) => sim::run(&command),
         Command::Replay(args) => replay_cmd::run_cmd(&args),
         Command::Run(args) => run_cmd::run_cmd(&args),
+        Command::Align(args) => align_cmd::run(&args),
     }
 }

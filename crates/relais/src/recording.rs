@@ -125,7 +125,7 @@ fn read_calibration(path: &Path) -> Result<Calibration, String> {
     Ok(cal)
 }
 
-fn read_frames(dir: &Path) -> Result<Vec<(PathBuf, f64)>, String> {
+pub(crate) fn read_frames(dir: &Path) -> Result<Vec<(PathBuf, f64)>, String> {
     let path = dir.join("frames.csv");
     let text = std::fs::read_to_string(&path)
         .map_err(|e| file_error(&path, "", format!("cannot read: {e}")))?;
