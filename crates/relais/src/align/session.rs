@@ -91,21 +91,49 @@ impl Session {
             })?,
         };
         let frame_image = files::read_frame_for(&frame_path, &camera).map_err(|e| e.to_string())?;
-        let (vertices, edges) = wireframe_graph(&model);
-        if vertices.is_empty() {
+        let start = files::read_init(&dir.join("init.json"), &camera);
+        let start = dir.join("init.json").exists().then_some(start);
+        Session::from_parts(dir, camera, model, frame_path, frame_image, start)
+            .map_err(|e| format!("{}: {e}", model_path.display()))
+    }
+
+    /// A session from what is already loaded: `start` is the read `init.json` (or why it
+    /// did not read), `None` when there is none. `dir` is where `/api/save` writes.
+    ///
+    /// # Errors
+    /// The model has nothing to align (no wireframe, no points), its features do not make
+    /// a locator, or the frame is not the camera's size.
+    pub fn from_parts(
+        dir: &Path,
+        camera: Camera,
+        model: ModelFile,
+        frame_path: PathBuf,
+        frame: GrayImage,
+        start: Option<Result<Pose, files::FileError>>,
+    ) -> Result<Session, String> {
+        if (frame.width, frame.height) != (camera.width() as usize, camera.height() as usize)
+            || frame.pixels.len() != frame.width * frame.height
+        {
             return Err(format!(
-                "{}: the model has no wireframe and no points to align",
-                model_path.display()
+                "the frame is {} × {}, the camera {} × {}",
+                frame.width,
+                frame.height,
+                camera.width(),
+                camera.height()
             ));
         }
-        let locator = model_locator(&model, &model_path, camera)?;
-        let start = start_pose(dir, &camera, &model, &vertices);
-        let frame_png = encode_png(&frame_image)?;
+        let (vertices, edges) = wireframe_graph(&model);
+        if vertices.is_empty() {
+            return Err("the model has no wireframe and no points to align".into());
+        }
+        let locator = model_locator(&model, camera)?;
+        let start = start_pose(start, &camera, &model, &vertices);
+        let frame_png = encode_png(&frame)?;
         Ok(Session {
             dir: dir.to_path_buf(),
             camera,
             model,
-            frame: frame_image,
+            frame,
             frame_path,
             start,
             vertices,
@@ -184,21 +212,15 @@ pub fn pose_json(pose: &Pose) -> Value {
     })
 }
 
-fn model_locator(
-    model: &ModelFile,
-    path: &Path,
-    camera: Camera,
-) -> Result<Option<Locator>, String> {
+fn model_locator(model: &ModelFile, camera: Camera) -> Result<Option<Locator>, String> {
     if !model.points.iter().any(|p| !p.features.is_empty()) {
         return Ok(None);
     }
-    let located = model
-        .locate_model()
-        .map_err(|e| format!("{}: {e}", path.display()))?;
+    let located = model.locate_model().map_err(|e| e.to_string())?;
     let config = crate::model::locate_config(model.feature_kind);
     Locator::new(camera, located, config)
         .map(Some)
-        .map_err(|e| format!("{}: {e}", path.display()))
+        .map_err(|e| e.to_string())
 }
 
 /// The wireframe's corners (segments' ends and faces' corners, shared ones merged) and its
@@ -241,47 +263,43 @@ fn wireframe_graph(model: &ModelFile) -> (Vec<Vector3<f64>>, Vec<[usize; 2]>) {
     (vertices, edges)
 }
 
-/// `init.json` when it reads, else [`front_pose`] with why.
+/// `init.json` when it read, else [`front_pose`] with why.
 fn start_pose(
-    dir: &Path,
+    init: Option<Result<Pose, files::FileError>>,
     camera: &Camera,
     model: &ModelFile,
     vertices: &[Vector3<f64>],
 ) -> StartPose {
-    let path = dir.join("init.json");
-    if path.exists() {
-        match files::read_init(&path, camera) {
-            Ok(p) => return StartPose::InitJson(p),
-            Err(e) => {
-                return StartPose::Front(
-                    front_pose(camera, model, vertices),
-                    format!("{e}; starting with the model in front of the camera"),
-                )
-            }
-        }
-    }
-    StartPose::Front(
-        front_pose(camera, model, vertices),
-        "no init.json: starting with the model in front of the camera".into(),
-    )
+    let why = match init {
+        Some(Ok(p)) => return StartPose::InitJson(p),
+        Some(Err(e)) => format!("{e}; starting with the model in front of the camera"),
+        None => "no init.json: starting with the model in front of the camera".into(),
+    };
+    StartPose::Front(front_pose(camera, model, vertices), why)
 }
 
-/// A pose that shows the whole model: the camera on the outward normal of the model's
-/// largest face (or on the world's −Y axis without faces), looking at the vertices'
-/// centroid from the distance at which their radius fills 40 % of the image width. The
-/// world's up is taken as +Z, or +Y when the view is along Z.
+/// A pose that shows the model: the camera on the outward normal of the model's largest
+/// face, or without faces on the normal of the vertices' best-fitting plane (a façade's
+/// points; the side is arbitrary), or on the world's −Y axis when they fit no plane;
+/// looking at the vertices' median from the distance at which 80 % of them lie within 40 %
+/// of the image width (a few stray triangulated points do not shrink the model to a dot).
+/// The world's up is taken as +Z, or +Y when the view is along Z; the user turns it from
+/// there.
 fn front_pose(camera: &Camera, model: &ModelFile, vertices: &[Vector3<f64>]) -> Pose {
-    let n = vertices.len().max(1) as f64;
-    let centre = vertices.iter().fold(Vector3::zeros(), |s, v| s + v) / n;
-    let radius = vertices
-        .iter()
-        .map(|v| (v - centre).norm())
-        .fold(0.0, f64::max)
+    let centre = Vector3::from_fn(|i, _| median(vertices.iter().map(|v| v[i]).collect()));
+    let mut distances: Vec<f64> = vertices.iter().map(|v| (v - centre).norm()).collect();
+    distances.sort_by(f64::total_cmp);
+    let radius = distances
+        .get((distances.len() * 4) / 5)
+        .copied()
+        .unwrap_or(0.0)
         .max(1e-3);
-    let outward = largest_face_normal(model, &centre).unwrap_or(-Vector3::y());
+    let outward = largest_face_normal(model, &centre)
+        .or_else(|| plane_normal(vertices, &centre))
+        .unwrap_or(-Vector3::y());
     let fx = camera.intrinsics().fx;
-    let distance = radius * fx / (0.4 * f64::from(camera.width()));
-    let eye = centre + outward * distance.max(2.0 * radius);
+    let distance = (radius * fx / (0.4 * f64::from(camera.width()))).max(2.0 * radius);
+    let eye = centre + outward * distance;
     let forward = (centre - eye).normalize();
     let up = if forward.z.abs() < 0.9 {
         Vector3::z()
@@ -297,6 +315,32 @@ fn front_pose(camera: &Camera, model: &ModelFile, vertices: &[Vector3<f64>]) -> 
         forward.transpose(),
     ]));
     Pose::new(r, -(r * eye))
+}
+
+fn median(mut v: Vec<f64>) -> f64 {
+    v.sort_by(f64::total_cmp);
+    v.get(v.len() / 2).copied().unwrap_or(0.0)
+}
+
+/// The normal of the points' best-fitting plane (least principal axis), when their spread
+/// across it is under half the spread along the plane's shorter axis; oriented towards −Y.
+fn plane_normal(vertices: &[Vector3<f64>], centre: &Vector3<f64>) -> Option<Vector3<f64>> {
+    if vertices.len() < 3 {
+        return None;
+    }
+    let scatter = vertices.iter().fold(nalgebra::Matrix3::zeros(), |s, v| {
+        let d = v - centre;
+        s + d * d.transpose()
+    });
+    let eigen = scatter.symmetric_eigen();
+    let mut order = [0, 1, 2];
+    order.sort_by(|&a, &b| eigen.eigenvalues[a].total_cmp(&eigen.eigenvalues[b]));
+    let (least, middle) = (eigen.eigenvalues[order[0]], eigen.eigenvalues[order[1]]);
+    if !(least < 0.25 * middle) {
+        return None;
+    }
+    let n = eigen.eigenvectors.column(order[0]).into_owned();
+    Some(if n.y > 0.0 { -n } else { n })
 }
 
 /// The unit normal of the model's largest face, pointing away from `centre`.
