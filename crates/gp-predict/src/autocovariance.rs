@@ -5,9 +5,26 @@
 //! definite. When it is not (even with jitter), the biased estimate (÷ N), which always
 //! is positive semi-definite, takes its place.
 
-use crate::gp::{factor_with_jitter, finite, GaussianProcess, Prediction};
-use crate::linalg::{solve_lower, solve_upper};
-use crate::GpError;
+use crate::linalg::{factor_with_jitter, solve_lower, solve_upper};
+use crate::prediction::{finite, Prediction};
+use crate::{GpError, Kernel};
+
+/// A window of samples in time order, as the autocovariance models read it.
+#[derive(Debug, Clone, Copy)]
+pub(crate) struct Window<const N: usize, const D: usize, const M: usize> {
+    /// Inputs, the first `n` used.
+    pub(crate) xs: [[f64; D]; N],
+    /// Outputs, the first `n` used.
+    pub(crate) ys: [[f64; M]; N],
+    /// Samples in the window.
+    pub(crate) n: usize,
+    /// The prior mean per output.
+    pub(crate) prior: [f64; M],
+    /// The kernel (its variance, length scales and noise).
+    pub(crate) kernel: Kernel<D>,
+    /// The Cholesky jitter.
+    pub(crate) jitter: f64,
+}
 
 /// The factor of the training covariance c(|i − j|) + noise δ_ij over `n` samples, and
 /// whether the biased autocovariance had to be used.
@@ -56,11 +73,9 @@ fn next_sample<const N: usize>(
 
 /// The window's outputs minus the prior mean, per output.
 fn centred_outputs<const N: usize, const D: usize, const M: usize>(
-    gp: &GaussianProcess<N, D, M>,
+    w: &Window<N, D, M>,
 ) -> ([[f64; N]; M], [f64; M]) {
-    let n = gp.len();
-    let (_, ys) = gp.ordered();
-    let prior = gp.prior_mean();
+    let (n, ys, prior) = (w.n, &w.ys, w.prior);
     let centred = core::array::from_fn(|m| {
         core::array::from_fn(|i| if i < n { ys[i][m] - prior[m] } else { 0.0 })
     });
@@ -70,15 +85,14 @@ fn centred_outputs<const N: usize, const D: usize, const M: usize>(
 /// [`crate::CovarianceModel::InputAutocovariance`]: eq. 5.8 over the inputs, the query
 /// `x` appended to the window's inputs.
 pub(crate) fn predict_input<const N: usize, const D: usize, const M: usize>(
-    gp: &GaussianProcess<N, D, M>,
+    w: &Window<N, D, M>,
     x: &[f64; D],
 ) -> Result<Prediction<M>, GpError> {
-    let n = gp.len();
+    let n = w.n;
     if n == 0 {
         return Err(GpError::Empty);
     }
-    let kernel = gp.config().kernel;
-    let (xs, _) = gp.ordered();
+    let (kernel, xs) = (w.kernel, &w.xs);
     // The inputs in units of the length scales, the query last (index n).
     let input = |i: usize| -> [f64; D] {
         let v = if i < n { &xs[i] } else { x };
@@ -100,8 +114,8 @@ pub(crate) fn predict_input<const N: usize, const D: usize, const M: usize>(
         };
         kernel.variance * rho
     };
-    let (k, biased) = factor::<N>(n, &c, kernel.noise, gp.config().jitter)?;
-    let (centred, prior) = centred_outputs(gp);
+    let (k, biased) = factor::<N>(n, &c, kernel.noise, w.jitter)?;
+    let (centred, prior) = centred_outputs(w);
     let mut out = Prediction {
         mean: prior,
         std: [0.0; M],
@@ -119,14 +133,14 @@ pub(crate) fn predict_input<const N: usize, const D: usize, const M: usize>(
 /// [`crate::CovarianceModel::OutputAutocovariance`]: per output, the autocovariance of
 /// its own window; the query's inputs are not used.
 pub(crate) fn predict_output<const N: usize, const D: usize, const M: usize>(
-    gp: &GaussianProcess<N, D, M>,
+    w: &Window<N, D, M>,
 ) -> Result<Prediction<M>, GpError> {
-    let n = gp.len();
+    let n = w.n;
     if n == 0 {
         return Err(GpError::Empty);
     }
-    let noise = gp.config().kernel.noise;
-    let (centred, prior) = centred_outputs(gp);
+    let noise = w.kernel.noise;
+    let (centred, prior) = centred_outputs(w);
     let mut out = Prediction {
         mean: prior,
         std: [0.0; M],
@@ -141,7 +155,7 @@ pub(crate) fn predict_output<const N: usize, const D: usize, const M: usize>(
             let s: f64 = (0..n - lag).map(|k| y[k] * y[k + lag]).sum();
             s / if biased { n } else { n - lag } as f64
         };
-        let (k, biased) = factor::<N>(n, &autocov, noise, gp.config().jitter)?;
+        let (k, biased) = factor::<N>(n, &autocov, noise, w.jitter)?;
         let (mean, latent) = next_sample(&k, n, &|lag| autocov(lag, biased), y);
         out.mean[m] += mean;
         out.std_latent[m] = libm::sqrt(latent);

@@ -1,7 +1,9 @@
 //! The sliding-window Gaussian process: training window, posterior, prediction
 //! (eq. 5.6–5.7 of the thesis), log marginal likelihood.
 
-use crate::linalg::{cholesky, solve_lower, solve_upper};
+use crate::autocovariance::Window;
+use crate::linalg::{factor_with_jitter, solve_lower, solve_upper};
+use crate::prediction::{finite, Prediction};
 use crate::{GpError, Kernel};
 
 /// The prior mean m subtracted from the outputs before the GP sees them.
@@ -80,16 +82,6 @@ impl<const D: usize, const M: usize> GpConfig<D, M> {
     }
 }
 
-/// A prediction for one query: per output, the mean and standard deviations.
-#[derive(Debug, Clone, Copy, PartialEq)]
-pub struct Prediction<const M: usize> {
-    /// Predictive mean (prior mean included).
-    pub mean: [f64; M],
-    /// Standard deviation of a new observation (observation noise included).
-    pub std: [f64; M],
-    /// Standard deviation of the latent function (no observation noise).
-    pub std_latent: [f64; M],
-}
 
 /// Gaussian-process regression over a sliding window of the `N` most recent samples
 /// (x ∈ R^D, y ∈ R^M); every output is an independent GP with the same covariance.
@@ -219,6 +211,19 @@ impl<const N: usize, const D: usize, const M: usize> GaussianProcess<N, D, M> {
         (xs, ys)
     }
 
+    /// The window as the autocovariance models read it.
+    fn window(&self) -> Window<N, D, M> {
+        let (xs, ys) = self.ordered();
+        Window {
+            xs,
+            ys,
+            n: self.len,
+            prior: self.prior_mean(),
+            kernel: self.config.kernel,
+            jitter: self.config.jitter,
+        }
+    }
+
     pub(crate) fn prior_mean(&self) -> [f64; M] {
         match self.config.prior {
             PriorMean::Zero => [0.0; M],
@@ -258,8 +263,12 @@ impl<const N: usize, const D: usize, const M: usize> GaussianProcess<N, D, M> {
         }
         match self.config.model {
             CovarianceModel::Kernel => self.posterior()?.predict(x),
-            CovarianceModel::InputAutocovariance => crate::autocovariance::predict_input(self, x),
-            CovarianceModel::OutputAutocovariance => crate::autocovariance::predict_output(self),
+            CovarianceModel::InputAutocovariance => {
+                crate::autocovariance::predict_input(&self.window(), x)
+            }
+            CovarianceModel::OutputAutocovariance => {
+                crate::autocovariance::predict_output(&self.window())
+            }
         }
     }
 
@@ -272,47 +281,7 @@ impl<const N: usize, const D: usize, const M: usize> GaussianProcess<N, D, M> {
     }
 }
 
-/// The prediction, or [`GpError::Overflow`] when any part of it is not finite.
-pub(crate) fn finite<const M: usize>(p: Prediction<M>) -> Result<Prediction<M>, GpError> {
-    if p.mean
-        .iter()
-        .chain(&p.std)
-        .chain(&p.std_latent)
-        .all(|v| v.is_finite())
-    {
-        Ok(p)
-    } else {
-        Err(GpError::Overflow)
-    }
-}
 
-/// Cholesky of the leading block with the jitter raised while it fails; returns the
-/// jitter used.
-pub(crate) fn factor_with_jitter<const N: usize>(
-    k: &mut [[f64; N]; N],
-    n: usize,
-    jitter: f64,
-) -> Result<f64, GpError> {
-    let original = *k;
-    let mean_diag = (0..n).map(|i| k[i][i].abs()).sum::<f64>() / n.max(1) as f64;
-    let ceiling = 1e-4 * mean_diag.max(f64::MIN_POSITIVE);
-    let mut j = jitter;
-    loop {
-        *k = original;
-        for i in 0..n {
-            k[i][i] += j;
-        }
-        if cholesky(k, n) {
-            return Ok(j);
-        }
-        if j >= ceiling {
-            return Err(GpError::Singular);
-        }
-        j = (j * 10.0)
-            .max(1e-12 * mean_diag.max(f64::MIN_POSITIVE))
-            .min(ceiling);
-    }
-}
 
 /// The posterior of `gp`'s window under `kernel`.
 pub(crate) fn posterior_with<const N: usize, const D: usize, const M: usize>(

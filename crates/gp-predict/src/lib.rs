@@ -14,9 +14,11 @@ mod fit;
 mod gp;
 mod kernel;
 mod linalg;
+mod prediction;
 
 pub use correct::{correct_pose, euler_correction, CorrectedPose};
 pub use error::GpError;
 pub use fit::{FitOptions, FitReport};
-pub use gp::{CovarianceModel, GaussianProcess, GpConfig, Posterior, Prediction, PriorMean};
+pub use gp::{CovarianceModel, GaussianProcess, GpConfig, Posterior, PriorMean};
+pub use prediction::Prediction;
 pub use kernel::{Kernel, KernelKind};

@@ -1,6 +1,8 @@
 //! In-place Cholesky factorisation and triangular solves on the leading n × n block of
 //! a fixed-capacity matrix.
 
+use crate::GpError;
+
 /// Smallest pivot accepted, relative to its diagonal entry: below it the pivot is the
 /// rounding left of a zero (a duplicate input without noise or jitter), and dividing by it
 /// would amplify rounding into the mean.
@@ -75,5 +77,33 @@ mod tests {
         }
         let mut singular = [[1.0, 1.0], [1.0, 1.0]];
         assert!(!cholesky(&mut singular, 2));
+    }
+}
+
+/// Cholesky of the leading block with the jitter raised while it fails; returns the
+/// jitter used.
+pub(crate) fn factor_with_jitter<const N: usize>(
+    k: &mut [[f64; N]; N],
+    n: usize,
+    jitter: f64,
+) -> Result<f64, GpError> {
+    let original = *k;
+    let mean_diag = (0..n).map(|i| k[i][i].abs()).sum::<f64>() / n.max(1) as f64;
+    let ceiling = 1e-4 * mean_diag.max(f64::MIN_POSITIVE);
+    let mut j = jitter;
+    loop {
+        *k = original;
+        for i in 0..n {
+            k[i][i] += j;
+        }
+        if cholesky(k, n) {
+            return Ok(j);
+        }
+        if j >= ceiling {
+            return Err(GpError::Singular);
+        }
+        j = (j * 10.0)
+            .max(1e-12 * mean_diag.max(f64::MIN_POSITIVE))
+            .min(ceiling);
     }
 }

@@ -6,6 +6,7 @@ use nalgebra::{Vector2, Vector3};
 use serde::{Deserialize, Serialize};
 
 use crate::rng::Rng;
+pub use crate::texture::Material;
 use crate::texture::{self, Texture, Window};
 
 /// A façade of a scenario's own building (`building.facades` in `scenario.json`): a
@@ -49,17 +50,6 @@ pub enum TextureSpec {
     Default,
 }
 
-/// A procedural façade material.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
-#[serde(rename_all = "snake_case")]
-pub enum Material {
-    /// Staggered brick courses with light quoins.
-    Brick,
-    /// Ashlar: courses of dressed stone blocks of irregular lengths and heights.
-    Stone,
-    /// Smooth render with faint mottling: little texture between the windows.
-    Plaster,
-}
 
 /// A scenario's own building: its façades (the ground and sky stay).
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]

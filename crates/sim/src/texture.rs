@@ -2,6 +2,19 @@
 //! façades do not alias.
 
 use crate::rng::Rng;
+use serde::{Deserialize, Serialize};
+
+/// A procedural façade material.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum Material {
+    /// Staggered brick courses with light quoins.
+    Brick,
+    /// Ashlar: courses of dressed stone blocks of irregular lengths and heights.
+    Stone,
+    /// Smooth render with faint mottling: little texture between the windows.
+    Plaster,
+}
 
 /// How coordinates outside the texture are treated.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -252,14 +265,13 @@ pub(crate) fn facade(
 
 /// A façade of `material` with its windows (brick is [`facade`]).
 pub(crate) fn material(
-    material: crate::scene::Material,
+    material: Material,
     width_m: f64,
     height_m: f64,
     texel_m: f64,
     windows: &[Window],
     seed: u64,
 ) -> Texture {
-    use crate::scene::Material;
     let shade: fn(f64, f64, f64, u64) -> f64 = match material {
         Material::Brick => return facade(width_m, height_m, texel_m, windows, seed),
         Material::Stone => stone,

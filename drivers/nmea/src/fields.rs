@@ -3,7 +3,6 @@
 //! its range, is `None` too and is recorded in [`BadFields`]: one bad field never takes
 //! its neighbours with it, and never reaches a fix as a number.
 
-use crate::sentence::Sentence;
 
 /// Positions (from 1) of the fields a sentence held but that were malformed or out of
 /// range; fields past the 31st are not recorded.
@@ -40,10 +39,11 @@ pub(crate) struct Fields<'a> {
 }
 
 impl<'a> Fields<'a> {
-    pub(crate) fn new(s: Sentence<'a>) -> Self {
+    /// The fields of a sentence's body (after the tag, without the checksum).
+    pub(crate) fn new(body: &'a str) -> Self {
         let mut split = [""; MAX_FIELDS];
         let mut count = 0;
-        for (slot, field) in split.iter_mut().zip(s.body.split(',')) {
+        for (slot, field) in split.iter_mut().zip(body.split(',')) {
             *slot = field;
             count += 1;
         }

@@ -110,7 +110,7 @@ pub fn parse_gst(s: &Sentence<'_>) -> Result<Gst, ParseError> {
     if s.kind != "GST" {
         return Err(ParseError::WrongType);
     }
-    let mut f = Fields::new(*s);
+    let mut f = Fields::new(s.body);
     Ok(Gst {
         time_s: f.time(1),
         rms: f.real(2, 0.0, 1e9),
@@ -142,7 +142,7 @@ pub fn parse_hdt(s: &Sentence<'_>) -> Result<Hdt, ParseError> {
     if s.kind != "HDT" {
         return Err(ParseError::WrongType);
     }
-    let mut f = Fields::new(*s);
+    let mut f = Fields::new(s.body);
     let heading_deg = f.real(1, 0.0, 360.0);
     f.letter(2, b"T");
     Ok(Hdt {

@@ -39,7 +39,7 @@ pub struct Gga {
 
 /// Reads a GGA.
 pub fn parse_gga(s: Sentence<'_>) -> Gga {
-    let mut f = Fields::new(s);
+    let mut f = Fields::new(s.body);
     Gga {
         time_s: f.time(1),
         lat: f.coordinate(2, 2),
@@ -84,7 +84,7 @@ const MODES: &[u8] = b"ADEFMNPRSV";
 
 /// Reads an RMC.
 pub fn parse_rmc(s: Sentence<'_>) -> Rmc {
-    let mut f = Fields::new(s);
+    let mut f = Fields::new(s.body);
     let variation = f.real(10, 0.0, 180.0);
     let sign = match f.letter(11, b"EW") {
         Some(b'W') => -1.0,
@@ -123,7 +123,7 @@ pub struct Gll {
 
 /// Reads a GLL.
 pub fn parse_gll(s: Sentence<'_>) -> Gll {
-    let mut f = Fields::new(s);
+    let mut f = Fields::new(s.body);
     Gll {
         lat: f.coordinate(1, 2),
         lon: f.coordinate(3, 3),
@@ -184,7 +184,7 @@ pub fn mode_as_quality(mode: u8) -> Option<u8> {
 
 /// Reads a GNS.
 pub fn parse_gns(s: Sentence<'_>) -> Gns {
-    let mut f = Fields::new(s);
+    let mut f = Fields::new(s.body);
     let quality = f.text(6).and_then(|m| {
         let best = m
             .bytes()
@@ -241,7 +241,7 @@ pub struct Gsa {
 
 /// Reads a GSA.
 pub fn parse_gsa(s: Sentence<'_>) -> Gsa {
-    let mut f = Fields::new(s);
+    let mut f = Fields::new(s.body);
     let mut satellites = [None; 12];
     for (k, slot) in satellites.iter_mut().enumerate() {
         *slot = f.whole(3 + k, 1, 999).map(|p| p as u16);
@@ -278,7 +278,7 @@ pub struct Vtg {
 /// Reads a VTG: NMEA 2.0+ (`c,T,c,M,s,N,s,K[,mode]`) or the NMEA 1.5 form without the
 /// unit letters (`c,c,s,s`).
 pub fn parse_vtg(s: Sentence<'_>) -> Vtg {
-    let mut f = Fields::new(s);
+    let mut f = Fields::new(s.body);
     let old = f
         .text(2)
         .is_some_and(|v| v.bytes().any(|b| b.is_ascii_digit()));
@@ -308,7 +308,7 @@ pub struct Zda {
 
 /// Reads a ZDA.
 pub fn parse_zda(s: Sentence<'_>) -> Zda {
-    let mut f = Fields::new(s);
+    let mut f = Fields::new(s.body);
     let time_s = f.time(1);
     let (d, m, y) = (f.whole(2, 1, 31), f.whole(3, 1, 12), f.whole(4, 1980, 2200));
     let date = match (y, m, d) {
@@ -365,7 +365,7 @@ pub struct Gsv {
 
 /// Reads a GSV.
 pub fn parse_gsv(s: Sentence<'_>) -> Gsv {
-    let mut f = Fields::new(s);
+    let mut f = Fields::new(s.body);
     let mut satellites = [None; 4];
     for (k, slot) in satellites.iter_mut().enumerate() {
         let at = 4 + 4 * k;
