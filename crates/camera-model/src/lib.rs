@@ -13,6 +13,7 @@ mod distortion;
 mod dlt;
 mod error;
 mod intrinsics;
+mod pose;
 
 pub use camera::Camera;
 pub use decompose::{decompose_projection, Decomposition};
@@ -20,3 +21,4 @@ pub use distortion::Distortion;
 pub use dlt::{calibrate_dlt, Calibration, MIN_CALIBRATION_POINTS};
 pub use error::{CalibrationError, CameraError, ProjectError, UnprojectError};
 pub use intrinsics::Intrinsics;
+pub use pose::{rotation_angle, Pose};

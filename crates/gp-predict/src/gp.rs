@@ -82,7 +82,6 @@ impl<const D: usize, const M: usize> GpConfig<D, M> {
     }
 }
 
-
 /// Gaussian-process regression over a sliding window of the `N` most recent samples
 /// (x ∈ R^D, y ∈ R^M); every output is an independent GP with the same covariance.
 ///
@@ -280,8 +279,6 @@ impl<const N: usize, const D: usize, const M: usize> GaussianProcess<N, D, M> {
         Ok(self.posterior()?.log_marginal_likelihood())
     }
 }
-
-
 
 /// The posterior of `gp`'s window under `kernel`.
 pub(crate) fn posterior_with<const N: usize, const D: usize, const M: usize>(

@@ -20,5 +20,5 @@ pub use correct::{correct_pose, euler_correction, CorrectedPose};
 pub use error::GpError;
 pub use fit::{FitOptions, FitReport};
 pub use gp::{CovarianceModel, GaussianProcess, GpConfig, Posterior, PriorMean};
-pub use prediction::Prediction;
 pub use kernel::{Kernel, KernelKind};
+pub use prediction::Prediction;

@@ -56,30 +56,6 @@ pub(crate) fn solve_upper<const N: usize>(l: &[[f64; N]; N], n: usize, b: &mut [
     }
 }
 
-#[cfg(test)]
-mod tests {
-    use super::*;
-
-    #[test]
-    fn factor_and_solve_a_known_system() {
-        let mut a = [[4.0, 2.0, 0.6], [2.0, 5.0, 1.0], [0.6, 1.0, 3.0]];
-        let orig = a;
-        assert!(cholesky(&mut a, 3));
-        let x = [1.0, -2.0, 0.5];
-        let mut b = [0.0; 3];
-        for i in 0..3 {
-            b[i] = (0..3).map(|k| orig[i][k] * x[k]).sum();
-        }
-        solve_lower(&a, 3, &mut b);
-        solve_upper(&a, 3, &mut b);
-        for i in 0..3 {
-            assert!((b[i] - x[i]).abs() < 1e-12);
-        }
-        let mut singular = [[1.0, 1.0], [1.0, 1.0]];
-        assert!(!cholesky(&mut singular, 2));
-    }
-}
-
 /// Cholesky of the leading block with the jitter raised while it fails; returns the
 /// jitter used.
 pub(crate) fn factor_with_jitter<const N: usize>(
@@ -105,5 +81,29 @@ pub(crate) fn factor_with_jitter<const N: usize>(
         j = (j * 10.0)
             .max(1e-12 * mean_diag.max(f64::MIN_POSITIVE))
             .min(ceiling);
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn factor_and_solve_a_known_system() {
+        let mut a = [[4.0, 2.0, 0.6], [2.0, 5.0, 1.0], [0.6, 1.0, 3.0]];
+        let orig = a;
+        assert!(cholesky(&mut a, 3));
+        let x = [1.0, -2.0, 0.5];
+        let mut b = [0.0; 3];
+        for i in 0..3 {
+            b[i] = (0..3).map(|k| orig[i][k] * x[k]).sum();
+        }
+        solve_lower(&a, 3, &mut b);
+        solve_upper(&a, 3, &mut b);
+        for i in 0..3 {
+            assert!((b[i] - x[i]).abs() < 1e-12);
+        }
+        let mut singular = [[1.0, 1.0], [1.0, 1.0]];
+        assert!(!cholesky(&mut singular, 2));
     }
 }

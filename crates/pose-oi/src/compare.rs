@@ -2,22 +2,9 @@
 //! difference trace test of thesis eq. 2.5, and reprojection statistics.
 
 use crate::{Pose, PoseError};
-use nalgebra::{Rotation3, Vector2, Vector3};
+use nalgebra::{Vector2, Vector3};
+pub use relais_camera_model::rotation_angle;
 use relais_camera_model::Camera;
-
-/// Angle of the rotation between `a` and `b` (radians, in [0, π]): the angle of aᵀb,
-/// computed as atan2 of its sine and cosine so it stays accurate near 0 and near π
-/// (arccos((tr − 1)/2) loses half the digits there).
-pub fn rotation_angle(a: &Rotation3<f64>, b: &Rotation3<f64>) -> f64 {
-    let m = a.matrix().transpose() * b.matrix();
-    let cos = 0.5 * (m.trace() - 1.0);
-    let axis = Vector3::new(
-        m[(2, 1)] - m[(1, 2)],
-        m[(0, 2)] - m[(2, 0)],
-        m[(1, 0)] - m[(0, 1)],
-    );
-    libm::atan2(0.5 * axis.norm(), cos)
-}
 
 /// trace(P_a P_b⁻¹) of the 4×4 pose matrices (thesis eq. 2.5). For rigid motions it equals
 /// 1 + tr(R_a R_bᵀ) = 2 + 2 cos θ: it measures the rotation difference θ only.

@@ -15,7 +15,6 @@ mod homography_init;
 mod oi;
 mod p3p;
 mod polynomial;
-mod pose;
 mod precompute;
 mod refine;
 mod robust;
@@ -25,5 +24,7 @@ pub use covariance::{pose_covariance, PoseCovariance};
 pub use error::PoseError;
 pub use oi::{solve_oi, solve_pose, Init, OiConfig, OiSolution, MAX_STARTS};
 pub use p3p::{p3p, p3p_disambiguated, P3pSolutions};
-pub use pose::Pose;
+/// The pose type lives with the camera model, so crates that only carry poses need no
+/// solver.
+pub use relais_camera_model::Pose;
 pub use robust::{solve_robust, RobustConfig, RobustSolution};

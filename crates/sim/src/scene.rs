@@ -50,7 +50,6 @@ pub enum TextureSpec {
     Default,
 }
 
-
 /// A scenario's own building: its façades (the ground and sky stay).
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]

@@ -10,7 +10,7 @@
 //! ```
 //! use nalgebra::{Rotation3, Vector2, Vector3};
 //! use relais_handeye::ImuCamera;
-//! use relais_pose_oi::Pose;
+//! use relais_camera_model::Pose;
 //! use relais_supply_fsm::{GpsFix, Source, State, Supervisor, SupervisorConfig, VisionResult};
 //!
 //! let calib = ImuCamera::identity();

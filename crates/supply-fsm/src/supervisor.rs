@@ -2,9 +2,9 @@
 //! pose to display out, with its source, the state and the transition taken.
 
 use nalgebra::{Matrix2, Rotation3, Vector2, Vector3};
+use relais_camera_model::Pose;
 use relais_gp_predict::correct_pose;
 use relais_handeye::{ImuCamera, OnlineRgw, OrientationPair};
-use relais_pose_oi::Pose;
 
 use crate::state::{State, Transition};
 use crate::validation::{

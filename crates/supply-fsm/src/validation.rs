@@ -1,7 +1,7 @@
 //! The validation criteria of a vision pose (SPEC §5.2.1): every one must hold.
 
 use nalgebra::{Matrix2, Rotation3, Vector2};
-use relais_pose_oi::Pose;
+use relais_camera_model::Pose;
 
 /// Where the σ of the GPS confidence ellipse comes from.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -226,7 +226,7 @@ pub fn validate(
 /// The vision pose against a [`MotionPrediction`].
 fn check_motion(m: &MotionPrediction, pose: &Pose) -> Result<(), Rejection> {
     if let Some((r, max_deg)) = m.r_cw {
-        let angle_deg = relais_pose_oi::rotation_angle(&pose.r_cw, &r).to_degrees();
+        let angle_deg = relais_camera_model::rotation_angle(&pose.r_cw, &r).to_degrees();
         if !(angle_deg <= max_deg) {
             return Err(Rejection::GyroDisagreement { angle_deg, max_deg });
         }

@@ -4,8 +4,8 @@
 
 use nalgebra::{Matrix2, Rotation3, Vector2, Vector3};
 use proptest::prelude::*;
+use relais_camera_model::Pose;
 use relais_handeye::ImuCamera;
-use relais_pose_oi::Pose;
 use relais_supply_fsm::{
     validate, GpsFix, MotionPrediction, Reference, Rejection, Source, State, Supervisor,
     SupervisorConfig, Transition, ValidationConfig, VisionResult,

@@ -3,7 +3,6 @@
 //! its range, is `None` too and is recorded in [`BadFields`]: one bad field never takes
 //! its neighbours with it, and never reaches a fix as a number.
 
-
 /// Positions (from 1) of the fields a sentence held but that were malformed or out of
 /// range; fields past the 31st are not recorded.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]

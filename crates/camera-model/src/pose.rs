@@ -1,3 +1,5 @@
+//! A camera pose (world → camera) and the angle between two rotations.
+
 use nalgebra::{Matrix4, Rotation3, Vector3};
 
 /// A camera pose: X_c = R_CW X_w + t_CW (world → camera, world units, usually metres).
@@ -42,11 +44,26 @@ impl Pose {
         }
     }
 
-    pub(crate) fn is_finite(&self) -> bool {
+    /// Whether every entry of R and t is finite.
+    pub fn is_finite(&self) -> bool {
         self.r_cw
             .matrix()
             .iter()
             .chain(self.t_cw.iter())
             .all(|v| v.is_finite())
     }
+}
+
+/// Angle of the rotation between `a` and `b` (radians, in [0, π]): the angle of aᵀb,
+/// computed as atan2 of its sine and cosine so it stays accurate near 0 and near π
+/// (arccos((tr − 1)/2) loses half the digits there).
+pub fn rotation_angle(a: &Rotation3<f64>, b: &Rotation3<f64>) -> f64 {
+    let m = a.matrix().transpose() * b.matrix();
+    let cos = 0.5 * (m.trace() - 1.0);
+    let axis = Vector3::new(
+        m[(2, 1)] - m[(1, 2)],
+        m[(0, 2)] - m[(2, 0)],
+        m[(1, 0)] - m[(0, 1)],
+    );
+    libm::atan2(0.5 * axis.norm(), cos)
 }
