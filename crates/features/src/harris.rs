@@ -3,11 +3,11 @@
 //! over the image or in a zone, and sub-pixel refinement by a quadratic fit.
 
 pub use crate::gradient::Gradient;
-use crate::lanes::{lane, put, LANES};
 use crate::strongest::insert_strongest;
 use crate::zone::Rect;
 use crate::{ImageError, ImageView, Zone};
 use heapless::Vec;
+use relais_image::lanes::{lane, put, LANES};
 use wide::f32x8;
 
 mod tile;

@@ -7,22 +7,18 @@
     warn(clippy::unwrap_used, clippy::expect_used, clippy::panic)
 )]
 
-mod error;
 mod gradient;
 mod harris;
 mod homography;
-mod image;
 mod integral;
 #[cfg(feature = "std")]
 pub mod io;
-mod lanes;
 mod matching;
 mod refine;
 mod strongest;
 pub mod surf;
 mod zone;
 
-pub use error::ImageError;
 pub use harris::{
     best_corners, corners_in_zone, harris_response, Corner, CornerMeasure, Gradient, HarrisConfig,
 };
@@ -30,8 +26,10 @@ pub use homography::{
     estimate_homography, homography_dlt, transfer_error, Homography, HomographyError,
     HomographyEstimate,
 };
-pub use image::{ImageView, ImageViewMut};
 pub use integral::IntegralImage;
 pub use matching::{match_descriptors, Match, MatchConfig};
 pub use refine::{refine_corner, RefineConfig};
+/// The image views live in relais-image (so crates that only need an image need nothing
+/// else); re-exported here for the users of this crate.
+pub use relais_image::{ImageError, ImageView, ImageViewMut};
 pub use zone::Zone;

@@ -5,8 +5,8 @@
 //! a quadratic fit of the Harris response is off by up to half a pixel); L-corners keep a
 //! bias of up to ~0.4 px from the pixels at the apex.
 
-use crate::error::ImageError;
-use crate::image::ImageView;
+use crate::ImageError;
+use crate::ImageView;
 
 /// Refinement settings.
 #[derive(Debug, Clone, Copy, PartialEq)]

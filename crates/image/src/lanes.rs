@@ -4,16 +4,49 @@
 use wide::f32x8;
 
 /// Lanes of the vector kernels.
-pub(crate) const LANES: usize = 8;
+pub const LANES: usize = 8;
 
-/// `s[i..i + 8]` as a vector (callers stay inside `s`: a slice past its end panics).
+/// `s[i..i + 8]` as a vector.
+///
+/// # Panics
+/// When `s` holds fewer than `i + 8` elements (the kernels index inside their rows).
 #[inline(always)]
-pub(crate) fn lane(s: &[f32], i: usize) -> f32x8 {
+pub fn lane(s: &[f32], i: usize) -> f32x8 {
     f32x8::new(<[f32; LANES]>::try_from(&s[i..i + LANES]).unwrap_or_default())
 }
 
-/// Stores `v` into `s[i..i + 8]` (callers stay inside `s`).
+/// Stores `v` into `s[i..i + 8]`.
+///
+/// # Panics
+/// When `s` holds fewer than `i + 8` elements.
 #[inline(always)]
-pub(crate) fn put(s: &mut [f32], i: usize, v: f32x8) {
+pub fn put(s: &mut [f32], i: usize, v: f32x8) {
     s[i..i + LANES].copy_from_slice(&v.to_array());
+}
+
+/// The slice as whole 8-lane vectors; a remainder shorter than [`LANES`] is left out
+/// (callers pass rows padded to whole lanes).
+pub fn lanes(s: &[f32]) -> impl Iterator<Item = f32x8> + '_ {
+    s.chunks_exact(LANES)
+        .map(|c| f32x8::new(c.try_into().unwrap_or([0.0; LANES])))
+}
+
+#[cfg(test)]
+mod tests {
+    use super::{lane, lanes, put, LANES};
+
+    #[test]
+    fn loads_stores_and_iterates_whole_lanes() {
+        let s: [f32; 19] = core::array::from_fn(|i| i as f32);
+        assert_eq!(
+            lane(&s, 3).to_array(),
+            core::array::from_fn(|i| (i + 3) as f32)
+        );
+        let mut d = [0.0f32; 10];
+        put(&mut d, 2, lane(&s, 5));
+        assert_eq!(&d[2..], &s[5..13]);
+        let v: Vec<[f32; LANES]> = lanes(&s).map(|v| v.to_array()).collect();
+        assert_eq!(v.len(), 2, "the remainder of 3 is left out");
+        assert_eq!(v[1], core::array::from_fn(|i| (i + 8) as f32));
+    }
 }

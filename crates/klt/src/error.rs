@@ -1,5 +1,5 @@
 use core::fmt;
-use relais_features::ImageError;
+use relais_image::ImageError;
 
 /// Why a pyramid could not be built or a tracking call was refused.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]

@@ -3,8 +3,9 @@
 //! as f32 with the edge repeated beyond the image, in the padded coordinates of the
 //! levels above.
 
-use crate::pyramid::{Source, PAD};
-use relais_features::ImageView;
+use crate::pyramid::Source;
+use crate::window::PAD;
+use relais_image::ImageView;
 
 /// Pixels copied beyond a moved window's bilinear reach on every side: the final
 /// cardinal-spline step's taps reach that much further, so it and the later iterations
@@ -25,7 +26,7 @@ pub(crate) struct Level0Patch<const N: usize> {
 
 impl<const N: usize> Level0Patch<N> {
     /// An empty patch.
-    pub(crate) fn new() -> Self {
+    pub(crate) const fn new() -> Self {
         Level0Patch {
             buf: [0.0; N],
             x: 0,
@@ -92,8 +93,9 @@ impl<const N: usize> Level0Patch<N> {
 #[cfg(test)]
 mod tests {
     use super::{Level0Patch, MARGIN};
-    use crate::pyramid::{Source, PAD};
-    use relais_features::ImageView;
+    use crate::pyramid::Source;
+    use crate::window::PAD;
+    use relais_image::ImageView;
 
     #[test]
     fn a_patch_reads_like_the_padded_image_and_copies_again_only_when_it_must() {

@@ -7,16 +7,32 @@
     warn(clippy::unwrap_used, clippy::expect_used, clippy::panic)
 )]
 
+mod affine;
+mod config;
 mod error;
+mod gradient;
+mod interpolate;
+mod job;
 mod level0;
-mod patch;
+mod point;
 mod pyramid;
+mod residual;
+mod retry;
+mod scratch;
 mod solve;
 mod track;
+mod weights;
+mod window;
 
+pub use config::{KltConfig, Motion, Status, Track, CONSENSUS_MIN};
 pub use error::KltError;
 pub use pyramid::{Pixel, Pyramid, PyramidBuffer, Source, MAX_LEVELS};
-pub use track::{track, KltConfig, Motion, Status, Track, CONSENSUS_MIN, MAX_WINDOW};
+/// The image views the pyramids are built from (relais-image's, which relais-features
+/// re-exports too).
+pub use relais_image::{ImageError, ImageView};
+pub use scratch::KltScratch;
+pub use track::{track, track_with};
+pub use window::MAX_WINDOW;
 
 /// Pyramid levels the command line and the examples use unless told otherwise: level 0
 /// and three halvings (OpenCV's `maxLevel = 3`), enough for motions of about 60 px with

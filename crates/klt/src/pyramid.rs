@@ -2,22 +2,13 @@
 //! edge pixels repeated beyond the border): level 0 is the input image itself, borrowed,
 //! and the levels above are built into one caller-owned f32 buffer.
 
+use crate::window::PAD;
 use crate::KltError;
-use relais_features::ImageView;
+use relais_image::ImageView;
 use wide::{f32x4, i16x8};
 
 /// Most pyramid levels a [`Pyramid`] holds.
 pub const MAX_LEVELS: usize = 8;
-
-/// Border stored around every level above 0 (the edge repeated), so windows that reach
-/// past the image edge are read like interior ones: half the largest window (its rows
-/// padded to whole lanes on the right) plus the ring of the template and the reach of
-/// the bicubic taps. Level 0 has no stored border: the tracker copies the windows it
-/// reads from it ([`Source::copy_rect`]) in the same coordinates, pixel (x, y) at
-/// (x + PAD, y + PAD).
-pub(crate) const PAD: usize = crate::track::MAX_WINDOW.next_multiple_of(crate::patch::LANES)
-    - crate::track::MAX_WINDOW / 2
-    + 4;
 
 #[derive(Debug, Clone, Copy, Default)]
 struct Level {
@@ -151,9 +142,9 @@ fn layout(
         return Err(KltError::InvalidLevels { levels });
     }
     if width == 0 || height == 0 {
-        return Err(KltError::Image(relais_features::ImageError::Empty));
+        return Err(KltError::Image(relais_image::ImageError::Empty));
     }
-    let too_large = KltError::Image(relais_features::ImageError::TooLarge);
+    let too_large = KltError::Image(relais_image::ImageError::TooLarge);
     if width.checked_add(2 * PAD).is_none() || height.checked_add(2 * PAD).is_none() {
         return Err(too_large);
     }
@@ -265,7 +256,7 @@ impl<'a> Pyramid<'a> {
     /// pyramid borrows it.
     ///
     /// ```
-    /// use relais_features::ImageView;
+    /// use relais_image::ImageView;
     /// use relais_klt::Pyramid;
     /// let img = vec![128u8; 64 * 48];
     /// let view = ImageView::new(&img, 64, 48, 64)?;
@@ -347,7 +338,7 @@ impl<'a> Pyramid<'a> {
 /// [`PyramidBuffer::buffer_len`] elements: a `Vec<f32>`, a `&mut [f32]` or a `[f32; N]`.
 ///
 /// ```
-/// use relais_features::ImageView;
+/// use relais_image::ImageView;
 /// use relais_klt::{track, KltConfig, PyramidBuffer, Track};
 /// let (w, h) = (64, 48);
 /// let frames: Vec<Vec<u8>> = (0..3)
@@ -380,7 +371,7 @@ impl<B: AsRef<[f32]> + AsMut<[f32]>> PyramidBuffer<B> {
     /// # Errors
     /// As [`Pyramid::buffer_len`].
     pub fn buffer_len(width: usize, height: usize, levels: usize) -> Result<usize, KltError> {
-        let too_large = KltError::Image(relais_features::ImageError::TooLarge);
+        let too_large = KltError::Image(relais_image::ImageError::TooLarge);
         let image = width.checked_mul(height).ok_or(too_large)?;
         Pyramid::buffer_len(width, height, levels)?
             .checked_add(image)
@@ -667,8 +658,9 @@ fn pyr_down<'s, T: Copy + Into<f32> + 's>(
 
 #[cfg(test)]
 mod tests {
-    use super::{Pyramid, Source, PAD};
-    use relais_features::ImageView;
+    use super::{Pyramid, Source};
+    use crate::window::PAD;
+    use relais_image::ImageView;
 
     #[test]
     fn the_integer_decimation_of_u8_input_equals_the_f32_one_exactly() {

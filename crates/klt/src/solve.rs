@@ -39,6 +39,17 @@ pub(crate) fn solve_spd(h: &mut [[f64; 8]; 8], g: &mut [f64; 8], m: usize) -> Op
     Some(*g)
 }
 
+/// The translation step δ solving [[Σgx², Σgxgy], [Σgxgy, Σgy²]] δ = [bx, by]; `None`
+/// when the tensor is singular or the step is not finite.
+pub(crate) fn solve2([sxx, sxy, syy]: [f32; 3], [bx, by]: [f32; 2]) -> Option<[f32; 2]> {
+    let det = sxx * syy - sxy * sxy;
+    if !(det > f32::EPSILON) {
+        return None;
+    }
+    let d = [(syy * bx - sxy * by) / det, (sxx * by - sxy * bx) / det];
+    (d[0].is_finite() && d[1].is_finite()).then_some(d)
+}
+
 #[cfg(test)]
 mod tests {
     use super::solve_spd;

@@ -10,9 +10,9 @@
 //! operation.
 
 use super::{blur_taps, gaussian_kernel, vertical_measure, HarrisConfig, VerticalJob};
-use crate::lanes::{lane, put, LANES};
 use crate::zone::Rect;
 use crate::ImageView;
+use relais_image::lanes::{lane, put, LANES};
 use wide::f32x8;
 
 /// f32 planes of one tile: the pixels, then the central differences and the smoothed

@@ -7,8 +7,8 @@
 
 use super::hessian::{haar_at, haar_inside, haar_quad_inside};
 use super::Keypoint;
-use crate::lanes::{lane, put, LANES};
 use crate::IntegralImage;
+use relais_image::lanes::{lane, put, LANES};
 use wide::f32x8;
 
 /// Length of a SURF descriptor.

@@ -3,9 +3,9 @@
 //! π/3; the longest sum gives the orientation.
 
 use super::hessian::{corner_of, haar_at, haar_inside};
-use crate::lanes::{lane, put};
 use crate::IntegralImage;
 use core::f32::consts::PI;
+use relais_image::lanes::{lane, put};
 use wide::f32x8;
 
 /// Samples: the points (i, j) with i² + j² < 36.
