@@ -206,3 +206,77 @@ impl<'a, T: Copy> ImageViewMut<'a, T> {
         }
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use super::{ImageError, ImageView, ImageViewMut};
+    use proptest::prelude::*;
+
+    proptest! {
+        /// Every access agrees with the layout: pixel (x, y) is data[y · stride + x], a
+        /// sub-view reads its parent's pixels, and clamped reads repeat the edge.
+        #[test]
+        fn access_follows_the_row_major_layout(
+            w in 1usize..12, h in 1usize..10, extra in 0usize..5,
+            sx in 0usize..12, sy in 0usize..10, sw in 1usize..12, sh in 1usize..10,
+            cx in -20isize..30, cy in -20isize..30,
+        ) {
+            let stride = w + extra;
+            let data: Vec<u16> = (0..(h - 1) * stride + w).map(|i| i as u16).collect();
+            let img = ImageView::new(&data, w, h, stride).unwrap();
+            for y in 0..h {
+                for x in 0..w {
+                    prop_assert_eq!(img.get(x, y), Some(data[y * stride + x]));
+                }
+                prop_assert_eq!(img.row(y).map(<[u16]>::len), Some(w));
+            }
+            prop_assert_eq!(img.get(w, 0), None);
+            prop_assert_eq!(img.get(0, h), None);
+            let clamped = img.get_clamped(cx, cy);
+            let (x, y) = (cx.clamp(0, w as isize - 1) as usize, cy.clamp(0, h as isize - 1) as usize);
+            prop_assert_eq!(clamped, data[y * stride + x]);
+            match img.sub_view(sx, sy, sw, sh) {
+                Ok(sub) => {
+                    prop_assert!(sx + sw <= w && sy + sh <= h);
+                    for y in 0..sh {
+                        for x in 0..sw {
+                            prop_assert_eq!(sub.get(x, y), img.get(sx + x, sy + y));
+                        }
+                    }
+                }
+                Err(e) => {
+                    prop_assert_eq!(e, ImageError::OutsideImage);
+                    prop_assert!(sx + sw > w || sy + sh > h);
+                }
+            }
+        }
+    }
+
+    #[test]
+    fn short_buffers_and_strides_are_refused_and_writes_land_in_place() {
+        let mut data = [0u8; 11];
+        assert_eq!(
+            ImageView::new(&data, 4, 3, 4).unwrap_err(),
+            ImageError::BufferTooSmall {
+                needed: 12,
+                got: 11
+            }
+        );
+        assert_eq!(
+            ImageView::new(&data, 4, 2, 3).unwrap_err(),
+            ImageError::StrideTooSmall {
+                stride: 3,
+                width: 4
+            }
+        );
+        assert_eq!(
+            ImageView::new(&data, 0, 2, 3).unwrap_err(),
+            ImageError::Empty
+        );
+        let mut img = ImageViewMut::new(&mut data, 3, 2, 5).unwrap();
+        assert!(img.set(2, 1, 9));
+        assert!(!img.set(3, 0, 9));
+        assert_eq!(img.as_view().get(2, 1), Some(9));
+        assert_eq!(data[7], 9);
+    }
+}

@@ -13,18 +13,9 @@ pub(crate) enum Derivative {
     /// level's of the photometric and affine models).
     Scharr,
     /// The five-point central difference [1 −8 0 8 −1] / 12, not smoothed across, exact
-    /// on polynomials up to degree four: for the translation model's level 0. On
-    /// docs/klt.md's geometric cells the sums of the medians and 90th percentiles are
-    /// 1.950 / 3.743 px with it and 2.006 / 3.870 px with Scharr on level 0, the cells
-    /// behind OpenCV 1 and 4 (`fixtures/klt/worse_cells.py --images` over the six images
-    /// without the blobs; with uniform window weights, before `WINDOW_SIGMA`, 2.043 /
-    /// 3.926 and 2.098 / 4.054 px, 2 and 7 cells); the gain is broad under rotation +
-    /// scale and perspective (medians 0.001–0.009 px lower on every photograph). (Central
-    /// differences, measured in between, gave about half the gain.) On a noise-free pure
-    /// translation it is a little behind (median error 0.0081 px against Scharr's 0.0064
-    /// with uniform weights, `fixtures/klt/interpolation_bias.py`). With the photometric
-    /// model central differences raised the replay's vision registration error from 0.061
-    /// to 0.065 px, so that model keeps Scharr.
+    /// on polynomials up to degree four: for the translation model's level 0, where it
+    /// is more accurate than Scharr under rotation, scale and perspective
+    /// (docs/benchmarks.md, "klt windows and steps"). The photometric model keeps Scharr.
     FivePoint,
 }
 

@@ -2,7 +2,7 @@
 //! check.
 
 use crate::config::{KltConfig, Status, Track};
-use crate::point::track_point;
+use crate::point::PointSearch;
 use crate::scratch::KltScratch;
 use crate::Pyramid;
 
@@ -54,11 +54,11 @@ pub(crate) fn track_checked(
     config: &KltConfig,
     scratch: &mut KltScratch,
 ) -> Track {
-    let mut o = track_point(prev, next, p, guess, top, config, scratch);
+    let mut o = PointSearch::new(prev, next, config, p, top).run(guess, scratch);
     if let (Status::Tracked, Some(limit)) = (o.status, config.fb_threshold) {
         // Back from the result, with the hinted motion reversed.
         let back_guess = [o.x - (guess[0] - p[0]), o.y - (guess[1] - p[1])];
-        let back = track_point(next, prev, [o.x, o.y], back_guess, top, config, scratch);
+        let back = PointSearch::new(next, prev, config, [o.x, o.y], top).run(back_guess, scratch);
         let gap = libm::hypotf(back.x - p[0], back.y - p[1]);
         if back.status != Status::Tracked || !(gap <= limit) {
             o.status = Status::FbMismatch;

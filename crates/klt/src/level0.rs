@@ -9,8 +9,8 @@ use relais_image::ImageView;
 
 /// Pixels copied beyond a moved window's bilinear reach on every side: the final
 /// cardinal-spline step's taps reach that much further, so it and the later iterations
-/// read the first iteration's copy unless the window moved across a pixel boundary.
-/// (Against 3, tracking 500 points 1.5 % faster, `klt_time --split`.)
+/// read the first iteration's copy unless the window moved across a pixel boundary
+/// (docs/benchmarks.md, "klt windows and steps").
 pub(crate) const MARGIN: usize = 2;
 
 /// A rectangle of level 0 of at most `N` pixels copied as f32 ([`Source::copy_rect`]),

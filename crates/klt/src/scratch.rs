@@ -31,24 +31,35 @@ pub(crate) const NEXT0: usize = (MAX_STRIDE + 5 + 2 * MARGIN) * (MAX_WINDOW + 5 
 /// # let _ = &mut scratch;
 /// ```
 pub struct KltScratch {
-    /// A sampled template with its one-pixel ring (stride + 2 wide), when it is not read
-    /// in place (from the level, or level 0's copy).
+    pub(crate) template: TemplateBuffers,
+    /// Level-0 pixels of the next image (the moved windows), copied from it.
+    pub(crate) next0: Level0Patch<NEXT0>,
+    pub(crate) work: WorkBuffers,
+    /// The window side `work.weights` holds the weights of (0: none yet).
+    weights_for: usize,
+}
+
+/// Where a level's template window is read from when it is not read in place.
+pub(crate) struct TemplateBuffers {
+    /// A sampled template with its one-pixel ring (stride + 2 wide).
     pub(crate) t: [f32; PATCH],
+    /// Level-0 pixels of the previous image, copied from it (a pyramid stores no level 0
+    /// with a border).
+    pub(crate) prev0: Level0Patch<PREV0>,
+}
+
+/// The buffers the Gauss–Newton iterations write.
+pub(crate) struct WorkBuffers {
     pub(crate) gx: [f32; WIN],
     pub(crate) gy: [f32; WIN],
     /// Moved window, or T − J.
     pub(crate) j: [f32; WIN],
     pub(crate) cubic: [f32; CUBIC_SCRATCH],
-    /// The translation model's level-0 window weights (`weights.rs`) for windows of
-    /// side `weights_for` (0: not computed yet), and the gradients times them.
+    /// The translation model's level-0 window weights (`weights.rs`), and the gradients
+    /// times them.
     pub(crate) weights: [f32; WIN],
-    weights_for: usize,
     pub(crate) wgx: [f32; WIN],
     pub(crate) wgy: [f32; WIN],
-    /// Level-0 pixels of the previous image (the template) and of the next one (the moved
-    /// windows), copied from the images, which have no stored level 0 with a border.
-    pub(crate) prev0: Level0Patch<PREV0>,
-    pub(crate) next0: Level0Patch<NEXT0>,
 }
 
 impl KltScratch {
@@ -58,24 +69,28 @@ impl KltScratch {
     /// Zeroed buffers (the window weights are computed by the first call that tracks).
     pub const fn new() -> Self {
         KltScratch {
-            t: [0.0; PATCH],
-            gx: [0.0; WIN],
-            gy: [0.0; WIN],
-            j: [0.0; WIN],
-            cubic: [0.0; CUBIC_SCRATCH],
-            weights: [0.0; WIN],
-            weights_for: 0,
-            wgx: [0.0; WIN],
-            wgy: [0.0; WIN],
-            prev0: Level0Patch::new(),
+            template: TemplateBuffers {
+                t: [0.0; PATCH],
+                prev0: Level0Patch::new(),
+            },
+            work: WorkBuffers {
+                gx: [0.0; WIN],
+                gy: [0.0; WIN],
+                j: [0.0; WIN],
+                cubic: [0.0; CUBIC_SCRATCH],
+                weights: [0.0; WIN],
+                wgx: [0.0; WIN],
+                wgy: [0.0; WIN],
+            },
             next0: Level0Patch::new(),
+            weights_for: 0,
         }
     }
 
     /// Readies the level-0 window weights for windows of side `n`.
     pub(crate) fn prepare(&mut self, n: usize) {
         if self.weights_for != n {
-            gaussian_weights(n, &mut self.weights);
+            gaussian_weights(n, &mut self.work.weights);
             self.weights_for = n;
         }
     }

@@ -6,20 +6,10 @@ use relais_image::lanes::lanes;
 use wide::f32x8;
 
 /// Standard deviation of the Gaussian weights of the translation model's level-0 window,
-/// in half windows (13 px for 21 × 21); a window the image edge cuts keeps uniform
-/// weights (see `track_point`). The pixels far from the point move least like it under
-/// rotation, scale or perspective, so they have less say in where it went: over
-/// docs/klt.md's 42 geometric cells the sums of the medians and 90th percentiles fell from
-/// 2.435 / 4.630 px (uniform weights, as OpenCV's) to 2.324 / 4.415 px and the cells
-/// behind OpenCV from 3 to 1 (`fixtures/klt/worse_cells.py`; rotation + scale medians
-/// 4–8 % lower, perspective 3–10 %, translations within ±0.001 px). Narrower weights did
-/// better under deformation and worse under translation: 1.0 gave 2.259 / 4.279 px but 3
-/// cells behind, 0.7 gave 7; wider ones gave back the gain (1.6: 2.361 / 4.480, 2.0:
-/// 2.385 / 4.524). Weighting the coarse levels too changed nothing (2.323 / 4.411). The
-/// photometric and affine models keep uniform weights: weighing the photometric model's
-/// normal equations lowered the default replay's vision registration error from 0.0612
-/// to 0.0589 px (mean), but on the same scenario walked 1.7× faster three corrupted poses
-/// were accepted (`a_faster_walk_recovers_from_every_event_without_false_acceptance`).
+/// in half windows (13 px for 21 × 21). The pixels far from the point move least like it
+/// under rotation, scale or perspective, so they have less say in where it went. A
+/// window the image edge cuts, and the photometric and affine models, keep uniform
+/// weights. Measured in docs/benchmarks.md, "klt windows and steps".
 pub(crate) const WINDOW_SIGMA: f32 = 1.3;
 
 /// The weights of an `n`-pixel window (`n` clamped to 1..=[`MAX_WINDOW`]) into `weights`,

@@ -5,7 +5,9 @@ use proptest::prelude::*;
 use relais_features::{
     best_corners, harris_response, CornerMeasure, HarrisConfig, ImageView, Zone,
 };
-use relais_klt::{track, KltConfig, KltError, Motion, Pyramid, Source, Status, Track};
+use relais_klt::{
+    track, track_with, KltConfig, KltError, KltScratch, Motion, Pyramid, Source, Status, Track,
+};
 use relais_test_support::{texture, warp};
 
 const W: usize = 160;
@@ -557,4 +559,75 @@ proptest! {
         let e = worst_error(&out, &pts, dx as f32, dy as f32);
         prop_assert!(e < 0.01, "({}, {}): worst {} px", dx, dy, e);
     }
+}
+
+/// Tracks `points` from `a` into `b` with the caller's scratch.
+fn run_with(
+    scratch: &mut KltScratch,
+    (a, b): (&[u8], &[u8]),
+    points: &[[f32; 2]],
+    config: &KltConfig,
+) -> Vec<Track> {
+    let len = Pyramid::buffer_len(W, H, 3).unwrap();
+    let (mut buf_a, mut buf_b) = (vec![0.0; len], vec![0.0; len]);
+    let pa = Pyramid::build(&ImageView::new(a, W, H, W).unwrap(), 3, &mut buf_a).unwrap();
+    let pb = Pyramid::build(&ImageView::new(b, W, H, W).unwrap(), 3, &mut buf_b).unwrap();
+    let mut out = vec![Track::default(); points.len()];
+    track_with(scratch, &pa, &pb, points, None, config, &mut out).unwrap();
+    out
+}
+
+#[test]
+fn one_scratch_reused_across_window_sizes_and_models_gives_what_track_gives() {
+    let pts = grid();
+    let (a, b) = (smooth(0.0, 0.0), smooth(4.3, -1.8));
+    let mut pair = Pair::new(3);
+    let mut scratch = KltScratch::new();
+    // The window weights are recomputed when the side changes, and a used scratch
+    // carries nothing from the last call into the next.
+    for (window, motion, photometric) in [
+        (21, Motion::Translation, false),
+        (9, Motion::Translation, false),
+        (31, Motion::Affine, true),
+        (21, Motion::Translation, true),
+        (21, Motion::Translation, false),
+    ] {
+        let mut config = KltConfig::default();
+        config.window = window;
+        config.motion = motion;
+        config.photometric = photometric;
+        let want = pair.run(&a, &b, 3, &pts, None, &config);
+        let got = run_with(&mut scratch, (&a, &b), &pts, &config);
+        assert_eq!(
+            got, want,
+            "window {window}, {motion:?}, photometric {photometric}"
+        );
+        assert!(got.iter().filter(|t| t.status == Status::Tracked).count() >= 25);
+    }
+}
+
+#[test]
+fn track_with_a_static_sized_scratch_runs_on_a_16_kib_stack() {
+    // Firmware keeps the scratch in a static; here it is on the heap, and the tracking
+    // call runs on a thread whose whole stack is 16 KiB (a frame beyond it faults on the
+    // guard page).
+    let pts = grid();
+    let (a, b) = (smooth(0.0, 0.0), smooth(2.5, 1.5));
+    // 16 KiB is also glibc's smallest thread stack (PTHREAD_STACK_MIN), so a tighter
+    // bound cannot be tested on the host; unoptimised builds fit too.
+    let stack = 16 * 1024;
+    // Made here: an unoptimised Box::new builds its 45 KiB value on the stack first.
+    let mut scratch = Box::new(KltScratch::new());
+    let worst = std::thread::Builder::new()
+        .stack_size(stack)
+        .spawn(move || {
+            let mut config = KltConfig::default();
+            config.fb_threshold = Some(0.5);
+            let out = run_with(&mut scratch, (&a, &b), &pts, &config);
+            worst_error(&out, &pts, 2.5, 1.5)
+        })
+        .unwrap()
+        .join()
+        .unwrap();
+    assert!(worst < 0.05, "worst {worst} px");
 }
