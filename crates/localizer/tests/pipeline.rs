@@ -199,10 +199,8 @@ fn the_localizer_refuses_a_model_without_descriptors() {
     }
     let err = localizer(&w, model, SupervisorConfig::default());
     assert_eq!(err.err(), Some(LocalizerError::EmptyModel));
-    let bad = SupervisorConfig {
-        reinit_delay_s: -1.0,
-        ..SupervisorConfig::default()
-    };
+    let mut bad = SupervisorConfig::default();
+    bad.reinit_delay_s = -1.0;
     let (w, model) = world();
     let err = localizer(&w, model, bad);
     assert!(matches!(err.err(), Some(LocalizerError::Config(_))));

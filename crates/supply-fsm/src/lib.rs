@@ -35,6 +35,10 @@
 )]
 
 mod assistance;
+mod config;
+mod error;
+mod learning;
+mod output;
 mod state;
 mod supervisor;
 mod validation;
@@ -43,10 +47,11 @@ pub use assistance::{
     ErrorModel, ErrorPrediction, ErrorPredictor, ErrorSettings, GP_FIT_EVERY, GP_FIT_HISTORY,
     GP_INPUTS, GP_WINDOW,
 };
+pub use config::SupervisorConfig;
+pub use error::FsmError;
+pub use output::{GpsFix, Output, Source, TransitionRecord};
 pub use state::{State, Transition};
-pub use supervisor::{
-    FsmError, GpsFix, Output, Source, Supervisor, SupervisorConfig, TransitionRecord,
-};
+pub use supervisor::Supervisor;
 pub use validation::{
     validate, GpsSigmaSource, MotionPrediction, Reference, Rejection, ValidationConfig,
     VisionResult,

@@ -5,6 +5,7 @@ use relais_camera_model::Pose;
 
 /// Where the σ of the GPS confidence ellipse comes from.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
+#[non_exhaustive]
 pub enum GpsSigmaSource {
     /// The spread of the vision-vs-GPS error learned while vision was valid (thesis).
     Learned,
@@ -16,6 +17,7 @@ pub enum GpsSigmaSource {
 
 /// Thresholds of the criteria; each can be turned off.
 #[derive(Debug, Clone, Copy, PartialEq)]
+#[non_exhaustive]
 pub struct ValidationConfig {
     /// Minimum tracked / matched points (thesis 10–20; 4 is the theoretical minimum).
     pub min_points: usize,
@@ -55,6 +57,7 @@ impl Default for ValidationConfig {
 
 /// Why a vision pose was rejected.
 #[derive(Debug, Clone, Copy, PartialEq)]
+#[non_exhaustive]
 pub enum Rejection {
     /// The vision subsystem returned no pose.
     NoPose,

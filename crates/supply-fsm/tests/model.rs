@@ -7,7 +7,7 @@ use proptest::prelude::*;
 use relais_camera_model::Pose;
 use relais_handeye::ImuCamera;
 use relais_supply_fsm::{
-    validate, GpsFix, MotionPrediction, Reference, Rejection, Source, State, Supervisor,
+    validate, FsmError, GpsFix, MotionPrediction, Reference, Rejection, Source, State, Supervisor,
     SupervisorConfig, Transition, ValidationConfig, VisionResult,
 };
 
@@ -285,14 +285,25 @@ fn each_criterion_rejects_with_its_reason() {
         }),
         Some(Rejection::NoPose)
     );
-    assert!(Supervisor::new(
-        SupervisorConfig {
-            reinit_delay_s: f64::NAN,
-            ..SupervisorConfig::default()
-        },
-        &calib
-    )
-    .is_err());
+    // Each bad setting is named.
+    type Bad = fn(&mut SupervisorConfig);
+    let cases: [(Bad, &str); 5] = [
+        (|c| c.reinit_delay_s = f64::NAN, "reinit_delay_s"),
+        (|c| c.gps_max_age_s = 0.0, "gps_max_age_s"),
+        (|c| c.eye_height_m = f64::INFINITY, "eye_height_m"),
+        (|c| c.continuity_slack_m = -0.1, "continuity_slack_m"),
+        (
+            |c| c.validation.gps_k_sigma = -3.0,
+            "validation.gps_k_sigma",
+        ),
+    ];
+    for (spoil, field) in cases {
+        let mut config = SupervisorConfig::default();
+        spoil(&mut config);
+        let err = Supervisor::new(config, &calib).unwrap_err();
+        assert_eq!(err, FsmError::InvalidConfig { field });
+        assert!(err.to_string().contains(field), "{err}");
+    }
 }
 
 #[test]
