@@ -241,7 +241,7 @@ impl Supervisor {
     /// [`SupervisorConfig::reinit_max_reprojection_mse`] (which is set for sub-pixel
     /// corners): a pose located from scale-invariant blobs, whose centres move with the
     /// viewpoint by a share of their scale, under its locator's own RMS bound. The
-    /// tracking bound [`ValidationConfig::max_reprojection_mse`] still caps it.
+    /// tracking bound [`crate::ValidationConfig::max_reprojection_mse`] still caps it.
     pub fn frame_with_bound(
         &mut self,
         t: f64,
