@@ -129,6 +129,20 @@ pub struct Settings {
     /// No re-initialisation attempt while the IMU turns faster than this, °/s: the frame
     /// is motion-blurred and fresh detections on it are biased.
     pub reinit_max_rate_deg_s: f64,
+    /// Lowe ratio of the re-initialisation's descriptor matches (mutual nearest
+    /// neighbours between the reference view's zones and the frame's), default 0.8.
+    pub reinit_match_ratio: f32,
+    /// Fewest matches, and homography inliers, a façade plane needs before its
+    /// homography carries the reference view's points into the frame (default 8: a
+    /// homography has 8 degrees of freedom).
+    pub reinit_min_plane_matches: usize,
+    /// Inlier threshold of the re-initialisation's homographies, px (default 3).
+    pub reinit_homography_px: f64,
+    /// RANSAC iterations of each of those homographies (default 500).
+    pub reinit_homography_iterations: usize,
+    /// Largest distance between a point carried by a homography and the frame's corner
+    /// it is snapped to, px (default 3).
+    pub reinit_snap_px: f64,
     /// With a locator ([`VisionModel`](crate::VisionModel)), a tracked pose resting on
     /// fewer points than this (default 20) is replaced by the frame's located pose when
     /// one is found: a pose from a few points is poorly determined (its error grows as
@@ -172,6 +186,11 @@ impl Default for Settings {
             reinit_narrow_zone_px: Some(40.0),
             reinit_min_support: 0.75,
             reinit_max_rate_deg_s: 20.0,
+            reinit_match_ratio: 0.8,
+            reinit_min_plane_matches: 8,
+            reinit_homography_px: 3.0,
+            reinit_homography_iterations: 500,
+            reinit_snap_px: 3.0,
             relocate_below_points: 20,
             fallback: Fallback::Coast(crate::coast::CoastConfig::default()),
             seed: 0x5EED,

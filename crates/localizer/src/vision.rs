@@ -7,10 +7,9 @@
 
 use nalgebra::{Vector2, Vector3};
 use relais_camera_model::Camera;
-use relais_features::surf::{describe, detect_in_zones, Descriptor, Keypoint, SurfConfig};
+use relais_features::surf::{describe, Descriptor, Keypoint, SurfConfig};
 use relais_features::{
-    corners_in_zone, estimate_homography, match_descriptors, refine_corner, HarrisConfig,
-    ImageView, IntegralImage, MatchConfig, RefineConfig, Zone,
+    corners_in_zone, refine_corner, HarrisConfig, ImageView, IntegralImage, RefineConfig, Zone,
 };
 use relais_klt::{track, KltConfig, PyramidBuffer, Status, Track};
 use relais_pose_oi::{pose_covariance, solve_robust, Pose, PoseCovariance, RobustConfig};
@@ -19,6 +18,7 @@ use relais_supply_fsm::VisionResult;
 
 use crate::config::{ModelPoint, Settings};
 
+mod reinit;
 mod support;
 pub use support::{ModelSupport, SUPPORT_PX};
 
@@ -478,207 +478,6 @@ impl Vision {
             reference.points.clone_from(&self.tracked);
             reference.keypoints = None;
         }
-    }
-
-    /// Automatic re-initialisation (SPEC §5.2.3) with the assistance pose `al`.
-    pub fn reinit(&mut self, image: &[u8], al: &Pose) -> VisionResult {
-        let (w, h) = (self.width, self.height);
-        let Some(mut reference) = self.reference.take() else {
-            return self.solve(Vec::new());
-        };
-        let mut result = self.reinit_with(
-            &mut reference,
-            image,
-            al,
-            w,
-            h,
-            self.settings.reinit_zone_px,
-        );
-        if result.pose.is_none() {
-            match self.settings.reinit_narrow_zone_px {
-                Some(narrow) if narrow < self.settings.reinit_zone_px => {
-                    result = self.reinit_with(&mut reference, image, al, w, h, narrow);
-                }
-                _ => {}
-            }
-        }
-        self.reference = Some(reference);
-        result
-    }
-
-    fn reinit_with(
-        &mut self,
-        reference: &mut ReferenceView,
-        image: &[u8],
-        al: &Pose,
-        w: usize,
-        h: usize,
-        zone_px: f32,
-    ) -> VisionResult {
-        let (Some(cur), Some(refv)) = (view(image, w, h), view(&reference.image, w, h)) else {
-            return self.solve(Vec::new());
-        };
-        let surf = SurfConfig::default().with_upright(true).with_octaves(2);
-        // Keypoints and descriptors per model point, in both views.
-        let zones_ref: Vec<(usize, Zone)> = reference
-            .points
-            .iter()
-            .filter_map(|t| {
-                Zone::new(t.px[0], t.px[1], self.settings.reinit_reference_zone_px)
-                    .ok()
-                    .map(|z| (t.model, z))
-            })
-            .collect();
-        let zones_cur: Vec<(usize, Zone)> = reference
-            .points
-            .iter()
-            .filter_map(|t| {
-                let px = self.project(al, t.model)?;
-                Zone::new(px.x as f32, px.y as f32, zone_px)
-                    .ok()
-                    .map(|z| (t.model, z))
-            })
-            .collect();
-        let mut surf_buf = core::mem::take(&mut self.surf);
-        let mut ii_buf = core::mem::take(&mut self.ii);
-        let mut ii_ref_buf = core::mem::take(&mut self.ii_ref);
-        let describe_zones = |img: &ImageView<'_, u8>,
-                              buf: &mut Vec<u32>,
-                              zones: &[(usize, Zone)],
-                              surf_buf: &mut Vec<f32>| {
-            let mut out: Vec<(usize, Keypoint, Descriptor)> = Vec::new();
-            if let Ok(ii) = IntegralImage::compute(img, buf) {
-                for (model, zone) in zones {
-                    if let Ok(kps) =
-                        detect_in_zones::<ZONE_KEYPOINTS>(&ii, &surf, &[*zone], surf_buf)
-                    {
-                        out.extend(kps.iter().map(|k| (*model, *k, describe(&ii, k))));
-                    }
-                }
-            }
-            out
-        };
-        let ref_kp = match reference.keypoints.take() {
-            Some(k) => k,
-            None => describe_zones(&refv, &mut ii_ref_buf, &zones_ref, &mut surf_buf),
-        };
-        let cur_kp = describe_zones(&cur, &mut ii_buf, &zones_cur, &mut surf_buf);
-        self.surf = surf_buf;
-        self.ii = ii_buf;
-        self.ii_ref = ii_ref_buf;
-        let qd: Vec<Descriptor> = ref_kp.iter().map(|k| k.2).collect();
-        let td: Vec<Descriptor> = cur_kp.iter().map(|k| k.2).collect();
-        let config = MatchConfig::default().with_ratio(0.8).with_mutual(true);
-        let Ok(matches) = match_descriptors::<2048>(&qd, &td, &config, |q, t| {
-            ref_kp[q].0 == cur_kp[t].0 && ref_kp[q].1.dark_blob == cur_kp[t].1.dark_blob
-        }) else {
-            return self.solve(Vec::new());
-        };
-        // One homography per plane of the model (façade), from the matches of its zones.
-        let planes = self
-            .model
-            .iter()
-            .map(|m| m.plane)
-            .max()
-            .map_or(0, |p| p + 1);
-        let mut candidates = Vec::new();
-        for plane in 0..planes {
-            let (a, b): (Vec<Vector2<f64>>, Vec<Vector2<f64>>) = matches
-                .iter()
-                .filter(|m| self.model[ref_kp[m.query].0].plane == plane)
-                .map(|m| {
-                    let (r, c) = (&ref_kp[m.query].1, &cur_kp[m.train].1);
-                    (
-                        Vector2::new(f64::from(r.x), f64::from(r.y)),
-                        Vector2::new(f64::from(c.x), f64::from(c.y)),
-                    )
-                })
-                .unzip();
-            if a.len() < 8 {
-                continue;
-            }
-            let mut mask = vec![false; a.len()];
-            let Ok(Some(est)) = estimate_homography(&a, &b, 3.0, 500, &mut self.rng, &mut mask)
-            else {
-                continue;
-            };
-            if est.inlier_count < 8 {
-                continue;
-            }
-            for t in reference
-                .points
-                .iter()
-                .filter(|t| self.model[t.model].plane == plane)
-            {
-                let p = Vector2::new(f64::from(t.px[0]), f64::from(t.px[1]));
-                let Some(q) = est.h.apply(&p) else {
-                    continue;
-                };
-                if q.x < MARGIN
-                    || q.y < MARGIN
-                    || q.x > w as f64 - MARGIN
-                    || q.y > h as f64 - MARGIN
-                {
-                    continue;
-                }
-                if let Ok(Some((x, y))) =
-                    refine_corner(&cur, q.x as f32, q.y as f32, &RefineConfig::default())
-                {
-                    if (f64::from(x) - q.x).hypot(f64::from(y) - q.y) < 3.0 {
-                        candidates.push(Tracked {
-                            model: t.model,
-                            px: [x, y],
-                        });
-                    }
-                }
-            }
-        }
-        reference.keypoints = Some(ref_kp);
-        let result = self.solve(candidates);
-        self.keep_inliers();
-        let Some(pose) = result.pose else {
-            return result;
-        };
-        // The homography may map the reference view onto a look-alike bay or floor of the
-        // façade (the zones around an assistance projection a bay off hold more of its
-        // corners than of the points' own): the shift by the model's spacing that more
-        // model points bear out, re-solved.
-        let mut ii_buf = core::mem::take(&mut self.ii);
-        let Ok(ii) = IntegralImage::compute(&cur, &mut ii_buf) else {
-            self.ii = ii_buf;
-            return VisionResult {
-                pose: None,
-                ..result
-            };
-        };
-        let (support, confirmed) = self.confirm(&cur, &ii, &pose);
-        let kept = (result, self.tracked.clone(), support);
-        let chosen = match self.shift_in(&cur, &ii, &pose, support) {
-            Some(shifted) => Some(shifted),
-            // Every model point the pose confirms, not only the reference view's (which may
-            // be few: a reference taken in a partial occlusion held 9, below the
-            // validation's 10, while the right pose confirmed 20 of 20): solved again from
-            // them.
-            None if support.share() >= self.settings.reinit_min_support
-                && confirmed.len() > kept.1.len() =>
-            {
-                self.solved(confirmed).map(|(_, r, t)| (r, t, support))
-            }
-            None => None,
-        };
-        self.ii = ii_buf;
-        let (result, tracked, support) = chosen.unwrap_or(kept);
-        self.inliers = vec![true; tracked.len()];
-        self.tracked = tracked;
-        if support.share() < self.settings.reinit_min_support {
-            self.tracked.clear();
-            self.inliers.clear();
-            return VisionResult {
-                pose: None,
-                ..result
-            };
-        }
-        result
     }
 }
 
