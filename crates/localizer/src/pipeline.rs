@@ -477,11 +477,53 @@ impl Localizer {
         self.feed_gps(t);
         timings.sensors_ms = ms(start);
 
-        // The vision step the state asks for.
+        let step = self.vision_step(t, r_ig, image, alignment, &mut timings);
+        let (vision, relocation) = (step.result, step.relocation);
+        let mut output = self.supervise(t, vision, relocation, &mut timings);
+        let mut uncertainty = self.fallback_pose(t, r_ig, &mut output);
+        if let Some(u) = self.after_output(t, r_ig, image, &output, &mut timings) {
+            uncertainty = Some(u);
+        }
+        self.edge_covariance = None;
+        self.vision.set_previous(image);
+
+        let s = Instant::now();
+        let ekf_pose = self.baseline(t, r_ig, vision);
+        timings.sensors_ms += ms(s);
+
+        self.last_r_ig = r_ig;
+        if output.pose.is_some() {
+            self.last_pose = output.pose;
+        }
+        timings.total_ms = ms(start);
+        FrameRecord {
+            output,
+            vision_pose: vision.and_then(|v| v.pose),
+            vision_points: vision.map_or(0, |v| v.points),
+            ekf_pose,
+            reinit_attempted: step.reinit_attempted,
+            relocation,
+            user_request: self.user_request.take(),
+            uncertainty,
+            timings,
+        }
+    }
+
+    /// The vision step the supervisor's state asks for: initialisation (from the user's
+    /// alignment, else the automatic re-initialisation), tracking, or
+    /// re-initialisation; each falls back to the locator when it has one.
+    fn vision_step(
+        &mut self,
+        t: f64,
+        r_ig: Option<Rotation3<f64>>,
+        image: &[u8],
+        alignment: Option<&Pose>,
+        timings: &mut Timings,
+    ) -> VisionStep {
         let state = self.fsm.state();
         let mut reinit_attempted = false;
         let mut relocation = None;
-        let vision: Option<VisionResult> = match state {
+        let result = match state {
             State::Initialisation => {
                 // The user's alignment when there is one; otherwise (the system came back
                 // here after failing to re-initialise, and nobody aligned since) the
@@ -495,16 +537,14 @@ impl Localizer {
                     }
                     None if self.turning_fast(t) => None,
                     None => {
-                        let r = self.guided_reinit(t, r_ig, image, &mut timings);
+                        let r = self.guided_reinit(t, r_ig, image, timings);
                         reinit_attempted |= r.is_some();
                         r
                     }
                 };
                 match initial {
                     Some(r) if r.pose.is_some() => Some(r),
-                    _ => self
-                        .relocate(image, &mut timings, &mut relocation)
-                        .or(initial),
+                    _ => self.relocate(image, timings, &mut relocation).or(initial),
                 }
             }
             State::VisionDominant => {
@@ -524,7 +564,7 @@ impl Localizer {
                     // The tracker lost the model, or follows too few of its points: found
                     // again in this very frame when a locator can, before the supervisor
                     // leaves vision.
-                    match self.relocate(image, &mut timings, &mut relocation) {
+                    match self.relocate(image, timings, &mut relocation) {
                         Some(found) if found.pose.is_some() => Some(found),
                         _ => Some(r),
                     }
@@ -532,18 +572,31 @@ impl Localizer {
             }
             State::Reinitialisation if self.turning_fast(t) => None,
             State::Reinitialisation => {
-                let guided = self.guided_reinit(t, r_ig, image, &mut timings);
+                let guided = self.guided_reinit(t, r_ig, image, timings);
                 reinit_attempted |= guided.is_some();
                 match guided {
                     Some(r) if r.pose.is_some() => Some(r),
-                    _ => self
-                        .relocate(image, &mut timings, &mut relocation)
-                        .or(guided),
+                    _ => self.relocate(image, timings, &mut relocation).or(guided),
                 }
             }
             State::AssistDominant => None,
         };
+        VisionStep {
+            result,
+            reinit_attempted,
+            relocation,
+        }
+    }
 
+    /// The supervisor's frame, with the inertial prediction it checks the vision pose
+    /// against; a located pose brings its locator's reprojection bound.
+    fn supervise(
+        &mut self,
+        t: f64,
+        vision: Option<VisionResult>,
+        relocation: Option<Relocation>,
+        timings: &mut Timings,
+    ) -> Output {
         let s = Instant::now();
         let motion = self.motion_prediction(t, vision.as_ref());
         self.fsm.set_motion_prediction(motion);
@@ -555,8 +608,18 @@ impl Localizer {
             _ => self.fsm.frame(t, vision),
         };
         timings.fsm_ms = ms(s);
+        output
+    }
 
-        let mut output = output;
+    /// The pose shown while vision is not: the coast when it is surer than the
+    /// supervisor's assistance pose, or in place of a held pose while the IMU measures
+    /// the motion; the output's uncertainty.
+    fn fallback_pose(
+        &mut self,
+        t: f64,
+        r_ig: Option<Rotation3<f64>>,
+        output: &mut Output,
+    ) -> Option<Uncertainty> {
         let mut uncertainty = None;
         if output.source == Source::Assistance {
             match self.coast_pose(t, r_ig) {
@@ -581,6 +644,21 @@ impl Localizer {
                 }
             }
         }
+        uncertainty
+    }
+
+    /// After the supervisor's decision: a vision pose anchors the coast, calibrates and
+    /// becomes the tracker's reference (its uncertainty returned); otherwise, out of
+    /// tracking, the trackers forget their points.
+    fn after_output(
+        &mut self,
+        t: f64,
+        r_ig: Option<Rotation3<f64>>,
+        image: &[u8],
+        output: &Output,
+        timings: &mut Timings,
+    ) -> Option<Uncertainty> {
+        let mut uncertainty = None;
         if output.source != Source::Vision {
             self.bias_anchor = None;
             self.recent_vision.clear();
@@ -615,13 +693,17 @@ impl Localizer {
                 e.reset();
             }
         }
-        self.edge_covariance = None;
-        self.vision.set_previous(image);
+        uncertainty
+    }
 
-        // The baseline: vision positions that pass its checks and gate, GPS, constant
-        // velocity.
-        let s = Instant::now();
-        let vision_pose = vision.and_then(|v| v.pose);
+    /// The Kalman baseline's pose: vision positions that pass its checks and gate, GPS,
+    /// constant velocity.
+    fn baseline(
+        &mut self,
+        t: f64,
+        r_ig: Option<Rotation3<f64>>,
+        vision: Option<VisionResult>,
+    ) -> Option<Pose> {
         self.ekf.predict(t);
         let mut ekf_rotation = r_ig
             .filter(|_| self.fsm.imu_calibrated())
@@ -634,31 +716,13 @@ impl Localizer {
                 ekf_rotation = Some(p.r_cw);
             }
         }
-        let ekf_pose = match (ekf_rotation, self.ekf.initialised()) {
+        match (ekf_rotation, self.ekf.initialised()) {
             (Some(r), true) => {
                 let xy = self.ekf.position();
                 let c = Vector3::new(xy.x, xy.y, self.calibration.eye_height_m);
                 Some(Pose::new(r, -(r * c)))
             }
             _ => None,
-        };
-        timings.sensors_ms += ms(s);
-
-        self.last_r_ig = r_ig;
-        if output.pose.is_some() {
-            self.last_pose = output.pose;
-        }
-        timings.total_ms = ms(start);
-        FrameRecord {
-            output,
-            vision_pose,
-            vision_points: vision.map_or(0, |v| v.points),
-            ekf_pose,
-            reinit_attempted,
-            relocation,
-            user_request: self.user_request.take(),
-            uncertainty,
-            timings,
         }
     }
 
@@ -964,4 +1028,11 @@ impl Localizer {
             Err(_) => None,
         }
     }
+}
+
+/// What the frame's vision step did.
+struct VisionStep {
+    result: Option<VisionResult>,
+    reinit_attempted: bool,
+    relocation: Option<Relocation>,
 }
