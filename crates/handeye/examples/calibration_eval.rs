@@ -45,6 +45,101 @@ fn refined(pairs: &[OrientationPair], r_ci: Rotation3<f64>) -> Rotation3<f64> {
     refine_imu_camera(pairs, &start, 20).map_or(r_ci, |r| r.r_ci)
 }
 
+/// R_CI by each of the methods of `NAMES` from the same pairs (`None` where one fails).
+fn estimates(pairs: &[OrientationPair]) -> [Option<Rotation3<f64>>; 9] {
+    let thesis = imu_camera_thesis(pairs).ok().map(|t| t.r_ci);
+    let gravity = imu_camera_gravity(pairs).ok().map(|g| g.r_ci);
+    // The same observations as AX = XB: gripper = IMU in G, target = world in camera.
+    let g: Vec<Rigid> = pairs
+        .iter()
+        .map(|p| Rigid {
+            r: p.r_ig.inverse(),
+            t: Vector3::zeros(),
+        })
+        .collect();
+    let c: Vec<Rigid> = pairs
+        .iter()
+        .map(|p| Rigid {
+            r: p.r_cw,
+            t: Vector3::zeros(),
+        })
+        .collect();
+    let park = hand_eye(&g, &c, HandEyeMethod::Park).map(|x| x.cam2gripper.r.inverse());
+    let tsai = hand_eye(
+        &g,
+        &c,
+        HandEyeMethod::Tsai {
+            pair_range_deg: relais_handeye::TSAI_OPENCV_RANGE_DEG,
+        },
+    )
+    .map(|x| x.cam2gripper.r.inverse());
+    let horaud = hand_eye(&g, &c, HandEyeMethod::Horaud).map(|x| x.cam2gripper.r.inverse());
+    let andreff = hand_eye(&g, &c, HandEyeMethod::Andreff).map(|x| x.cam2gripper.r.inverse());
+    let daniilidis = hand_eye(&g, &c, HandEyeMethod::Daniilidis).map(|x| x.cam2gripper.r.inverse());
+    let world2cam: Vec<Rigid> = pairs
+        .iter()
+        .map(|p| Rigid {
+            r: p.r_cw,
+            t: Vector3::zeros(),
+        })
+        .collect();
+    let base2imu: Vec<Rigid> = pairs
+        .iter()
+        .map(|p| Rigid {
+            r: p.r_ig,
+            t: Vector3::zeros(),
+        })
+        .collect();
+    let shah = relais_handeye::robot_world_shah(&world2cam, &base2imu).map(|rw| rw.z.r);
+    let axes = hand_eye(&g, &c, HandEyeMethod::AxisAlignment).map(|x| x.cam2gripper.r.inverse());
+    [
+        thesis,
+        gravity,
+        park.ok(),
+        tsai.ok(),
+        horaud.ok(),
+        andreff.ok(),
+        daniilidis.ok(),
+        shah.ok(),
+        axes.ok(),
+    ]
+}
+
+/// One trial of the online R_GW: 30 frames while the MTi's heading drifts by up to ±8°
+/// near the building; the orientation errors with R_GW fixed at calibration and
+/// updated at every valid vision frame.
+fn online_trial(
+    rng: &mut Rng,
+    thesis: &ImuCamera,
+    r_ci: Rotation3<f64>,
+    theta: f64,
+    online_before: &mut Vec<f64>,
+    online_after: &mut Vec<f64>,
+) {
+    let mut online = OnlineRgw::new(thesis);
+    let mut drift = 0.0f64;
+    for _ in 0..30 {
+        drift = (drift + rng.gaussian(1.0f64.to_radians())).clamp(-0.14, 0.14);
+        let r_ig = Rotation3::from_euler_angles(
+            rng.uniform(-0.2, 0.2),
+            rng.uniform(-0.2, 0.2),
+            rng.uniform(-3.1, 3.1),
+        );
+        let truth = r_ci * r_ig * rz(theta);
+        // The MTi's heading error moves the whole G frame: R_IG observed = R_IG R_z(drift).
+        let observed = r_ig * rz(drift);
+        let fixed = thesis.r_ci * observed * thesis.r_gw;
+        online_before.push(distance_deg(&fixed, &truth));
+        online_after.push(distance_deg(&online.predict(&observed), &truth));
+        online
+            .update(&OrientationPair {
+                r_cw: noise(rng, 0.5, 0.5, 0.5) * truth,
+                r_ig: observed,
+            })
+            .unwrap();
+    }
+}
+
 fn main() {
     let mut rng = Rng::new(42);
     let trials = 300;
@@ -86,96 +181,22 @@ fn main() {
             })
             .collect();
         let thesis = imu_camera_thesis(&pairs).unwrap();
-        let gravity = imu_camera_gravity(&pairs).unwrap();
-        // The same observations as AX = XB: gripper = IMU in G, target = world in camera.
-        let g: Vec<Rigid> = pairs
-            .iter()
-            .map(|p| Rigid {
-                r: p.r_ig.inverse(),
-                t: Vector3::zeros(),
-            })
-            .collect();
-        let c: Vec<Rigid> = pairs
-            .iter()
-            .map(|p| Rigid {
-                r: p.r_cw,
-                t: Vector3::zeros(),
-            })
-            .collect();
-        let park = hand_eye(&g, &c, HandEyeMethod::Park).map(|x| x.cam2gripper.r.inverse());
-        let tsai = hand_eye(
-            &g,
-            &c,
-            HandEyeMethod::Tsai {
-                pair_range_deg: relais_handeye::TSAI_OPENCV_RANGE_DEG,
-            },
-        )
-        .map(|x| x.cam2gripper.r.inverse());
-        let horaud = hand_eye(&g, &c, HandEyeMethod::Horaud).map(|x| x.cam2gripper.r.inverse());
-        let andreff = hand_eye(&g, &c, HandEyeMethod::Andreff).map(|x| x.cam2gripper.r.inverse());
-        let daniilidis =
-            hand_eye(&g, &c, HandEyeMethod::Daniilidis).map(|x| x.cam2gripper.r.inverse());
-        let world2cam: Vec<Rigid> = pairs
-            .iter()
-            .map(|p| Rigid {
-                r: p.r_cw,
-                t: Vector3::zeros(),
-            })
-            .collect();
-        let base2imu: Vec<Rigid> = pairs
-            .iter()
-            .map(|p| Rigid {
-                r: p.r_ig,
-                t: Vector3::zeros(),
-            })
-            .collect();
-        let shah = relais_handeye::robot_world_shah(&world2cam, &base2imu).map(|rw| rw.z.r);
-        let axes =
-            hand_eye(&g, &c, HandEyeMethod::AxisAlignment).map(|x| x.cam2gripper.r.inverse());
         let optimum = refined(&pairs, thesis.r_ci);
         optimum_errors.push(distance_deg(&optimum, &r_ci));
-        for (k, r) in [
-            Ok(thesis.r_ci),
-            Ok(gravity.r_ci),
-            park,
-            tsai,
-            horaud,
-            andreff,
-            daniilidis,
-            shah,
-            axes,
-        ]
-        .into_iter()
-        .enumerate()
-        {
-            if let Ok(r) = r {
+        for (k, r) in estimates(&pairs).into_iter().enumerate() {
+            if let Some(r) = r {
                 errors[k].push(distance_deg(&r, &r_ci));
                 refined_errors[k].push(distance_deg(&refined(&pairs, r), &r_ci));
             }
         }
-        // Online R_GW: a heading that drifts by up to ±8° near the building.
-        let mut online = OnlineRgw::new(&thesis);
-        let mut drift = 0.0f64;
-        for _ in 0..30 {
-            drift = (drift + rng.gaussian(1.0f64.to_radians())).clamp(-0.14, 0.14);
-            let r_ig = Rotation3::from_euler_angles(
-                rng.uniform(-0.2, 0.2),
-                rng.uniform(-0.2, 0.2),
-                rng.uniform(-3.1, 3.1),
-            );
-            let truth = r_ci * r_ig * rz(theta);
-            // The MTi's heading error moves the whole G frame: R_IG observed = R_IG R_z(drift).
-            let observed = r_ig * rz(drift);
-            let fixed = thesis.r_ci * observed * thesis.r_gw;
-            online_before.push(distance_deg(&fixed, &truth));
-            online_after.push(distance_deg(&online.predict(&observed), &truth));
-            online
-                .update(&OrientationPair {
-                    r_cw: noise(&mut rng, 0.5, 0.5, 0.5) * truth,
-                    r_ig: observed,
-                })
-                .unwrap();
-        }
+        online_trial(
+            &mut rng,
+            &thesis,
+            r_ci,
+            theta,
+            &mut online_before,
+            &mut online_after,
+        );
     }
     let stats = |v: &mut Vec<f64>| {
         v.sort_by(f64::total_cmp);

@@ -523,9 +523,26 @@ fn overlay(
 /// # Errors
 /// A message naming the file that could not be written.
 pub fn write_outputs(rec: &Recording, run: &Run, out: &Path) -> Result<(), String> {
-    use relais_supply_fsm::{Source, State};
-    use std::fmt::Write as _;
     std::fs::create_dir_all(out).map_err(|e| format!("cannot create {}: {e}", out.display()))?;
+    let registration = write_tables(rec, run, out)?;
+    let mut md = summary_md(rec, run, &registration);
+    md += &write_plots(rec, run, out)?;
+    md += &why_no_vision(run);
+    md += &transitions_md(run);
+    md += &frames_md(rec, run, out)?;
+    write(out, "report.md", &md)
+}
+
+/// Registration errors against the truth, px: of the vision poses and of every output.
+struct Registration {
+    vision: Vec<f64>,
+    all: Vec<f64>,
+}
+
+/// trajectory.csv, estimate.tum, events.csv, timings.csv and (with a truth) truth.tum.
+fn write_tables(rec: &Recording, run: &Run, out: &Path) -> Result<Registration, String> {
+    use relais_supply_fsm::Source;
+    use std::fmt::Write as _;
     let mut traj = String::from(
         "t,x,y,z,qw,qx,qy,qz,source,state,vision_points,registration_px,position_m,vision,sigma_x_m,sigma_y_m,sigma_z_m,sigma_rot_deg\n",
     );
@@ -585,6 +602,18 @@ pub fn write_outputs(rec: &Recording, run: &Run, out: &Path) -> Result<(), Strin
     if rec.truth.is_some() {
         write(out, "truth.tum", &truth_tum)?;
     }
+    Ok(Registration {
+        vision: reg_vision,
+        all: reg_all,
+    })
+}
+
+/// The report's head: what the recording holds, the outputs by source and state, the
+/// registration error and the time per frame.
+fn summary_md(rec: &Recording, run: &Run, registration: &Registration) -> String {
+    use relais_supply_fsm::{Source, State};
+    use std::fmt::Write as _;
+    let (reg_vision, reg_all) = (&registration.vision, &registration.all);
     let n = run.records.len();
     let count =
         |pred: &dyn Fn(&FrameRecord) -> bool| run.records.iter().filter(|r| pred(r)).count();
@@ -652,7 +681,7 @@ pub fn write_outputs(rec: &Recording, run: &Run, out: &Path) -> Result<(), Strin
         let _ = writeln!(
             md,
             "\nRegistration error against truth.tum (mean over the model points in view): vision {} px over {} frames, every output {} px over {} frames.",
-            cell(mean(&reg_vision)), reg_vision.len(), cell(mean(&reg_all)), reg_all.len()
+            cell(mean(reg_vision)), reg_vision.len(), cell(mean(reg_all)), reg_all.len()
         );
     }
     let mean_ms = run.records.iter().map(|r| r.timings.total_ms).sum::<f64>() / n.max(1) as f64;
@@ -660,8 +689,13 @@ pub fn write_outputs(rec: &Recording, run: &Run, out: &Path) -> Result<(), Strin
         md,
         "\nPipeline time per frame: {mean_ms:.2} ms on average (timings.csv has every stage).\n"
     );
-    md += &write_plots(rec, run, out)?;
-    md += &why_no_vision(run);
+    md
+}
+
+/// The transitions table.
+fn transitions_md(run: &Run) -> String {
+    use std::fmt::Write as _;
+    let mut md = String::new();
     md += "## Transitions\n\n| t (s) | from | to | transition | reason |\n|---|---|---|---|---|\n";
     for r in &run.records {
         for tr in r.transitions() {
@@ -677,6 +711,15 @@ pub fn write_outputs(rec: &Recording, run: &Run, out: &Path) -> Result<(), Strin
             );
         }
     }
+    md
+}
+
+/// A few frames with the wireframe drawn with the output pose, and their section.
+fn frames_md(rec: &Recording, run: &Run, out: &Path) -> Result<String, String> {
+    use relais_supply_fsm::Source;
+    use std::fmt::Write as _;
+    let n = run.records.len();
+    let mut md = String::new();
     md += "\n## Frames\n\nWireframe drawn with the output pose: red from vision, magenta from the assistance.\n\n";
     let picks: Vec<usize> = if n <= 4 {
         (0..n).collect()
@@ -702,7 +745,7 @@ pub fn write_outputs(rec: &Recording, run: &Run, out: &Path) -> Result<(), Strin
             run.records[k].output.source.name()
         );
     }
-    write(out, "report.md", &md)
+    Ok(md)
 }
 
 /// What vision did in a frame, for `trajectory.csv`'s `vision` column: `accepted`,

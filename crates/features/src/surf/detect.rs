@@ -137,126 +137,199 @@ fn detect_rect<const N: usize>(
                 got: buffer.len(),
             });
         }
-        let table = ii.table();
-        let table_stride = ii.width() + 1;
         let reused = match previous {
             Some(grid) => reuse_layers(buffer, grid, (k0x, k0y, nx, ny)),
             None => 0,
         };
         previous = Some((k0x, k0y, nx, ny));
-        for (i, &size) in sizes.iter().enumerate().skip(reused) {
-            let half = (size as isize - 1) / 2;
-            let kernel = Kernel::new(size, table_stride);
-            let layer = &mut buffer[i * plane..(i + 1) * plane];
-            for ky in 0..ny {
-                let y = ((k0y + ky) * step) as isize;
-                let row = &mut layer[ky * nx..(ky + 1) * nx];
-                if y < half || y + half >= h {
-                    row.fill(0.0);
-                    continue;
-                }
-                // Samples whose filter fits: half ≤ x ≤ w − half − 1.
-                let first = (half as usize).div_ceil(step).saturating_sub(k0x).min(nx);
-                let last = ((w - half - 1) as usize / step + 1)
-                    .saturating_sub(k0x)
-                    .min(nx);
-                row[..first].fill(0.0);
-                if last > first {
-                    row[last..].fill(0.0);
-                    let x0 = (k0x + first) * step;
-                    kernel.row(
-                        table,
-                        y as usize * table_stride + x0,
-                        step,
-                        &mut row[first..last],
-                    );
-                } else {
-                    row.fill(0.0);
-                }
+        let grid = Grid {
+            k0x,
+            k0y,
+            nx,
+            ny,
+            step,
+        };
+        fill_layers(ii, &mut buffer[..layers * plane], grid, sizes, reused);
+        maxima(
+            ii,
+            config,
+            &buffer[..layers * plane],
+            grid,
+            sizes,
+            rect,
+            out,
+        );
+    }
+    Ok(())
+}
+
+/// A sample grid of one octave: its first sample (k0x, k0y) and size in samples, the
+/// sample spacing in pixels.
+#[derive(Debug, Clone, Copy)]
+struct Grid {
+    k0x: usize,
+    k0y: usize,
+    nx: usize,
+    ny: usize,
+    step: usize,
+}
+
+/// The box-filter Hessian responses of the octave's layers (filter sides `sizes`) on the
+/// grid into `buffer` (one `nx × ny` plane per layer), from layer `reused` on (the
+/// layers before are the previous octave's, subsampled); zero where a filter does not
+/// fit in the image.
+fn fill_layers(
+    ii: &IntegralImage<'_>,
+    buffer: &mut [f32],
+    grid: Grid,
+    sizes: &[usize],
+    reused: usize,
+) {
+    let Grid {
+        k0x,
+        k0y,
+        nx,
+        ny,
+        step,
+    } = grid;
+    let (w, h) = (ii.width() as isize, ii.height() as isize);
+    let plane = nx * ny;
+    let table = ii.table();
+    let table_stride = ii.width() + 1;
+    for (i, &size) in sizes.iter().enumerate().skip(reused) {
+        let half = (size as isize - 1) / 2;
+        let kernel = Kernel::new(size, table_stride);
+        let layer = &mut buffer[i * plane..(i + 1) * plane];
+        for ky in 0..ny {
+            let y = ((k0y + ky) * step) as isize;
+            let row = &mut layer[ky * nx..(ky + 1) * nx];
+            if y < half || y + half >= h {
+                row.fill(0.0);
+                continue;
             }
-        }
-        let at = |i: usize, kx: usize, ky: usize| buffer[i * plane + ky * nx + kx];
-        for i in 1..layers - 1 {
-            for ky in 1..ny - 1 {
-                for kx in 1..nx - 1 {
-                    let v = at(i, kx, ky);
-                    if !(v > config.threshold) {
-                        continue;
-                    }
-                    let mut is_max = true;
-                    'n: for di in 0..3 {
-                        for dy in 0..3 {
-                            for dx in 0..3 {
-                                if (di, dy, dx) != (1, 1, 1)
-                                    && !(at(i + di - 1, kx + dx - 1, ky + dy - 1) < v)
-                                {
-                                    is_max = false;
-                                    break 'n;
-                                }
-                            }
-                        }
-                    }
-                    if !is_max {
-                        continue;
-                    }
-                    // Quadratic interpolation in (x, y, interval).
-                    let d = |di: isize, dx: isize, dy: isize| {
-                        at(
-                            (i as isize + di) as usize,
-                            (kx as isize + dx) as usize,
-                            (ky as isize + dy) as usize,
-                        )
-                    };
-                    let g = Vector3::new(
-                        (d(0, 1, 0) - d(0, -1, 0)) / 2.0,
-                        (d(0, 0, 1) - d(0, 0, -1)) / 2.0,
-                        (d(1, 0, 0) - d(-1, 0, 0)) / 2.0,
-                    );
-                    let hxx = d(0, 1, 0) - 2.0 * v + d(0, -1, 0);
-                    let hyy = d(0, 0, 1) - 2.0 * v + d(0, 0, -1);
-                    let hss = d(1, 0, 0) - 2.0 * v + d(-1, 0, 0);
-                    let hxy = (d(0, 1, 1) - d(0, -1, 1) - d(0, 1, -1) + d(0, -1, -1)) / 4.0;
-                    let hxs = (d(1, 1, 0) - d(1, -1, 0) - d(-1, 1, 0) + d(-1, -1, 0)) / 4.0;
-                    let hys = (d(1, 0, 1) - d(1, 0, -1) - d(-1, 0, 1) + d(-1, 0, -1)) / 4.0;
-                    let hm = Matrix3::new(hxx, hxy, hxs, hxy, hyy, hys, hxs, hys, hss);
-                    let Some(inv) = hm.try_inverse() else {
-                        continue;
-                    };
-                    let o = -(inv * g);
-                    if !(o.iter().all(|c| c.abs() <= 1.0)) {
-                        continue;
-                    }
-                    let x = ((k0x + kx) as f32 + o.x) * step as f32;
-                    let y = ((k0y + ky) as f32 + o.y) * step as f32;
-                    let (xs, ys) = (x as usize, y as usize);
-                    let inside =
-                        x >= rect.x0 as f32 && y >= rect.y0 as f32 && xs < rect.x1 && ys < rect.y1;
-                    if !inside {
-                        continue;
-                    }
-                    let size = sizes[i] as f32 + o.z * (sizes[i + 1] - sizes[i]) as f32;
-                    let scale = 1.2 * size / 9.0;
-                    let (dxx, dyy, _) = responses(
-                        ii,
-                        ((k0x + kx) * step) as isize,
-                        ((k0y + ky) * step) as isize,
-                        sizes[i],
-                    );
-                    let mut k = Keypoint {
-                        x,
-                        y,
-                        scale,
-                        angle: 0.0,
-                        response: v,
-                        dark_blob: dxx + dyy > 0.0,
-                    };
-                    if !config.upright {
-                        k.angle = orientation(ii, k.x, k.y, k.scale);
-                    }
-                    push_strongest(out, k, |k| k.response);
-                }
+            // Samples whose filter fits: half ≤ x ≤ w − half − 1.
+            let first = (half as usize).div_ceil(step).saturating_sub(k0x).min(nx);
+            let last = ((w - half - 1) as usize / step + 1)
+                .saturating_sub(k0x)
+                .min(nx);
+            row[..first].fill(0.0);
+            if last > first {
+                row[last..].fill(0.0);
+                let x0 = (k0x + first) * step;
+                kernel.row(
+                    table,
+                    y as usize * table_stride + x0,
+                    step,
+                    &mut row[first..last],
+                );
+            } else {
+                row.fill(0.0);
             }
         }
     }
-    Ok(())
+}
+
+/// The local maxima of the layers above `config.threshold` (3 × 3 × 3 neighbourhoods),
+/// refined by quadratic interpolation in (x, y, scale), those inside `rect` pushed into
+/// `out` (the strongest kept).
+fn maxima<const N: usize>(
+    ii: &IntegralImage<'_>,
+    config: &SurfConfig,
+    buffer: &[f32],
+    grid: Grid,
+    sizes: &[usize],
+    rect: Rect,
+    out: &mut Vec<Keypoint, N>,
+) {
+    let Grid {
+        k0x,
+        k0y,
+        nx,
+        ny,
+        step,
+    } = grid;
+    let layers = sizes.len();
+    let plane = nx * ny;
+    let at = |i: usize, kx: usize, ky: usize| buffer[i * plane + ky * nx + kx];
+    for i in 1..layers - 1 {
+        for ky in 1..ny - 1 {
+            for kx in 1..nx - 1 {
+                let v = at(i, kx, ky);
+                if !(v > config.threshold) {
+                    continue;
+                }
+                let mut is_max = true;
+                'n: for di in 0..3 {
+                    for dy in 0..3 {
+                        for dx in 0..3 {
+                            if (di, dy, dx) != (1, 1, 1)
+                                && !(at(i + di - 1, kx + dx - 1, ky + dy - 1) < v)
+                            {
+                                is_max = false;
+                                break 'n;
+                            }
+                        }
+                    }
+                }
+                if !is_max {
+                    continue;
+                }
+                // Quadratic interpolation in (x, y, interval).
+                let d = |di: isize, dx: isize, dy: isize| {
+                    at(
+                        (i as isize + di) as usize,
+                        (kx as isize + dx) as usize,
+                        (ky as isize + dy) as usize,
+                    )
+                };
+                let g = Vector3::new(
+                    (d(0, 1, 0) - d(0, -1, 0)) / 2.0,
+                    (d(0, 0, 1) - d(0, 0, -1)) / 2.0,
+                    (d(1, 0, 0) - d(-1, 0, 0)) / 2.0,
+                );
+                let hxx = d(0, 1, 0) - 2.0 * v + d(0, -1, 0);
+                let hyy = d(0, 0, 1) - 2.0 * v + d(0, 0, -1);
+                let hss = d(1, 0, 0) - 2.0 * v + d(-1, 0, 0);
+                let hxy = (d(0, 1, 1) - d(0, -1, 1) - d(0, 1, -1) + d(0, -1, -1)) / 4.0;
+                let hxs = (d(1, 1, 0) - d(1, -1, 0) - d(-1, 1, 0) + d(-1, -1, 0)) / 4.0;
+                let hys = (d(1, 0, 1) - d(1, 0, -1) - d(-1, 0, 1) + d(-1, 0, -1)) / 4.0;
+                let hm = Matrix3::new(hxx, hxy, hxs, hxy, hyy, hys, hxs, hys, hss);
+                let Some(inv) = hm.try_inverse() else {
+                    continue;
+                };
+                let o = -(inv * g);
+                if !(o.iter().all(|c| c.abs() <= 1.0)) {
+                    continue;
+                }
+                let x = ((k0x + kx) as f32 + o.x) * step as f32;
+                let y = ((k0y + ky) as f32 + o.y) * step as f32;
+                let (xs, ys) = (x as usize, y as usize);
+                let inside =
+                    x >= rect.x0 as f32 && y >= rect.y0 as f32 && xs < rect.x1 && ys < rect.y1;
+                if !inside {
+                    continue;
+                }
+                let size = sizes[i] as f32 + o.z * (sizes[i + 1] - sizes[i]) as f32;
+                let scale = 1.2 * size / 9.0;
+                let (dxx, dyy, _) = responses(
+                    ii,
+                    ((k0x + kx) * step) as isize,
+                    ((k0y + ky) * step) as isize,
+                    sizes[i],
+                );
+                let mut k = Keypoint {
+                    x,
+                    y,
+                    scale,
+                    angle: 0.0,
+                    response: v,
+                    dark_blob: dxx + dyy > 0.0,
+                };
+                if !config.upright {
+                    k.angle = orientation(ii, k.x, k.y, k.scale);
+                }
+                push_strongest(out, k, |k| k.response);
+            }
+        }
+    }
 }

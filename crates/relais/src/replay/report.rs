@@ -437,6 +437,14 @@ pub(crate) fn sigma_cells(u: Option<&relais_localizer::Uncertainty>) -> String {
 /// A message naming the file that could not be written.
 pub fn write_outputs(r: &Replay, out: &Path) -> Result<(), String> {
     std::fs::create_dir_all(out).map_err(|e| format!("{}: {e}", out.display()))?;
+    write_tables(r, out)?;
+    write_plots(r, out)?;
+    let shown = write_frames(r, out)?;
+    write_report_md(r, out, &shown)
+}
+
+/// trajectory.csv, the TUM files, events.csv and timings.csv.
+fn write_tables(r: &Replay, out: &Path) -> Result<(), String> {
     let s = &r.files.scenario;
     let (mut traj, mut truth, mut est, mut ekf) = (
         String::from("t,x,y,z,qw,qx,qy,qz,source,state,registration_px,position_m,orientation_deg,assistance_px,ekf_px,sigma_x_m,sigma_y_m,sigma_z_m,sigma_rot_deg,nees\n"),
@@ -486,8 +494,12 @@ pub fn write_outputs(r: &Replay, out: &Path) -> Result<(), String> {
     write(out, "ekf.tum", &ekf)?;
     write(out, "events.csv", &events)?;
     write(out, "timings.csv", &timings)?;
+    Ok(())
+}
 
-    // Plots.
+/// The error plots and the top view.
+fn write_plots(r: &Replay, out: &Path) -> Result<(), String> {
+    let s = &r.files.scenario;
     let states: Vec<(f64, State)> = r
         .records
         .iter()
@@ -601,7 +613,12 @@ pub fn write_outputs(r: &Replay, out: &Path) -> Result<(), String> {
             ],
         ),
     )?;
+    Ok(())
+}
 
+/// Frames with the wireframe drawn with the output pose; returns the frames drawn.
+fn write_frames(r: &Replay, out: &Path) -> Result<Vec<usize>, String> {
+    let s = &r.files.scenario;
     // Frames with the wireframe: red vision, magenta assistance (as in the thesis).
     let mut world = World::new(s.clone()).map_err(|e| e.to_string())?;
     let mut shown = Vec::new();
@@ -640,7 +657,12 @@ pub fn write_outputs(r: &Replay, out: &Path) -> Result<(), String> {
             shown.push(k);
         }
     }
+    Ok(shown)
+}
 
+/// report.md: the quality bars, the sensor streams, the transitions, plots and frames.
+fn write_report_md(r: &Replay, out: &Path, shown: &[usize]) -> Result<(), String> {
+    let s = &r.files.scenario;
     let sm = &r.summary;
     let mut md = String::from("# relais replay\n\n");
     let _ = writeln!(
@@ -671,7 +693,7 @@ pub fn write_outputs(r: &Replay, out: &Path) -> Result<(), String> {
         );
     }
     md += "\n## Plots\n\nStates shaded: grey initialisation, blue vision, pink assistance, yellow re-initialisation.\n\n![top view](top_view.svg)\n\n![registration](registration.svg)\n\n![position](position.svg)\n\n![orientation](orientation.svg)\n\n## Frames\n\nWireframe drawn with the output pose: red when it comes from vision, magenta from the assistance.\n\n";
-    for k in &shown {
+    for k in shown {
         let _ = writeln!(
             md,
             "Frame {k} (t = {:.1} s, {}):\n\n![frame {k}](frame_{k:04}.png)\n",
