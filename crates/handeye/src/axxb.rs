@@ -205,7 +205,29 @@ pub fn hand_eye(
             return finite(with_residuals(gripper2base, target2cam, x, &keep));
         }
     };
-    // Translation: (R_A − I) t_X = R_X t_B − t_A, normal equations over the pairs.
+    solve_translation(gripper2base, target2cam, r, &keep)
+}
+
+/// X with the rotation `r` and the translation solved for it by linear least squares
+/// over every pair, with residuals.
+pub(crate) fn with_translation(
+    gripper2base: &[Rigid],
+    target2cam: &[Rigid],
+    r: Rotation3<f64>,
+) -> Result<HandEye, CalibError> {
+    solve_translation(gripper2base, target2cam, r, &|_| true)
+}
+
+/// X with the rotation `r` and the translation of (R_A − I) t_X = R_X t_B − t_A by
+/// linear least squares (normal equations) over the motion pairs whose gripper motion
+/// `keep` accepts, with the residuals over those pairs; [`CalibError::Degenerate`] when
+/// the normal matrix is singular (the motions' rotation axes all parallel).
+fn solve_translation(
+    gripper2base: &[Rigid],
+    target2cam: &[Rigid],
+    r: Rotation3<f64>,
+    keep: &dyn Fn(&Rigid) -> bool,
+) -> Result<HandEye, CalibError> {
     let mut n = Matrix3::zeros();
     let mut rhs = Vector3::zeros();
     for (a, b) in pairs(gripper2base, target2cam).filter(|(a, _)| keep(a)) {
@@ -222,34 +244,7 @@ pub fn hand_eye(
         gripper2base,
         target2cam,
         Rigid { r, t },
-        &keep,
-    ))
-}
-
-/// X with the rotation `r` and the translation solved for it by linear least squares
-/// over every pair, with residuals.
-pub(crate) fn with_translation(
-    gripper2base: &[Rigid],
-    target2cam: &[Rigid],
-    r: Rotation3<f64>,
-) -> Result<HandEye, CalibError> {
-    let mut n = Matrix3::zeros();
-    let mut rhs = Vector3::zeros();
-    for (a, b) in pairs(gripper2base, target2cam) {
-        let c = a.r.matrix() - Matrix3::identity();
-        n += c.transpose() * c;
-        rhs += c.transpose() * (r * b.t - a.t);
-    }
-    let t = n
-        .try_inverse()
-        .filter(|_| n.determinant().abs() > 1e-12 * cube(n.norm()).max(1e-300))
-        .ok_or(CalibError::Degenerate)?
-        * rhs;
-    finite(with_residuals(
-        gripper2base,
-        target2cam,
-        Rigid { r, t },
-        &|_| true,
+        &|a: &Rigid| keep(a),
     ))
 }
 

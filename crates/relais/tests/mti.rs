@@ -65,67 +65,27 @@ fn unreadable_file_is_an_error() {
     assert!(stderr.contains("/nonexistent/capture"));
 }
 
-/// A simulated MTi on a pseudo-terminal: acknowledges the configuration exchange, then
-/// sends `samples` measurement frames and goes silent.
+/// A simulated MTi on a pseudo-terminal: streams `samples` measurement frames, answers
+/// the configuration exchange and goes silent (for 10 s, then hangs up).
 #[cfg(unix)]
 fn simulated_device(samples: u16) -> (String, std::thread::JoinHandle<()>) {
+    use relais_test_support::fake_mti::FakeMti;
     use serialport::{SerialPort, TTYPort};
-    use std::io::{Read, Write};
     let (mut master, slave) = TTYPort::pair().unwrap();
     master
         .set_timeout(std::time::Duration::from_millis(20))
         .unwrap();
     let name = slave.name().unwrap();
+    let fake = FakeMti {
+        preamble: samples,
+        on_measurement: None,
+        lifetime: std::time::Duration::from_secs(10),
+    };
     let handle = std::thread::spawn(move || {
         let _slave = slave;
-        let mut decoder = relais_mti::Decoder::new();
-        let mut buf = [0u8; 256];
-        let deadline = std::time::Instant::now() + std::time::Duration::from_secs(10);
-        let mut sent = 0;
-        while std::time::Instant::now() < deadline {
-            if sent < samples {
-                let mut payload = [0u8; 16];
-                let mut w = MtData2Writer::new(&mut payload);
-                let id = DataId::new(
-                    Quantity::PacketCounter,
-                    CoordinateFrame::Enu,
-                    Precision::Float32,
-                );
-                w.unsigned(id, sent.into()).unwrap();
-                let n = w.len();
-                push_to(&mut master, &Message::MtData2(&payload[..n]));
-                sent += 1;
-            }
-            let n = match master.read(&mut buf) {
-                Ok(n) => n,
-                Err(e) if e.kind() == std::io::ErrorKind::TimedOut => 0,
-                Err(_) => return,
-            };
-            let mut requests = Vec::new();
-            decoder.feed(&buf[..n], |f| requests.push((f.mid, f.data.to_vec())));
-            for (m, data) in requests {
-                let reply = match m {
-                    0x30 => Message::GoToConfigAck,
-                    0x10 => Message::GoToMeasurementAck,
-                    0xC0 => Message::Other {
-                        mid: 0xC1,
-                        data: &data,
-                    },
-                    _ => Message::Error(ErrorCode(0x04)),
-                };
-                push_to(&mut master, &reply);
-            }
-            master.flush().unwrap();
-        }
+        fake.serve(&mut master);
     });
     (name, handle)
-}
-
-#[cfg(unix)]
-fn push_to(port: &mut impl std::io::Write, msg: &Message<'_>) {
-    let mut v = Vec::new();
-    push(&mut v, msg);
-    port.write_all(&v).unwrap();
 }
 
 #[cfg(unix)]

@@ -4,6 +4,8 @@
 //! a wing façade turns back from its right end at 60°. Windows are recessed 0.3 m,
 //! balconies stand 1 m out.
 
+pub mod fake_mti;
+
 use nalgebra::{Rotation3, Unit, Vector2, Vector3};
 use rand_core::RngCore;
 use relais_camera_model::Camera;
