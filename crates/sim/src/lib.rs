@@ -31,9 +31,9 @@ pub use events::{effects_at, Event, EventKind};
 pub use render::{Effects, Occluder, Renderer};
 pub use rng::{GaussMarkov, Rng};
 pub use scenario::{
-    generate, lambert_to_world, truth_csv, Calibration, CameraSpec, Estimable, InitScript, Model,
-    ReferencePoint, Scenario, ScenarioBytes, ScenarioFiles, SimError, World, DETECTED_MARGIN_M,
-    DETECTED_PER_FACADE, DETECTED_SPACING_PX, MAX_SIDE_PX,
+    generate, lambert_to_world, pose_csv_cells, truth_csv, Calibration, CameraSpec, Estimable,
+    InitScript, Model, ReferencePoint, Scenario, ScenarioBytes, ScenarioFiles, SimError, World,
+    DETECTED_MARGIN_M, DETECTED_PER_FACADE, DETECTED_SPACING_PX, MAX_SIDE_PX,
 };
 pub use scene::{
     Building, Facade, FacadeSpec, Material, ModelPoint, Scene, TextureSpec, MAX_FACADES,

@@ -712,22 +712,22 @@ fn json<T: Serialize>(v: &T) -> Vec<u8> {
 pub fn truth_csv(world: &World) -> String {
     let mut s = String::from("frame,t,x,y,z,qw,qx,qy,qz\n");
     for k in 0..world.scenario.frame_count() {
-        let p = world.pose(k);
-        let c = p.camera_centre();
-        let q = UnitQuaternion::from_rotation_matrix(&p.r_cw);
-        s += &format!(
-            "{k},{:.3},{:.6},{:.6},{:.6},{:.9},{:.9},{:.9},{:.9}\n",
-            world.scenario.frame_time(k),
-            c.x,
-            c.y,
-            c.z,
-            q.w,
-            q.i,
-            q.j,
-            q.k
-        );
+        let cells = pose_csv_cells(&world.pose(k), [6, 9]);
+        s += &format!("{k},{:.3},{cells}\n", world.scenario.frame_time(k));
     }
     s
+}
+
+/// A pose as seven CSV cells: the camera centre in W, x, y, z (m, `decimals[0]` digits
+/// after the point), then R_CW as the unit quaternion w, x, y, z (`decimals[1]` digits).
+pub fn pose_csv_cells(p: &Pose, decimals: [usize; 2]) -> String {
+    let c = p.camera_centre();
+    let q = UnitQuaternion::from_rotation_matrix(&p.r_cw);
+    let [dc, dq] = decimals;
+    format!(
+        "{:.dc$},{:.dc$},{:.dc$},{:.dq$},{:.dq$},{:.dq$},{:.dq$}",
+        c.x, c.y, c.z, q.w, q.i, q.j, q.k
+    )
 }
 
 /// Writes the scenario directory. The same scenario gives byte-identical files.

@@ -28,12 +28,7 @@ pub(crate) fn tum(t: f64, p: &Pose) -> String {
 
 /// trajectory.csv's pose cells: the camera centre x, y, z and R_CW as qw, qx, qy, qz.
 pub(crate) fn pose_cells(p: &Pose) -> String {
-    let c = p.camera_centre();
-    let q = UnitQuaternion::from_rotation_matrix(&p.r_cw);
-    format!(
-        "{:.4},{:.4},{:.4},{:.6},{:.6},{:.6},{:.6}",
-        c.x, c.y, c.z, q.w, q.i, q.j, q.k
-    )
+    relais_sim::pose_csv_cells(p, [4, 6])
 }
 
 /// A number for a CSV cell, empty when it is not finite.
