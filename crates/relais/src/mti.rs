@@ -167,7 +167,13 @@ pub struct DecodeArgs {
 fn utc(t: &UtcTime) -> String {
     format!(
         "{:04}-{:02}-{:02}T{:02}:{:02}:{:02}.{:09}Z",
-        t.year, t.month, t.day, t.hour, t.minute, t.second, t.nanos
+        t.calendar.year,
+        t.calendar.month,
+        t.calendar.day,
+        t.calendar.hour,
+        t.calendar.minute,
+        t.calendar.second,
+        t.nanos
     )
 }
 

@@ -5,7 +5,9 @@
 
 use nalgebra::{Rotation3, UnitQuaternion, Vector3};
 use relais_geodesy::{Ellipsoid, Enu, Geodetic, LocalFrame};
-use relais_mti::{CoordinateFrame, DataId, Message, MtData2Writer, Precision, Quantity, UtcTime};
+use relais_mti::{
+    CalendarTime, CoordinateFrame, DataId, Message, MtData2Writer, Precision, Quantity, UtcTime,
+};
 use serde::{Deserialize, Serialize};
 
 use crate::events::{Event, EventKind};
@@ -596,12 +598,14 @@ fn utc_at(gps: &GpsConfig, t: f64) -> UtcTime {
     let secs = whole as u32;
     UtcTime {
         nanos: ((total - whole) * 1e9).round().min(999_999_999.0) as u32,
-        year: gps.date[0] as u16,
-        month: gps.date[1] as u8,
-        day: gps.date[2] as u8,
-        hour: (secs / 3600 % 24) as u8,
-        minute: (secs / 60 % 60) as u8,
-        second: (secs % 60) as u8,
+        calendar: CalendarTime {
+            year: gps.date[0] as u16,
+            month: gps.date[1] as u8,
+            day: gps.date[2] as u8,
+            hour: (secs / 3600 % 24) as u8,
+            minute: (secs / 60 % 60) as u8,
+            second: (secs % 60) as u8,
+        },
         flags: 0b111,
     }
 }
@@ -703,7 +707,8 @@ pub fn gps_stream(
         let knots = ve.hypot(vn) / (1852.0 / 3600.0);
         let course = ve.atan2(vn).to_degrees().rem_euclid(360.0);
         let utc = utc_at(gps, t);
-        let hms = format!("{:02}{:02}{:02}.00", utc.hour, utc.minute, utc.second);
+        let c = &utc.calendar;
+        let hms = format!("{:02}{:02}{:02}.00", c.hour, c.minute, c.second);
         let sigma_h = sigma * if trace.is_some() { 1.0 } else { scale } * gps.gst_factor;
         let date = format!("{:02}{:02}{:02}", d, mo, y % 100);
         if outage {

@@ -55,8 +55,8 @@ pub use message::{
     OutputEntry, MAX_OUTPUTS, RATE_MAX,
 };
 pub use mtdata2::{
-    packets, GnssPvt, GnssSatInfo, MtData2Error, MtData2Writer, Packet, Packets, Reals, UtcTime,
-    Value, MAX_REALS,
+    packets, CalendarTime, GnssPvt, GnssSatInfo, MtData2Error, MtData2Writer, Packet, Packets,
+    Reals, UtcTime, Value, MAX_REALS,
 };
 pub use reader::FrameReader;
 pub use sample::{ImuSample, Orientation, SampleError};

@@ -93,11 +93,10 @@ impl Reals {
     }
 }
 
-/// UTC time of a sample (XDI 0x1010).
+/// A UTC calendar date and time of day to the second, laid out as in the MTi's UtcTime
+/// and GnssPvt records: the year big-endian, then month, day, hour, minute, second.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
-pub struct UtcTime {
-    /// Nanoseconds within the second.
-    pub nanos: u32,
+pub struct CalendarTime {
     /// Year.
     pub year: u16,
     /// Month 1–12.
@@ -110,6 +109,55 @@ pub struct UtcTime {
     pub minute: u8,
     /// Second 0–60.
     pub second: u8,
+}
+
+impl CalendarTime {
+    /// Decodes the 7 wire bytes.
+    pub fn from_bytes(b: &[u8; 7]) -> CalendarTime {
+        CalendarTime {
+            year: u16::from_be_bytes([b[0], b[1]]),
+            month: b[2],
+            day: b[3],
+            hour: b[4],
+            minute: b[5],
+            second: b[6],
+        }
+    }
+
+    /// The 7 wire bytes.
+    pub fn to_bytes(&self) -> [u8; 7] {
+        let [y0, y1] = self.year.to_be_bytes();
+        [
+            y0,
+            y1,
+            self.month,
+            self.day,
+            self.hour,
+            self.minute,
+            self.second,
+        ]
+    }
+
+    /// Whole seconds since the start of the UTC day.
+    pub fn seconds_of_day(&self) -> f64 {
+        f64::from(self.hour) * 3600.0 + f64::from(self.minute) * 60.0 + f64::from(self.second)
+    }
+}
+
+/// The 7 calendar bytes at `at` of a record.
+fn calendar_at<const N: usize>(b: &[u8; N], at: usize) -> CalendarTime {
+    let mut c = [0u8; 7];
+    c.copy_from_slice(&b[at..at + 7]);
+    CalendarTime::from_bytes(&c)
+}
+
+/// UTC time of a sample (XDI 0x1010).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub struct UtcTime {
+    /// Nanoseconds within the second.
+    pub nanos: u32,
+    /// Date and time of day.
+    pub calendar: CalendarTime,
     /// Validity flags (bits 0..2).
     pub flags: u8,
 }
@@ -119,12 +167,7 @@ impl UtcTime {
     pub fn from_bytes(b: &[u8; 12]) -> UtcTime {
         UtcTime {
             nanos: b.be_u32(0),
-            year: b.be_u16(4),
-            month: b[6],
-            day: b[7],
-            hour: b[8],
-            minute: b[9],
-            second: b[10],
+            calendar: calendar_at(b, 4),
             flags: b[11],
         }
     }
@@ -133,24 +176,14 @@ impl UtcTime {
     pub fn to_bytes(&self) -> [u8; 12] {
         let mut b = [0u8; 12];
         b[..4].copy_from_slice(&self.nanos.to_be_bytes());
-        b[4..6].copy_from_slice(&self.year.to_be_bytes());
-        b[6..].copy_from_slice(&[
-            self.month,
-            self.day,
-            self.hour,
-            self.minute,
-            self.second,
-            self.flags,
-        ]);
+        b[4..11].copy_from_slice(&self.calendar.to_bytes());
+        b[11] = self.flags;
         b
     }
 
     /// Seconds since the start of the UTC day.
     pub fn seconds_of_day(&self) -> f64 {
-        f64::from(self.hour) * 3600.0
-            + f64::from(self.minute) * 60.0
-            + f64::from(self.second)
-            + f64::from(self.nanos) * 1e-9
+        self.calendar.seconds_of_day() + f64::from(self.nanos) * 1e-9
     }
 }
 
@@ -160,12 +193,8 @@ impl UtcTime {
 #[allow(missing_docs)]
 pub struct GnssPvt {
     pub itow_ms: u32,
-    pub year: u16,
-    pub month: u8,
-    pub day: u8,
-    pub hour: u8,
-    pub minute: u8,
-    pub second: u8,
+    /// Date and time of day (UTC).
+    pub calendar: CalendarTime,
     pub valid: u8,
     pub time_accuracy_ns: u32,
     pub nano: i32,
@@ -201,12 +230,7 @@ impl GnssPvt {
     pub fn from_bytes(b: &[u8; 94]) -> GnssPvt {
         GnssPvt {
             itow_ms: b.be_u32(0),
-            year: b.be_u16(4),
-            month: b[6],
-            day: b[7],
-            hour: b[8],
-            minute: b[9],
-            second: b[10],
+            calendar: calendar_at(b, 4),
             valid: b[11],
             time_accuracy_ns: b.be_u32(12),
             nano: b.be_i32(16),

@@ -68,7 +68,12 @@ fn go_header(id: DataId) -> String {
 fn rfc3339(t: &UtcTime) -> String {
     let mut s = format!(
         "{:04}-{:02}-{:02}T{:02}:{:02}:{:02}",
-        t.year, t.month, t.day, t.hour, t.minute, t.second
+        t.calendar.year,
+        t.calendar.month,
+        t.calendar.day,
+        t.calendar.hour,
+        t.calendar.minute,
+        t.calendar.second
     );
     if t.nanos != 0 {
         let frac = format!("{:09}", t.nanos);
@@ -109,12 +114,12 @@ fn our_lines(p: &Packet<'_>) -> Vec<Line> {
         Value::GnssPvt(g) => {
             let fields: [(&str, i64); 35] = [
                 ("ITOW", g.itow_ms.into()),
-                ("Year", g.year.into()),
-                ("Month", g.month.into()),
-                ("Day", g.day.into()),
-                ("Hour", g.hour.into()),
-                ("Min", g.minute.into()),
-                ("Sec", g.second.into()),
+                ("Year", g.calendar.year.into()),
+                ("Month", g.calendar.month.into()),
+                ("Day", g.calendar.day.into()),
+                ("Hour", g.calendar.hour.into()),
+                ("Min", g.calendar.minute.into()),
+                ("Sec", g.calendar.second.into()),
                 ("Valid", g.valid.into()),
                 ("TAcc", g.time_accuracy_ns.into()),
                 ("Nano", g.nano.into()),
