@@ -477,15 +477,17 @@ impl Localizer {
         self.feed_gps(t);
         timings.sensors_ms = ms(start);
 
+        // The frame the vision calls of this step work on, until `end_frame`.
+        self.vision.begin_frame(image);
         let step = self.vision_step(t, r_ig, image, alignment, &mut timings);
         let (vision, relocation) = (step.result, step.relocation);
         let mut output = self.supervise(t, vision, relocation, &mut timings);
         let mut uncertainty = self.fallback_pose(t, r_ig, &mut output);
-        if let Some(u) = self.after_output(t, r_ig, image, &output, &mut timings) {
+        if let Some(u) = self.after_output(t, r_ig, &output, &mut timings) {
             uncertainty = Some(u);
         }
         self.edge_covariance = None;
-        self.vision.set_previous(image);
+        self.vision.end_frame();
 
         let s = Instant::now();
         let ekf_pose = self.baseline(t, r_ig, vision);
@@ -531,13 +533,13 @@ impl Localizer {
                 let initial = match alignment {
                     Some(p) => {
                         let s = Instant::now();
-                        let r = self.vision.init(image, p);
+                        let r = self.vision.init(p);
                         timings.init_ms = ms(s);
                         Some(r)
                     }
                     None if self.turning_fast(t) => None,
                     None => {
-                        let r = self.guided_reinit(t, r_ig, image, timings);
+                        let r = self.guided_reinit(t, r_ig, timings);
                         reinit_attempted |= r.is_some();
                         r
                     }
@@ -550,7 +552,7 @@ impl Localizer {
             State::VisionDominant => {
                 let s = Instant::now();
                 let predicted = self.predicted(r_ig);
-                let mut r = self.vision.track(image, predicted.as_ref());
+                let mut r = self.vision.track(predicted.as_ref());
                 r = self.edge_pose(image, predicted.as_ref(), r);
                 timings.track_ms = ms(s);
                 // A locator over the tracker's own points can add points; one over other points
@@ -572,7 +574,7 @@ impl Localizer {
             }
             State::Reinitialisation if self.turning_fast(t) => None,
             State::Reinitialisation => {
-                let guided = self.guided_reinit(t, r_ig, image, timings);
+                let guided = self.guided_reinit(t, r_ig, timings);
                 reinit_attempted |= guided.is_some();
                 match guided {
                     Some(r) if r.pose.is_some() => Some(r),
@@ -654,7 +656,6 @@ impl Localizer {
         &mut self,
         t: f64,
         r_ig: Option<Rotation3<f64>>,
-        image: &[u8],
         output: &Output,
         timings: &mut Timings,
     ) -> Option<Uncertainty> {
@@ -684,7 +685,7 @@ impl Localizer {
                 }
                 let s = Instant::now();
                 let sharp = !self.turning_fast(t);
-                self.vision.accept(image, &p, sharp);
+                self.vision.accept(&p, sharp);
                 timings.accept_ms = ms(s);
             }
         } else if output.state != State::VisionDominant {
@@ -872,15 +873,14 @@ impl Localizer {
         &mut self,
         t: f64,
         r_ig: Option<Rotation3<f64>>,
-        image: &[u8],
         timings: &mut Timings,
     ) -> Option<VisionResult> {
         let thesis = self.fsm.assistance_pose(t)?;
         let coast = self.coast_pose(t, r_ig).map(|(p, _, _)| p);
         let s = Instant::now();
-        let mut r = self.vision.reinit(image, coast.as_ref().unwrap_or(&thesis));
+        let mut r = self.vision.reinit(coast.as_ref().unwrap_or(&thesis));
         if r.pose.is_none() && coast.is_some() && self.assistance_within_zones(t, &thesis) {
-            r = self.vision.reinit(image, &thesis);
+            r = self.vision.reinit(&thesis);
         }
         timings.reinit_ms = ms(s);
         Some(r)

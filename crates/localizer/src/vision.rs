@@ -11,15 +11,18 @@ use relais_features::surf::{describe, Descriptor, Keypoint, SurfConfig};
 use relais_features::{
     corners_in_zone, refine_corner, HarrisConfig, ImageView, IntegralImage, RefineConfig, Zone,
 };
-use relais_klt::{track, KltConfig, PyramidBuffer, Status, Track};
+use relais_klt::{track, KltConfig, Status, Track};
 use relais_pose_oi::{pose_covariance, solve_robust, Pose, PoseCovariance, RobustConfig};
 use relais_ransac::SplitMix64;
 use relais_supply_fsm::VisionResult;
 
 use crate::config::{ModelPoint, Settings};
 
+mod frames;
 mod reinit;
 mod support;
+
+use frames::Frames;
 pub use support::{ModelSupport, SUPPORT_PX};
 
 /// A model point followed in the image.
@@ -52,7 +55,12 @@ const ZONE_KEYPOINTS: usize = 24;
 /// Largest residual a tracked point adds to the reprojection error, px.
 const RESIDUAL_CAP_PX: f64 = 1000.0;
 
-/// The vision subsystem with its buffers (allocated once).
+/// The vision subsystem. Allocated once, in [`Vision::new`]: the two frames and their
+/// pyramids, the integral images, the Harris and SURF scratch. Allocated per call: the
+/// lists of points (tracked points, KLT hints and results, candidate matches, RANSAC's
+/// inputs, a few hundred elements a frame) and, at re-initialisation, the zones'
+/// keypoints and descriptors; the reference view's image is allocated once and copied
+/// into afterwards.
 #[derive(Debug)]
 pub struct Vision {
     camera: Camera,
@@ -63,16 +71,8 @@ pub struct Vision {
     tracked: Vec<Tracked>,
     /// Inlier flags of `tracked` from the last pose.
     inliers: Vec<bool>,
-    prev: Vec<u8>,
-    has_prev: bool,
-    /// The image the last `track` call was given, while `current_pyramid` is its pyramid.
-    current: Vec<u8>,
-    /// Whether `pyr_b` holds the pyramid of `current` (until the next `set_previous`).
-    current_pyramid: bool,
-    /// Whether `pyr_a` holds the pyramid of `prev`.
-    prev_pyramid: bool,
-    pyr_a: PyramidBuffer<Vec<f32>>,
-    pyr_b: PyramidBuffer<Vec<f32>>,
+    /// The previous and the current frame with their pyramids.
+    frames: Frames,
     ii: Vec<u32>,
     ii_ref: Vec<u32>,
     harris: Vec<f32>,
@@ -89,8 +89,6 @@ impl Vision {
     /// The subsystem for `camera` and `model`.
     pub fn new(camera: Camera, model: Vec<ModelPoint>, settings: Settings) -> Vision {
         let (w, h) = (camera.width() as usize, camera.height() as usize);
-        let levels = relais_klt::DEFAULT_LEVELS;
-        let pyr = PyramidBuffer::<Vec<f32>>::buffer_len(w, h, levels).unwrap_or(0);
         let surf = SurfConfig::default().buffer_len(w, h);
         Vision {
             camera,
@@ -100,13 +98,7 @@ impl Vision {
             tracked: Vec::with_capacity(model.len()),
             inliers: Vec::with_capacity(model.len()),
             model,
-            prev: vec![0; w * h],
-            has_prev: false,
-            current: vec![0; w * h],
-            current_pyramid: false,
-            prev_pyramid: false,
-            pyr_a: PyramidBuffer::new(vec![0.0; pyr]),
-            pyr_b: PyramidBuffer::new(vec![0.0; pyr]),
+            frames: Frames::new(w, h),
             ii: vec![0; IntegralImage::buffer_len(w, h)],
             ii_ref: vec![0; IntegralImage::buffer_len(w, h)],
             harris: vec![0.0; HarrisConfig::scratch_len(w, h) + 256 * 256],
@@ -174,22 +166,27 @@ impl Vision {
         self.inliers.clear();
     }
 
-    /// Keeps `image` as the previous frame of the next KLT step. When it is the image the
-    /// last [`Vision::track`] was given, that call's pyramid is kept with it and the next
-    /// step builds only the new frame's.
-    pub fn set_previous(&mut self, image: &[u8]) {
-        if image.len() != self.prev.len() {
-            return;
-        }
-        let tracked = core::mem::take(&mut self.current_pyramid) && image == self.current;
-        if tracked {
-            core::mem::swap(&mut self.prev, &mut self.current);
-            core::mem::swap(&mut self.pyr_a, &mut self.pyr_b);
-        } else {
-            self.prev.copy_from_slice(image);
-        }
-        self.prev_pyramid = tracked;
-        self.has_prev = true;
+    /// Starts a frame: `image` (the camera's size, grey) is the frame the next
+    /// [`Vision::init`], [`Vision::track`], [`Vision::accept`] and [`Vision::reinit`]
+    /// work on, until [`Vision::end_frame`]. `false` when it is not the camera's size
+    /// (those calls then find no pose).
+    pub fn begin_frame(&mut self, image: &[u8]) -> bool {
+        self.frames.begin(image)
+    }
+
+    /// Ends the frame: it becomes the previous frame of the next KLT step, with the
+    /// pyramid [`Vision::track`] built for it.
+    pub fn end_frame(&mut self) {
+        self.frames.advance();
+    }
+
+    /// Runs `f` on the current frame's pixels (moved out of `frames` meanwhile, so `f`
+    /// may use the rest of `self`).
+    fn on_frame<R>(&mut self, f: impl FnOnce(&mut Self, &[u8]) -> R) -> R {
+        let frame = self.frames.take_current();
+        let r = f(self, &frame);
+        self.frames.put_current(frame);
+        r
     }
 
     fn project(&self, pose: &Pose, i: usize) -> Option<Vector2<f64>> {
@@ -310,8 +307,13 @@ impl Vision {
             .collect()
     }
 
-    /// Semi-automatic initialisation from the user's alignment `predefined` (SPEC §3).
-    pub fn init(&mut self, image: &[u8], predefined: &Pose) -> VisionResult {
+    /// Semi-automatic initialisation on the current frame from the user's alignment
+    /// `predefined` (SPEC §3).
+    pub fn init(&mut self, predefined: &Pose) -> VisionResult {
+        self.on_frame(|v, image| v.init_on(image, predefined))
+    }
+
+    fn init_on(&mut self, image: &[u8], predefined: &Pose) -> VisionResult {
         let (w, h) = (self.width, self.height);
         let Some(img) = view(image, w, h) else {
             return self.solve(Vec::new());
@@ -368,26 +370,14 @@ impl Vision {
         self.inliers = vec![true; self.tracked.len()];
     }
 
-    /// KLT from the previous frame, with displacements predicted by `predicted` (the last
-    /// pose turned by the IMU's rotation), then RANSAC + OI.
-    pub fn track(&mut self, image: &[u8], predicted: Option<&Pose>) -> VisionResult {
-        let (w, h) = (self.width, self.height);
-        if !self.has_prev || self.tracked.is_empty() {
+    /// KLT from the previous frame into the current one, with displacements predicted
+    /// by `predicted` (the last pose turned by the IMU's rotation), then RANSAC + OI.
+    pub fn track(&mut self, predicted: Option<&Pose>) -> VisionResult {
+        if !self.frames.has_previous() || self.tracked.is_empty() {
             return self.solve(Vec::new());
         }
-        let (Some(a), Some(b)) = (view(&self.prev, w, h), view(image, w, h)) else {
-            return self.solve(Vec::new());
-        };
-        let levels = relais_klt::DEFAULT_LEVELS;
         // The previous frame's pyramid is kept from its own step when there was one.
-        if !self.prev_pyramid {
-            self.prev_pyramid = self.pyr_a.build(&a, levels).is_ok();
-        }
-        self.current_pyramid = self.pyr_b.build(&b, levels).is_ok();
-        if self.current_pyramid {
-            self.current.copy_from_slice(image);
-        }
-        let (Some(pa), Some(pb)) = (self.pyr_a.pyramid(), self.pyr_b.pyramid()) else {
+        let Some((pa, pb)) = self.frames.pyramids() else {
             return self.solve(Vec::new());
         };
         let points: Vec<[f32; 2]> = self.tracked.iter().map(|t| t.px).collect();
@@ -440,10 +430,15 @@ impl Vision {
         result
     }
 
-    /// After a validated pose: re-acquire lost model points near their projection, and
-    /// keep this view as the reference of re-initialisation unless `sharp` is false (a
-    /// frame taken while the camera turned fast is blurred; the last sharp one is kept).
-    pub fn accept(&mut self, image: &[u8], pose: &Pose, sharp: bool) {
+    /// After a validated pose on the current frame: re-acquire lost model points near
+    /// their projection, and keep this view as the reference of re-initialisation unless
+    /// `sharp` is false (a frame taken while the camera turned fast is blurred; the last
+    /// sharp one is kept).
+    pub fn accept(&mut self, pose: &Pose, sharp: bool) {
+        self.on_frame(|v, image| v.accept_on(image, pose, sharp));
+    }
+
+    fn accept_on(&mut self, image: &[u8], pose: &Pose, sharp: bool) {
         let (w, h) = (self.width, self.height);
         if self.settings.reacquire {
             if let Some(img) = view(image, w, h) {

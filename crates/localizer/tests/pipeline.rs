@@ -73,7 +73,8 @@ fn init_then_tracking_then_reinit_on_rendered_frames() {
     let (mut w, mut vision, mut img) = vision_on_frame(0);
     let truth = w.pose(0);
     let predefined = w.scenario.init.apply(&truth);
-    let r = vision.init(&img, &predefined);
+    assert!(vision.begin_frame(&img));
+    let r = vision.init(&predefined);
     let pose = r.pose.expect("init succeeds from the scripted alignment");
     assert!(r.points >= 15, "{} points", r.points);
     assert!(
@@ -81,13 +82,14 @@ fn init_then_tracking_then_reinit_on_rendered_frames() {
         "{}",
         centre_error(&pose, &truth)
     );
-    vision.accept(&img, &pose, true);
-    vision.set_previous(&img);
+    vision.accept(&pose, true);
+    vision.end_frame();
     // Tracking over 3 s.
     let mut last = pose;
     for k in 1..=30 {
         w.render(k, &mut img);
-        let r = vision.track(&img, Some(&last));
+        vision.begin_frame(&img);
+        let r = vision.track(Some(&last));
         let p = r.pose.expect("tracked");
         assert!(centre_error(&p, &w.pose(k)) < 0.1, "frame {k}");
         assert!(
@@ -95,8 +97,8 @@ fn init_then_tracking_then_reinit_on_rendered_frames() {
             "frame {k}: {}",
             r.reprojection_mse
         );
-        vision.accept(&img, &p, true);
-        vision.set_previous(&img);
+        vision.accept(&p, true);
+        vision.end_frame();
         last = p;
     }
     // Re-initialisation 2 s later from an assistance pose 1 m and 1.5° off.
@@ -106,15 +108,16 @@ fn init_then_tracking_then_reinit_on_rendered_frames() {
     let c = t.camera_centre() + Vector3::new(0.8, -0.6, 0.0);
     let al = Pose::new(off, -(off * c));
     vision.clear();
-    let r = vision.reinit(&img, &al);
+    vision.begin_frame(&img);
+    let r = vision.reinit(&al);
     let p = r.pose.expect("re-initialised");
     assert!(centre_error(&p, &t) < 0.1, "{}", centre_error(&p, &t));
     assert!(r.points >= 10);
 }
 
-/// The pyramid built for a tracked frame is kept as the next step's previous one only when
-/// that frame is the one `set_previous` is given: tracking with it is the same as with a
-/// rebuilt pyramid, and another image given instead is what the next step tracks from.
+/// The pyramid built for a tracked frame becomes the next step's previous one at
+/// `end_frame`: tracking with it is the same as with a rebuilt pyramid, and a frame begun
+/// again with another image (its pyramid not built) is what the next step tracks from.
 #[test]
 fn the_previous_pyramid_is_kept_only_for_the_image_it_was_built_from() {
     let (mut w, model) = world();
@@ -129,35 +132,43 @@ fn the_previous_pyramid_is_kept_only_for_the_image_it_was_built_from() {
     let blank = vec![128u8; 768 * 576];
     let mut last = [predefined; 2];
     for (k, v) in [&mut kept, &mut rebuilt].into_iter().enumerate() {
-        last[k] = v.init(&img, &predefined).pose.expect("init");
-        v.accept(&img, &last[k], true);
-        v.set_previous(&img);
+        v.begin_frame(&img);
+        last[k] = v.init(&predefined).pose.expect("init");
+        v.accept(&last[k], true);
+        v.end_frame();
     }
     for frame in 1..=8 {
         w.render(frame, &mut img);
         let mut poses = Vec::new();
         for (k, v) in [&mut kept, &mut rebuilt].into_iter().enumerate() {
-            let r = v.track(&img, Some(&last[k]));
+            v.begin_frame(&img);
+            let r = v.track(Some(&last[k]));
             last[k] = r.pose.expect("tracked");
             poses.push((r, v.tracked().to_vec()));
-            v.accept(&img, &last[k], true);
+            v.accept(&last[k], true);
             if k == 1 {
-                // Another image first: the pyramid of this frame is not kept.
-                v.set_previous(&blank);
+                // The same frame begun again: its pyramid is built anew next step.
+                v.begin_frame(&img);
             }
-            v.set_previous(&img);
+            v.end_frame();
         }
         assert_eq!(poses[0], poses[1], "frame {frame}");
     }
-    // Given the blank image right after tracking frame 9, the next step tracks from the
-    // blank image, not from frame 9's pyramid.
+    // The blank image begun after tracking frame 9: the next step tracks from it, not
+    // from frame 9's pyramid.
     w.render(9, &mut img);
-    let r = kept.track(&img, Some(&last[0]));
+    kept.begin_frame(&img);
+    let r = kept.track(Some(&last[0]));
     assert!(r.pose.is_some());
-    kept.set_previous(&blank);
+    kept.begin_frame(&blank);
+    kept.end_frame();
     w.render(10, &mut img);
-    let r = kept.track(&img, Some(&last[0]));
+    kept.begin_frame(&img);
+    let r = kept.track(Some(&last[0]));
     assert!(r.pose.is_none() || r.points < 4, "{r:?}");
+    // A frame of the wrong size is refused, and finds no pose.
+    assert!(!kept.begin_frame(&img[1..]));
+    assert!(kept.track(Some(&last[0])).pose.is_none());
 }
 
 /// A pose one façade bay (2.9 m) along the street puts the model points beside the next

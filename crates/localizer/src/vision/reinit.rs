@@ -46,8 +46,13 @@ fn describe_zones(
 }
 
 impl Vision {
-    /// Automatic re-initialisation (SPEC §5.2.3) with the assistance pose `al`.
-    pub fn reinit(&mut self, image: &[u8], al: &Pose) -> VisionResult {
+    /// Automatic re-initialisation (SPEC §5.2.3) on the current frame with the
+    /// assistance pose `al`.
+    pub fn reinit(&mut self, al: &Pose) -> VisionResult {
+        self.on_frame(|v, image| v.reinit_on(image, al))
+    }
+
+    fn reinit_on(&mut self, image: &[u8], al: &Pose) -> VisionResult {
         let (w, h) = (self.width, self.height);
         let Some(mut reference) = self.reference.take() else {
             return self.solve(Vec::new());
