@@ -1,11 +1,12 @@
 //! Arbitrary bytes into the Xbus decoder, in arbitrary chunks: no panic; every frame
 //! re-encodes to bytes whose checksum verifies; the same frames whatever the chunking;
-//! every frame goes through the typed messages, MTData2 packets, `ImuSample` and the
+//! every frame goes through the typed messages, MTData2 packets, `ImuSample` (and
+//! `Attitude`, which must agree with it where it accepts) and the
 //! legacy layout without a panic, and a typed message re-encodes to its own frame.
 #![no_main]
 
 use libfuzzer_sys::fuzz_target;
-use relais_mti::{encode, packets, Decoder, Frame, ImuSample, LegacyConfig, Message};
+use relais_mti::{encode, packets, Attitude, Decoder, Frame, ImuSample, LegacyConfig, Message};
 
 fn decode(data: &[u8], chunk: usize) -> Vec<(u8, u8, Vec<u8>)> {
     let mut d = Decoder::new();
@@ -45,7 +46,13 @@ fuzz_target!(|data: &[u8]| {
                 break;
             }
         }
-        let _ = ImuSample::from_mtdata2(payload);
+        // The attitude-only decoder agrees with the full one wherever that one accepts.
+        let attitude = Attitude::from_mtdata2(payload);
+        if let Ok(sample) = ImuSample::from_mtdata2(payload) {
+            let a = attitude.expect("the full decoder accepted the payload");
+            assert_eq!(a.orientation, sample.orientation);
+            assert_eq!(a.time_s.map(f64::to_bits), sample.time_s().map(f64::to_bits));
+        }
         let _ = LegacyConfig {
             mode: u16::from(chunk) << 8 | 0x07,
             settings: u32::from(chunk),

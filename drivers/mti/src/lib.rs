@@ -1,6 +1,7 @@
 //! Xsens MTi (Xbus) for relais, `no_std` and allocation-free: frames, typed messages,
 //! MTData2 packets at all four precisions, the legacy MTData of the 2007-era MTi, and
-//! [`ImuSample`] for the rest of the workspace; an `embedded-io` [`FrameReader`]; with the
+//! [`ImuSample`] for the rest of the workspace ([`Attitude`], its time and orientation
+//! alone, for firmware that needs no more); an `embedded-io` [`FrameReader`]; with the
 //! `std` feature, a serial-port `Device` (wake, configure, stream with timeouts).
 //!
 //! Frames are `FA BID MID LEN [EXT_hi EXT_lo] DATA… CS`; the sum of every byte after the
@@ -33,6 +34,7 @@
     warn(clippy::unwrap_used, clippy::expect_used, clippy::panic)
 )]
 
+mod attitude;
 #[cfg(feature = "std")]
 mod device;
 mod frame;
@@ -44,6 +46,7 @@ mod sample;
 mod wire;
 mod xdi;
 
+pub use attitude::Attitude;
 #[cfg(feature = "std")]
 pub use device::{Device, DeviceError, OwnedFrame};
 pub use frame::{

@@ -417,6 +417,24 @@ pub fn packets(payload: &[u8]) -> Packets<'_> {
     }
 }
 
+/// The packet at byte `at` of an MTData2 payload, undecoded: its identifier, its data and
+/// the offset of the next packet. [`MtData2Error::Truncated`] when its header or data
+/// runs past the payload.
+pub(crate) fn raw_packet(
+    payload: &[u8],
+    at: usize,
+) -> Result<(DataId, &[u8], usize), MtData2Error> {
+    let truncated = MtData2Error::Truncated { offset: at };
+    let rest = payload.get(at..).ok_or(truncated)?;
+    if rest.len() < 3 {
+        return Err(truncated);
+    }
+    let id = DataId(rest.be_u16(0));
+    let size = usize::from(rest[2]);
+    let data = rest.get(3..3 + size).ok_or(truncated)?;
+    Ok((id, data, at + 3 + size))
+}
+
 /// Iterator returned by [`packets`].
 #[derive(Debug, Clone)]
 pub struct Packets<'a> {
@@ -432,20 +450,14 @@ impl<'a> Iterator for Packets<'a> {
         if self.failed || self.offset >= self.payload.len() {
             return None;
         }
-        let at = self.offset;
-        let rest = &self.payload[at..];
-        let truncated = MtData2Error::Truncated { offset: at };
-        if rest.len() < 3 {
-            self.failed = true;
-            return Some(Err(truncated));
-        }
-        let id = DataId(rest.be_u16(0));
-        let size = usize::from(rest[2]);
-        let Some(data) = rest.get(3..3 + size) else {
-            self.failed = true;
-            return Some(Err(truncated));
+        let (id, data, next) = match raw_packet(self.payload, self.offset) {
+            Ok(p) => p,
+            Err(e) => {
+                self.failed = true;
+                return Some(Err(e));
+            }
         };
-        self.offset = at + 3 + size;
+        self.offset = next;
         let packet = Packet::decode(id, data);
         if packet.is_err() {
             self.failed = true;

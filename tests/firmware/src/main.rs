@@ -11,7 +11,7 @@ use core::sync::atomic::{AtomicU32, AtomicU8, Ordering::Relaxed};
 use nalgebra::{Rotation3, Vector2, Vector3};
 use relais_geodesy::{Geodetic, LambertProjection};
 use relais_handeye::ImuCamera;
-use relais_mti::{Decoder, ImuSample, Message};
+use relais_mti::{Attitude, Decoder, Message};
 use relais_nmea::{decode, FixAssembler, Framed, Framer};
 use relais_pose_oi::Pose;
 use relais_supply_fsm::{GpsFix, Supervisor, SupervisorConfig, VisionResult};
@@ -75,8 +75,8 @@ fn run() -> ! {
         let n = read_rx(&IMU_RX, &RX_LEN[0], &mut chunk);
         let mut on_frame = |f: relais_mti::Frame<'_>| {
             if let Ok(Message::MtData2(payload)) = Message::decode(&f) {
-                if let Ok(s) = ImuSample::from_mtdata2(payload) {
-                    if let (Some(o), Some(ts)) = (s.orientation, s.time_s()) {
+                if let Ok(a) = Attitude::from_mtdata2(payload) {
+                    if let (Some(o), Some(ts)) = (a.orientation, a.time_s) {
                         t = ts;
                         supervisor.imu(ts, o.r_ig.to_rotation_matrix());
                     }
