@@ -3,6 +3,10 @@
 //! panic. The session is a cube wireframe seen by a 64 × 48 camera.
 #![no_main]
 
+#[path = "json.rs"]
+mod json;
+
+use json::no_nan;
 use libfuzzer_sys::fuzz_target;
 use relais::align::{handle, Session};
 use relais_camera_model::{Camera, Distortion, Intrinsics};
@@ -49,15 +53,6 @@ fn session() -> &'static Session {
         Session::from_parts(&dir, camera, model, dir.join("frame.png"), frame, None)
             .expect("the cube session")
     })
-}
-
-fn no_nan(v: &Value) -> bool {
-    match v {
-        Value::Number(n) => n.as_f64().is_none_or(|x| !x.is_nan()),
-        Value::Array(a) => a.iter().all(no_nan),
-        Value::Object(o) => o.values().all(no_nan),
-        _ => true,
-    }
 }
 
 fuzz_target!(|data: &[u8]| {

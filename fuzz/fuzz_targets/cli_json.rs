@@ -2,21 +2,16 @@
 //! imu-camera | gps-camera`): a value or a message, never a panic, and no NaN in a value.
 #![no_main]
 
+#[path = "json.rs"]
+mod json;
+
+use json::no_nan;
 use libfuzzer_sys::fuzz_target;
 use relais::calib::{
     gps_camera_json, handeye_json, imu_camera_json, GpsSolver, HandeyeSolver, ImuSolver,
 };
 use relais::gp::predict_json;
 use serde_json::Value;
-
-fn no_nan(v: &Value) -> bool {
-    match v {
-        Value::Number(n) => n.as_f64().is_none_or(|x| !x.is_nan()),
-        Value::Array(a) => a.iter().all(no_nan),
-        Value::Object(o) => o.values().all(no_nan),
-        _ => true,
-    }
-}
 
 fuzz_target!(|data: &[u8]| {
     let Some((&selector, rest)) = data.split_first() else {

@@ -1,6 +1,7 @@
 use crate::ImageError;
 
 /// Checks that a buffer of `len` elements holds a `width × height` image with `stride`.
+#[inline]
 fn check(len: usize, width: usize, height: usize, stride: usize) -> Result<(), ImageError> {
     let needed = required(width, height, stride)?;
     if len < needed {
@@ -10,6 +11,7 @@ fn check(len: usize, width: usize, height: usize, stride: usize) -> Result<(), I
 }
 
 /// Elements a `width × height` image with `stride` needs: (height − 1) · stride + width.
+#[inline]
 fn required(width: usize, height: usize, stride: usize) -> Result<usize, ImageError> {
     if width == 0 || height == 0 {
         return Err(ImageError::Empty);

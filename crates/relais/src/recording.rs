@@ -212,6 +212,22 @@ fn optional(path: &Path) -> Result<Option<Vec<u8>>, String> {
         .map_err(|e| file_error(path, "", format!("cannot read: {e}")))
 }
 
+/// A recording folder's camera.json, its model (model.json, else model.cao) and the
+/// model's path.
+///
+/// # Errors
+/// A message naming the file and field at fault, or that there is no model.
+pub(crate) fn read_camera_and_model(dir: &Path) -> Result<(Camera, ModelFile, PathBuf), String> {
+    let camera = files::read_camera(&dir.join("camera.json")).map_err(|e| e.to_string())?;
+    let model_path = ["model.json", "model.cao"]
+        .iter()
+        .map(|n| dir.join(n))
+        .find(|p| p.exists())
+        .ok_or_else(|| format!("{}: no model.json or model.cao", dir.display()))?;
+    let model = files::read_model(&model_path).map_err(|e| e.to_string())?;
+    Ok((camera, model, model_path))
+}
+
 /// Loads a recording folder.
 ///
 /// # Errors
@@ -220,13 +236,7 @@ pub fn load(dir: &Path) -> Result<Recording, String> {
     if !dir.is_dir() {
         return Err(format!("{}: not a folder", dir.display()));
     }
-    let camera = files::read_camera(&dir.join("camera.json")).map_err(|e| e.to_string())?;
-    let model_path = ["model.json", "model.cao"]
-        .iter()
-        .map(|n| dir.join(n))
-        .find(|p| p.exists())
-        .ok_or_else(|| format!("{}: no model.json or model.cao", dir.display()))?;
-    let model = files::read_model(&model_path).map_err(|e| e.to_string())?;
+    let (camera, model, model_path) = read_camera_and_model(dir)?;
     let frames = read_frames(dir)?;
     let init = files::read_init(&dir.join("init.json"), &camera).map_err(|e| e.to_string())?;
     let imu = optional(&dir.join("imu.mtb"))?;

@@ -2,9 +2,8 @@
 //! firmware) that need nothing else: the other packets are skipped undecoded, so their
 //! decoders stay out of the image.
 
-use crate::mtdata2::{raw_packet, MtData2Error, UtcTime};
+use crate::mtdata2::{check_packet, raw_packet, read_reals, MtData2Error, UtcTime};
 use crate::sample::{Orientation, SampleError};
-use crate::wire::read_real;
 use crate::xdi::{CoordinateFrame, DataId, Quantity};
 
 /// The time and orientation of one MTData2 measurement.
@@ -64,14 +63,9 @@ impl Attitude {
             if !wanted {
                 continue;
             }
-            checked(id, quantity, data)?;
+            check_packet(id, quantity, data)?;
             let frame = id.frame().unwrap_or(CoordinateFrame::Enu);
-            let reals = |out: &mut [f64]| {
-                let step = id.precision().size();
-                for (k, v) in out.iter_mut().enumerate() {
-                    *v = read_real(id.precision(), &data[k * step..(k + 1) * step]);
-                }
-            };
+            let reals = |out: &mut [f64]| read_reals(id, data, out);
             let unsigned = || data.iter().fold(0u64, |acc, b| (acc << 8) | u64::from(*b));
             match quantity {
                 Quantity::SampleTimeFine => fine = Some(unsigned() as u32),
@@ -112,17 +106,5 @@ fn bad_size(id: DataId, data: &[u8]) -> MtData2Error {
     MtData2Error::BadSize {
         id,
         size: data.len(),
-    }
-}
-
-/// The checks [`crate::Packet::decode`] makes of a packet: a frame where the quantity
-/// has one, and the size its layout and precision give.
-fn checked(id: DataId, quantity: Quantity, data: &[u8]) -> Result<(), MtData2Error> {
-    if quantity.has_frame() && id.frame().is_none() {
-        return Err(MtData2Error::ReservedFrame { id });
-    }
-    match id.data_size() {
-        Some(size) if size != data.len() => Err(bad_size(id, data)),
-        _ => Ok(()),
     }
 }

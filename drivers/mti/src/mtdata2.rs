@@ -336,26 +336,15 @@ impl<'a> Packet<'a> {
                 value: Value::Bytes(data),
             });
         };
-        if quantity.has_frame() && id.frame().is_none() {
-            return Err(MtData2Error::ReservedFrame { id });
-        }
+        check_packet(id, quantity, data)?;
         let bad = MtData2Error::BadSize {
             id,
             size: data.len(),
         };
-        if let Some(size) = id.data_size() {
-            if size != data.len() {
-                return Err(bad);
-            }
-        }
         let value = match quantity.layout() {
             Layout::Reals(n) => {
-                let precision = id.precision();
-                let step = precision.size();
                 let mut values = [0.0; MAX_REALS];
-                for (k, v) in values.iter_mut().take(n).enumerate() {
-                    *v = read_real(precision, &data[k * step..(k + 1) * step]);
-                }
+                read_reals(id, data, &mut values[..n.min(MAX_REALS)]);
                 Value::Reals(Reals { values, len: n })
             }
             Layout::Unsigned(_) => {
@@ -414,6 +403,35 @@ pub fn packets(payload: &[u8]) -> Packets<'_> {
         payload,
         offset: 0,
         failed: false,
+    }
+}
+
+/// The checks of a known quantity's packet: a frame where the quantity has one
+/// ([`MtData2Error::ReservedFrame`]), the size its layout and precision give
+/// ([`MtData2Error::BadSize`]).
+pub(crate) fn check_packet(
+    id: DataId,
+    quantity: Quantity,
+    data: &[u8],
+) -> Result<(), MtData2Error> {
+    if quantity.has_frame() && id.frame().is_none() {
+        return Err(MtData2Error::ReservedFrame { id });
+    }
+    match id.data_size() {
+        Some(size) if size != data.len() => Err(MtData2Error::BadSize {
+            id,
+            size: data.len(),
+        }),
+        _ => Ok(()),
+    }
+}
+
+/// The first `out.len()` reals of a packet at its identifier's precision (as many as
+/// `data` holds; the rest of `out` untouched).
+pub(crate) fn read_reals(id: DataId, data: &[u8], out: &mut [f64]) {
+    let precision = id.precision();
+    for (v, bytes) in out.iter_mut().zip(data.chunks_exact(precision.size())) {
+        *v = read_real(precision, bytes);
     }
 }
 

@@ -61,7 +61,7 @@ pub(crate) fn decimal(text: &str) -> Option<f64> {
                     scale -= i32::from(point);
                 } else if !point {
                     // A dropped digit before the point still counts a power of ten.
-                    scale += 1;
+                    scale = scale.saturating_add(1);
                 }
             }
             b'.' if !point => point = true,
@@ -286,6 +286,9 @@ mod tests {
         for bad in ["", ".", "-", "1e5", "inf", "nan", "1.2.3", "1,5", " 1"] {
             assert_eq!(decimal(bad), None, "{bad:?}");
         }
+        // A million digits: the power of ten saturates, no overflow; the value is infinite.
+        let huge = "9".repeat(1_000_000);
+        assert_eq!(decimal(&huge), Some(f64::INFINITY));
         // 25 digits: the first 19 kept.
         let long = decimal("1234567890123456789012345").unwrap();
         assert!((long - 1.234_567_890_123_456_8e24).abs() <= 1e9);

@@ -69,13 +69,7 @@ impl Session {
         if !dir.is_dir() {
             return Err(format!("{}: not a folder", dir.display()));
         }
-        let camera = files::read_camera(&dir.join("camera.json")).map_err(|e| e.to_string())?;
-        let model_path = ["model.json", "model.cao"]
-            .iter()
-            .map(|n| dir.join(n))
-            .find(|p| p.exists())
-            .ok_or_else(|| format!("{}: no model.json or model.cao", dir.display()))?;
-        let model = files::read_model(&model_path).map_err(|e| e.to_string())?;
+        let (camera, model, model_path) = crate::recording::read_camera_and_model(dir)?;
         let frame_path = match frame {
             Some(f) if f.exists() => f.to_path_buf(),
             Some(f) if dir.join("frames").join(f).exists() => dir.join("frames").join(f),
